@@ -1,0 +1,74 @@
+#![doc = include_str!("../README.md")]
+
+mod error;
+
+pub use error::ControlError;
+
+/// A measured joint state.
+#[derive(Debug, Clone, Copy)]
+pub struct Measurement<'a> {
+    /// Joint positions `q`.
+    pub q: &'a [f64],
+    /// Joint velocities `q̇`.
+    pub qd: &'a [f64],
+}
+
+/// One sample of the desired trajectory.
+#[derive(Debug, Clone, Copy)]
+pub struct ReferenceSample<'a> {
+    /// Desired positions `q_d`.
+    pub q: &'a [f64],
+    /// Desired velocities `q̇_d`.
+    pub qd: &'a [f64],
+    /// Desired accelerations `q̈_d`.
+    pub qdd: &'a [f64],
+}
+
+/// A desired trajectory `q_d(t)` with its first two derivatives.
+pub trait ReferenceTrajectory {
+    /// Number of joints.
+    fn dof(&self) -> usize;
+    /// Writes `q_d(t)`, `q̇_d(t)`, `q̈_d(t)` into the buffers (length `dof`).
+    fn sample_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]);
+}
+
+/// What a controller computed at its last update, for traces and analysis.
+/// Slices are empty where a controller has no such signal.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Telemetry<'a> {
+    /// Sliding variable `α = ė + Λe`.
+    pub alpha: &'a [f64],
+    /// Approximator output `f̂(X)` (empty for controllers without one).
+    pub f_hat: &'a [f64],
+    /// Robust term `u_R` as it enters `τ = … − u_R`.
+    pub u_r: &'a [f64],
+    /// Whether the torque was clipped by a saturation limit.
+    pub saturated: bool,
+    /// Euclidean norm of the adaptive parameters (`None` when not adaptive).
+    pub param_norm: Option<f64>,
+}
+
+/// A sampled-data joint-torque controller, in the style of ros2_control's
+/// `update(time, period)`.
+pub trait Controller {
+    /// Number of joints.
+    fn dof(&self) -> usize;
+    /// Computes the torque `τ` for time `t` and writes it into `tau`. `period`
+    /// is the time since the previous update (the sample time `T_s`), used to
+    /// discretise adaptation laws. Must not allocate and never writes a
+    /// non-finite torque: it returns an error instead.
+    fn update(
+        &mut self,
+        t: f64,
+        period: f64,
+        measured: Measurement<'_>,
+        reference: ReferenceSample<'_>,
+        tau: &mut [f64],
+    ) -> Result<(), ControlError>;
+    /// Restores the initial state (parameters, memories).
+    fn reset(&mut self);
+    /// Signals computed at the last update.
+    fn telemetry(&self) -> Telemetry<'_> {
+        Telemetry::default()
+    }
+}

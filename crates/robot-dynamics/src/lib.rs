@@ -1,0 +1,123 @@
+#![doc = include_str!("../README.md")]
+
+mod error;
+mod two_link;
+
+pub use error::DynamicsError;
+pub use two_link::TwoLinkArm;
+
+use nalgebra::DMatrix;
+
+/// Shape of a model: its degrees of freedom and the scratch memory it needs.
+///
+/// The model/workspace split (as in Pinocchio's `Model`/`Data`) keeps every
+/// evaluation free of heap allocation: allocate a [`Model::Workspace`] once,
+/// then pass it to the `_into` methods.
+pub trait Model {
+    /// Scratch memory reused across evaluations.
+    type Workspace;
+    /// Number of joints `n`.
+    fn dof(&self) -> usize;
+    /// Allocates a workspace for this model.
+    fn workspace(&self) -> Self::Workspace;
+}
+
+/// The inertia matrix `M(q)` of Eq. (1).
+pub trait Inertia: Model {
+    /// Writes `M(q)` into `m` (`n x n`).
+    fn inertia_into(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        m: &mut DMatrix<f64>,
+    ) -> Result<(), DynamicsError>;
+
+    /// Allocating convenience wrapper around [`Inertia::inertia_into`].
+    fn inertia(&self, q: &[f64]) -> Result<DMatrix<f64>, DynamicsError> {
+        let n = self.dof();
+        let mut ws = self.workspace();
+        let mut m = DMatrix::zeros(n, n);
+        self.inertia_into(&mut ws, q, &mut m)?;
+        Ok(m)
+    }
+}
+
+/// The Coriolis/centripetal matrix `V(q, q̇)` of Eq. (1) in the
+/// Christoffel-symbol convention: `V q̇` is the Coriolis/centripetal torque and
+/// `Ṁ − 2V` is skew-symmetric.
+pub trait Coriolis: Model {
+    /// Writes `V(q, q̇)` into `v` (`n x n`).
+    fn coriolis_into(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        qd: &[f64],
+        v: &mut DMatrix<f64>,
+    ) -> Result<(), DynamicsError>;
+
+    /// Allocating convenience wrapper around [`Coriolis::coriolis_into`].
+    fn coriolis(&self, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>, DynamicsError> {
+        let n = self.dof();
+        let mut ws = self.workspace();
+        let mut v = DMatrix::zeros(n, n);
+        self.coriolis_into(&mut ws, q, qd, &mut v)?;
+        Ok(v)
+    }
+}
+
+/// The gravity torque `G(q) = ∂U/∂q` of Eq. (1).
+pub trait Gravity: Model {
+    /// Writes `G(q)` into `g` (length `n`).
+    fn gravity_into(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        g: &mut [f64],
+    ) -> Result<(), DynamicsError>;
+
+    /// Allocating convenience wrapper around [`Gravity::gravity_into`].
+    fn gravity(&self, q: &[f64]) -> Result<Vec<f64>, DynamicsError> {
+        let mut ws = self.workspace();
+        let mut g = vec![0.0; self.dof()];
+        self.gravity_into(&mut ws, q, &mut g)?;
+        Ok(g)
+    }
+}
+
+/// Everything needed for forward and inverse dynamics; implemented for every
+/// type that has an inertia matrix, a Coriolis matrix and gravity.
+pub trait RigidBody: Inertia + Coriolis + Gravity {}
+impl<T: Inertia + Coriolis + Gravity> RigidBody for T {}
+
+/// Joint friction `F(q̇)` of Eq. (1), a term of its own so that it can be
+/// swapped independently of the rigid-body model.
+pub trait Friction {
+    /// Writes `F(q̇)` into `f` (same length as `qd`).
+    fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError>;
+
+    /// Allocating convenience wrapper around [`Friction::friction_into`].
+    fn friction(&self, qd: &[f64]) -> Result<Vec<f64>, DynamicsError> {
+        let mut f = vec![0.0; qd.len()];
+        self.friction_into(qd, &mut f)?;
+        Ok(f)
+    }
+}
+
+/// Checks that `x` has length `expected` and only finite entries.
+pub fn check_vector(what: &'static str, x: &[f64], expected: usize) -> Result<(), DynamicsError> {
+    if x.len() != expected {
+        return Err(DynamicsError::DimensionMismatch {
+            what,
+            expected,
+            got: x.len(),
+        });
+    }
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(DynamicsError::NonFinite {
+            what,
+            index,
+            value: x[index],
+        }),
+        None => Ok(()),
+    }
+}

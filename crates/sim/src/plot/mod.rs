@@ -1,0 +1,1 @@
+//! Figures from traces (SVG and PNG, bundled font, no system font libraries).
