@@ -21,4 +21,12 @@ pub enum SimError {
         /// The underlying error.
         source: std::io::Error,
     },
+    /// Drawing or encoding a figure failed.
+    #[error("cannot draw figure `{path}`: {message}")]
+    Plot {
+        /// The figure file being written.
+        path: std::path::PathBuf,
+        /// What the plotting backend reported.
+        message: String,
+    },
 }
