@@ -34,7 +34,32 @@ pub enum DynamicsError {
         /// Why it is rejected.
         reason: &'static str,
     },
-    /// The inertia matrix is not positive definite (Cholesky failed).
+    /// The inertia matrix is not positive definite (Cholesky failed, or a
+    /// pivot is below `1e-12 ×` the largest diagonal entry).
     #[error("inertia matrix is singular or not positive definite")]
     SingularInertia,
+    /// Finite inputs produced a NaN or infinite output (overflow).
+    #[error("non-finite result in `{what}`")]
+    NonFiniteResult {
+        /// Which output.
+        what: &'static str,
+    },
+    /// A matrix that must be symmetric is not (within `tolerance`).
+    #[error("`{what}` is not symmetric: max |A − Aᵀ| = {residual} > {tolerance}")]
+    NotSymmetric {
+        /// Which matrix.
+        what: String,
+        /// `max |A − Aᵀ|`.
+        residual: f64,
+        /// The tolerance used.
+        tolerance: f64,
+    },
+    /// A matrix that must be positive (semi-)definite is not.
+    #[error("`{what}` is not positive definite: smallest eigenvalue {min_eigenvalue}")]
+    NotPositiveDefinite {
+        /// Which matrix.
+        what: String,
+        /// Its smallest eigenvalue.
+        min_eigenvalue: f64,
+    },
 }

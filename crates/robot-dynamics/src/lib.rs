@@ -1,9 +1,23 @@
 #![doc = include_str!("../README.md")]
 
+mod checks;
+mod dynamics;
 mod error;
+mod friction;
 mod two_link;
 
+pub use checks::{
+    InertiaDerivative, check_positive_definite, check_symmetric, skew_residual, skew_residual_at,
+    symmetry_residual,
+};
+pub use dynamics::{
+    DynamicsWorkspace, SINGULAR_PIVOT_RATIO, forward_dynamics, forward_dynamics_into,
+    inverse_dynamics, inverse_dynamics_into,
+};
 pub use error::DynamicsError;
+pub use friction::{
+    CoulombFriction, FrictionModel, FrictionSum, NoFriction, SmoothCoulomb, ViscousFriction,
+};
 pub use two_link::TwoLinkArm;
 
 use nalgebra::DMatrix;
@@ -101,7 +115,40 @@ pub trait Friction {
         self.friction_into(qd, &mut f)?;
         Ok(f)
     }
+
+    /// Adds `F(q̇)` to `f` (used by sums of models).
+    ///
+    /// The provided implementation evaluates into a stack buffer for up to
+    /// [`STACK_DOF`] joints (no heap allocation) and into a temporary vector
+    /// beyond; every model of this crate overrides it with an in-place sum.
+    fn add_friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
+        if f.len() != qd.len() {
+            return Err(DynamicsError::DimensionMismatch {
+                what: "F",
+                expected: qd.len(),
+                got: f.len(),
+            });
+        }
+        let n = qd.len();
+        let mut stack = [0.0; STACK_DOF];
+        let mut heap = Vec::new();
+        let buf = if n <= STACK_DOF {
+            &mut stack[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap[..]
+        };
+        self.friction_into(qd, buf)?;
+        for (fi, bi) in f.iter_mut().zip(buf.iter()) {
+            *fi += bi;
+        }
+        Ok(())
+    }
 }
+
+/// Number of joints up to which the provided [`Friction::add_friction_into`]
+/// works without heap allocation.
+pub const STACK_DOF: usize = 16;
 
 /// Checks that `x` has length `expected` and only finite entries.
 pub fn check_vector(what: &'static str, x: &[f64], expected: usize) -> Result<(), DynamicsError> {

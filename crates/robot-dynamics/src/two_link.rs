@@ -152,3 +152,25 @@ impl Gravity for TwoLinkArm {
         Ok(())
     }
 }
+
+impl crate::InertiaDerivative for TwoLinkArm {
+    /// `Ṁ11 = −2 m2 l1 l2 sin q2 q̇2`, `Ṁ12 = Ṁ21 = −m2 l1 l2 sin q2 q̇2`,
+    /// `Ṁ22 = 0` (differentiated from `M`, not from `V`).
+    fn inertia_derivative_into(
+        &self,
+        _: &mut (),
+        q: &[f64],
+        qd: &[f64],
+        mdot: &mut DMatrix<f64>,
+    ) -> Result<(), DynamicsError> {
+        check_vector("q", q, 2)?;
+        check_vector("qd", qd, 2)?;
+        check_matrix("Mdot", mdot)?;
+        let d12 = -self.m2 * self.l1 * self.l2 * q[1].sin() * qd[1];
+        mdot[(0, 0)] = 2.0 * d12;
+        mdot[(0, 1)] = d12;
+        mdot[(1, 0)] = d12;
+        mdot[(1, 1)] = 0.0;
+        Ok(())
+    }
+}

@@ -1,0 +1,245 @@
+//! Forward and inverse dynamics of Eq. (1) built on the model traits, with a
+//! reusable [`DynamicsWorkspace`] so that an evaluation does no heap
+//! allocation.
+
+use nalgebra::{Cholesky, DMatrix, DVector};
+
+use crate::{DynamicsError, Friction, Model, RigidBody, check_vector};
+
+/// Smallest admissible Cholesky pivot `L_jj²` relative to the largest diagonal
+/// entry of `M`; below it `M` is treated as singular.
+pub const SINGULAR_PIVOT_RATIO: f64 = 1e-12;
+
+/// Scratch memory for [`forward_dynamics_into`] and [`inverse_dynamics_into`]:
+/// the model's own workspace plus `M`, `V`, `G`, `F` and the right-hand side.
+///
+/// Allocate it once per model (`DynamicsWorkspace::new(&model)`), then reuse it.
+#[derive(Debug, Clone)]
+pub struct DynamicsWorkspace<W> {
+    /// The model's own scratch memory.
+    pub model: W,
+    m: DMatrix<f64>,
+    v: DMatrix<f64>,
+    g: Vec<f64>,
+    f: Vec<f64>,
+    rhs: DVector<f64>,
+}
+
+impl<W> DynamicsWorkspace<W> {
+    /// Allocates a workspace for `model`.
+    pub fn new<R: Model<Workspace = W> + ?Sized>(model: &R) -> Self {
+        let n = model.dof();
+        Self {
+            model: model.workspace(),
+            m: DMatrix::zeros(n, n),
+            v: DMatrix::zeros(n, n),
+            g: vec![0.0; n],
+            f: vec![0.0; n],
+            rhs: DVector::zeros(n),
+        }
+    }
+
+    /// Degrees of freedom this workspace was built for.
+    pub fn dof(&self) -> usize {
+        self.g.len()
+    }
+
+    fn check_dof(&self, n: usize) -> Result<(), DynamicsError> {
+        if self.dof() != n {
+            return Err(DynamicsError::DimensionMismatch {
+                what: "workspace",
+                expected: n,
+                got: self.dof(),
+            });
+        }
+        Ok(())
+    }
+}
+
+fn check_out(what: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
+    if x.len() != n {
+        return Err(DynamicsError::DimensionMismatch {
+            what,
+            expected: n,
+            got: x.len(),
+        });
+    }
+    Ok(())
+}
+
+/// Forward dynamics `q̈ = M(q)⁻¹ (τ − V(q, q̇) q̇ − G(q) − F(q̇) − τ_d)` by a
+/// Cholesky solve, without heap allocation.
+///
+/// `tau_d` is the disturbance torque of Eq. (1) (`None` for zero).
+/// Errors: wrong lengths, non-finite inputs, a singular `M`
+/// ([`DynamicsError::SingularInertia`]) or a non-finite result.
+///
+/// ```
+/// use robot_dynamics::{CoulombFriction, DynamicsWorkspace, TwoLinkArm, forward_dynamics_into};
+///
+/// let arm = TwoLinkArm::paper();
+/// let friction = CoulombFriction::paper();
+/// let mut ws = DynamicsWorkspace::new(&arm);
+/// let mut qdd = [0.0; 2];
+/// forward_dynamics_into(&arm, &friction, &mut ws, &[0.1, -0.2], &[0.0, 0.3], &[1.0, 0.5], None, &mut qdd)
+///     .unwrap();
+/// assert!(qdd.iter().all(|a| a.is_finite()));
+/// ```
+pub fn forward_dynamics_into<R, F>(
+    model: &R,
+    friction: &F,
+    ws: &mut DynamicsWorkspace<R::Workspace>,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    tau_d: Option<&[f64]>,
+    qdd: &mut [f64],
+) -> Result<(), DynamicsError>
+where
+    R: RigidBody + ?Sized,
+    F: Friction + ?Sized,
+{
+    let n = model.dof();
+    ws.check_dof(n)?;
+    check_vector("q", q, n)?;
+    check_vector("qd", qd, n)?;
+    check_vector("tau", tau, n)?;
+    if let Some(d) = tau_d {
+        check_vector("tau_d", d, n)?;
+    }
+    check_out("qdd", qdd, n)?;
+
+    model.inertia_into(&mut ws.model, q, &mut ws.m)?;
+    model.coriolis_into(&mut ws.model, q, qd, &mut ws.v)?;
+    model.gravity_into(&mut ws.model, q, &mut ws.g)?;
+    friction.friction_into(qd, &mut ws.f)?;
+
+    for i in 0..n {
+        let mut r = tau[i] - ws.g[i] - ws.f[i];
+        if let Some(d) = tau_d {
+            r -= d[i];
+        }
+        for j in 0..n {
+            r -= ws.v[(i, j)] * qd[j];
+        }
+        ws.rhs[i] = r;
+    }
+
+    let scale = (0..n).map(|i| ws.m[(i, i)]).fold(0.0_f64, f64::max);
+    // `Cholesky::new` consumes its matrix and factorises in place; `unpack_dirty`
+    // hands the buffer back, so that the workspace keeps its allocation.
+    let m = std::mem::replace(&mut ws.m, DMatrix::zeros(0, 0));
+    let Some(chol) = Cholesky::new(m) else {
+        // Error path only: the consumed buffer is re-allocated.
+        ws.m = DMatrix::zeros(n, n);
+        return Err(DynamicsError::SingularInertia);
+    };
+    let singular = !(scale.is_finite() && scale > 0.0)
+        || (0..n).any(|j| {
+            let l = chol.l_dirty()[(j, j)];
+            let pivot = l * l;
+            pivot.is_nan() || pivot < SINGULAR_PIVOT_RATIO * scale
+        });
+    if !singular {
+        chol.solve_mut(&mut ws.rhs);
+    }
+    ws.m = chol.unpack_dirty();
+    if singular {
+        return Err(DynamicsError::SingularInertia);
+    }
+    for (a, r) in qdd.iter_mut().zip(ws.rhs.iter()) {
+        *a = *r;
+    }
+    if qdd.iter().any(|a| !a.is_finite()) {
+        return Err(DynamicsError::NonFiniteResult { what: "qdd" });
+    }
+    Ok(())
+}
+
+/// Inverse dynamics `τ = M(q) q̈ + V(q, q̇) q̇ + G(q) + F(q̇)` (no
+/// disturbance), without heap allocation.
+///
+/// ```
+/// use robot_dynamics::{DynamicsWorkspace, NoFriction, TwoLinkArm, inverse_dynamics_into};
+///
+/// let arm = TwoLinkArm::paper();
+/// let mut ws = DynamicsWorkspace::new(&arm);
+/// let mut tau = [0.0; 2];
+/// // At rest with the arm horizontal, τ balances gravity.
+/// inverse_dynamics_into(&arm, &NoFriction, &mut ws, &[0.0, 0.0], &[0.0, 0.0], &[0.0, 0.0], &mut tau)
+///     .unwrap();
+/// assert!((tau[1] - 2.3 * 9.8).abs() < 1e-12);
+/// ```
+pub fn inverse_dynamics_into<R, F>(
+    model: &R,
+    friction: &F,
+    ws: &mut DynamicsWorkspace<R::Workspace>,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+    tau: &mut [f64],
+) -> Result<(), DynamicsError>
+where
+    R: RigidBody + ?Sized,
+    F: Friction + ?Sized,
+{
+    let n = model.dof();
+    ws.check_dof(n)?;
+    check_vector("q", q, n)?;
+    check_vector("qd", qd, n)?;
+    check_vector("qdd", qdd, n)?;
+    check_out("tau", tau, n)?;
+
+    model.inertia_into(&mut ws.model, q, &mut ws.m)?;
+    model.coriolis_into(&mut ws.model, q, qd, &mut ws.v)?;
+    model.gravity_into(&mut ws.model, q, &mut ws.g)?;
+    friction.friction_into(qd, &mut ws.f)?;
+    for i in 0..n {
+        let mut t = ws.g[i] + ws.f[i];
+        for j in 0..n {
+            t += ws.m[(i, j)] * qdd[j] + ws.v[(i, j)] * qd[j];
+        }
+        tau[i] = t;
+    }
+    if tau.iter().any(|t| !t.is_finite()) {
+        return Err(DynamicsError::NonFiniteResult { what: "tau" });
+    }
+    Ok(())
+}
+
+/// Allocating wrapper around [`forward_dynamics_into`].
+pub fn forward_dynamics<R, F>(
+    model: &R,
+    friction: &F,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    tau_d: Option<&[f64]>,
+) -> Result<Vec<f64>, DynamicsError>
+where
+    R: RigidBody + ?Sized,
+    F: Friction + ?Sized,
+{
+    let mut ws = DynamicsWorkspace::new(model);
+    let mut qdd = vec![0.0; model.dof()];
+    forward_dynamics_into(model, friction, &mut ws, q, qd, tau, tau_d, &mut qdd)?;
+    Ok(qdd)
+}
+
+/// Allocating wrapper around [`inverse_dynamics_into`].
+pub fn inverse_dynamics<R, F>(
+    model: &R,
+    friction: &F,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> Result<Vec<f64>, DynamicsError>
+where
+    R: RigidBody + ?Sized,
+    F: Friction + ?Sized,
+{
+    let mut ws = DynamicsWorkspace::new(model);
+    let mut tau = vec![0.0; model.dof()];
+    inverse_dynamics_into(model, friction, &mut ws, q, qd, qdd, &mut tau)?;
+    Ok(tau)
+}
