@@ -37,6 +37,22 @@ pub enum ControlError {
         /// Why it is rejected.
         reason: &'static str,
     },
+    /// The controller period `T_s` is negative or not finite.
+    #[error("invalid controller period {period}: must be finite and non-negative")]
+    InvalidPeriod {
+        /// The period passed to `update`.
+        period: f64,
+    },
+    /// The approximator's parameter layout does not fit the controller
+    /// (e.g. a consequent block whose length is not a multiple of
+    /// `n_outputs · n_rules`).
+    #[error("approximator parameter layout: {reason} (group length {len})")]
+    ParamLayout {
+        /// What is wrong.
+        reason: &'static str,
+        /// Length of the offending parameter group.
+        len: usize,
+    },
     /// Error from the dynamics model.
     #[error(transparent)]
     Dynamics(#[from] DynamicsError),

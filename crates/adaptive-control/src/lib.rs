@@ -1,8 +1,22 @@
 #![doc = include_str!("../README.md")]
 
+mod check;
+mod computed_torque;
 mod error;
+mod gains;
+pub mod lyapunov;
+mod neural;
+mod pd;
+mod reference;
 
+pub use computed_torque::{ComputedTorque, NoFriction};
 pub use error::ControlError;
+pub use gains::{Gains, RobustTerm, sgn};
+pub use neural::{
+    AdaptOptions, AdaptationLaw, InputVector, Leakage, LearningRates, NeuralController,
+};
+pub use pd::Pd;
+pub use reference::{SineReference, Sliding};
 
 /// A measured joint state.
 #[derive(Debug, Clone, Copy)]
@@ -25,6 +39,16 @@ pub struct ReferenceSample<'a> {
 }
 
 /// A desired trajectory `q_d(t)` with its first two derivatives.
+///
+/// ```
+/// use adaptive_control::{ReferenceTrajectory, SineReference};
+///
+/// let r = SineReference::paper(); // 0.1 sin t on both joints
+/// let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+/// r.sample_into(0.5, &mut q, &mut qd, &mut qdd);
+/// assert!((q[0] - 0.1 * 0.5f64.sin()).abs() < 1e-15);
+/// assert!((qdd[1] + q[1]).abs() < 1e-15); // q̈_d = −q_d for sin t
+/// ```
 pub trait ReferenceTrajectory {
     /// Number of joints.
     fn dof(&self) -> usize;
@@ -50,6 +74,23 @@ pub struct Telemetry<'a> {
 
 /// A sampled-data joint-torque controller, in the style of ros2_control's
 /// `update(time, period)`.
+///
+/// ```
+/// use adaptive_control::{Controller, Gains, Measurement, Pd, ReferenceSample};
+///
+/// let mut pd = Pd::new(Gains::paper()).unwrap();
+/// let mut tau = [0.0; 2];
+/// pd.update(
+///     0.0,
+///     1e-3,
+///     Measurement { q: &[0.09, -0.09], qd: &[0.0, 0.0] },
+///     ReferenceSample { q: &[0.0, 0.0], qd: &[0.1, 0.1], qdd: &[0.0, 0.0] },
+///     &mut tau,
+/// )
+/// .unwrap();
+/// // τ = K_v α = K_v (ė + Λ e)
+/// assert!((tau[0] - 20.0 * (0.1 + 40.0 * -0.09)).abs() < 1e-12);
+/// ```
 pub trait Controller {
     /// Number of joints.
     fn dof(&self) -> usize;

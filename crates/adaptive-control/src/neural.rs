@@ -1,0 +1,717 @@
+//! The neural/fuzzy adaptive controller of Eq. (19) and its gradient-form
+//! update laws (22)–(24), generic over [`fcmac::Approximator`].
+
+use fcmac::{Approximator, ParamKind};
+use serde::{Deserialize, Serialize};
+
+use crate::check::{check_len, check_update, non_negative, positive};
+use crate::{
+    ControlError, Controller, Gains, Measurement, ReferenceSample, RobustTerm, Sliding, Telemetry,
+};
+
+/// What the approximator sees: the NN input `X` (the paper does not state it).
+///
+/// Serialised as `"lewis"` or `"state"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InputVector {
+    /// Lewis et al. (1995): `X = [e, ė, q_d, q̇_d, q̈_d]` (5n inputs, in
+    /// blocks of n: all `e` first, then all `ė`, …). The default: `f*(x)`
+    /// depends on `q̈_r = q̈_d + Λė` and `q̇_r = q̇_d + Λe`, which this input
+    /// contains linearly, and it is the input of the reference [22] the paper
+    /// cites for Eq. (6).
+    #[default]
+    Lewis,
+    /// The joint state `X = [q, q̇]` (2n inputs).
+    State,
+}
+
+impl InputVector {
+    /// Length of `X` for `dof` joints.
+    pub fn len(&self, dof: usize) -> usize {
+        match self {
+            InputVector::Lewis => 5 * dof,
+            InputVector::State => 2 * dof,
+        }
+    }
+
+    /// Fills `x` (length [`InputVector::len`]).
+    pub(crate) fn fill(
+        &self,
+        sliding: &Sliding,
+        measured: &Measurement<'_>,
+        reference: &ReferenceSample<'_>,
+        x: &mut [f64],
+    ) {
+        let n = sliding.dof();
+        match self {
+            InputVector::Lewis => {
+                x[..n].copy_from_slice(&sliding.e);
+                x[n..2 * n].copy_from_slice(&sliding.ed);
+                x[2 * n..3 * n].copy_from_slice(reference.q);
+                x[3 * n..4 * n].copy_from_slice(reference.qd);
+                x[4 * n..5 * n].copy_from_slice(reference.qdd);
+            }
+            InputVector::State => {
+                x[..n].copy_from_slice(measured.q);
+                x[n..2 * n].copy_from_slice(measured.qd);
+            }
+        }
+    }
+}
+
+/// Learning rates per parameter group, `η_g ≥ 0` (a zero rate holds the
+/// group fixed), and the diagonal adaptive gain `Γ` over rules of Eq. (22).
+///
+/// Serde: `consequents` is required; the other fields default to `0.0`
+/// (fixed) and `gamma` to `None` (identity).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearningRates {
+    /// `η₁`: consequents `P` (TSK), singleton weights (CMAC), output weights (RBF).
+    pub consequents: f64,
+    /// `η₂`: receptive-field means `m`.
+    #[serde(default)]
+    pub means: f64,
+    /// `η₃`: receptive-field widths `v`.
+    #[serde(default)]
+    pub widths: f64,
+    /// Recurrent weights of the recurrent CMAC.
+    #[serde(default)]
+    pub recurrent: f64,
+    /// Diagonal of `Γ = Γᵀ > 0` over the `n_l` rules (default identity).
+    #[serde(default)]
+    pub gamma: Option<Vec<f64>>,
+}
+
+impl LearningRates {
+    /// RATFC, Eqs. (22)–(24): `η₁` on consequents, `η₂` on means, `η₃` on widths, `Γ = I`.
+    pub fn ratfc(eta1: f64, eta2: f64, eta3: f64) -> Self {
+        Self {
+            consequents: eta1,
+            means: eta2,
+            widths: eta3,
+            recurrent: 0.0,
+            gamma: None,
+        }
+    }
+
+    /// CMAC with adaptive singleton weights, means and widths (Lin and Peng 2004, [29]).
+    pub fn cmac(weights: f64, means: f64, widths: f64) -> Self {
+        Self::ratfc(weights, means, widths)
+    }
+
+    /// Recurrent CMAC: as [`LearningRates::cmac`] plus adaptive recurrent weights (Lin et al. 2007, [30]).
+    pub fn rcmac(weights: f64, means: f64, widths: f64, recurrent: f64) -> Self {
+        Self {
+            recurrent,
+            ..Self::ratfc(weights, means, widths)
+        }
+    }
+
+    /// Output weights only (fixed centres and widths), e.g. the RBF controller
+    /// of Lewis et al. (1995): `F = f·I`.
+    pub fn consequents_only(rate: f64) -> Self {
+        Self::ratfc(rate, 0.0, 0.0)
+    }
+
+    /// The rate of a parameter group.
+    pub fn rate(&self, kind: ParamKind) -> f64 {
+        match kind {
+            ParamKind::Consequents => self.consequents,
+            ParamKind::Means => self.means,
+            ParamKind::Widths => self.widths,
+            ParamKind::RecurrentWeights => self.recurrent,
+            // `ParamKind` is non-exhaustive: an unknown group is held fixed.
+            _ => 0.0,
+        }
+    }
+
+    /// Checks every rate finite and `≥ 0`, and `gamma` (if given) of length
+    /// `n_rules` with finite positive entries.
+    pub fn validate(&self, n_rules: usize) -> Result<(), ControlError> {
+        non_negative("rates.consequents", self.consequents)?;
+        non_negative("rates.means", self.means)?;
+        non_negative("rates.widths", self.widths)?;
+        non_negative("rates.recurrent", self.recurrent)?;
+        if let Some(g) = &self.gamma {
+            check_len("rates.gamma", g.len(), n_rules)?;
+            for (i, &v) in g.iter().enumerate() {
+                positive(format!("rates.gamma[{i}]"), v)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Leakage against parameter drift, applied to the output weights
+/// (consequents) and recurrent weights only — never to means and widths,
+/// which a pull towards zero would destroy.
+///
+/// ```text
+/// None:                    θ̇ = η Γ (∂f̂/∂θ)ᵀ α
+/// Sigma { σ }:             θ̇ = η Γ [(∂f̂/∂θ)ᵀ α − σ θ]         (Ioannou's σ-modification)
+/// EModification { κ }:     θ̇ = η Γ [(∂f̂/∂θ)ᵀ α − κ ‖α‖ θ]     (Narendra's e-modification,
+///                                                             Lewis 1995's −κ‖α‖F Ŵ)
+/// ```
+///
+/// Serialised as `"none"`, `{ "sigma": { "sigma": 0.01 } }` or
+/// `{ "e_modification": { "kappa": 0.1 } }`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Leakage {
+    /// No leakage (the paper).
+    #[default]
+    None,
+    /// σ-modification with `σ ≥ 0`.
+    Sigma {
+        /// Leakage gain.
+        sigma: f64,
+    },
+    /// e-modification with `κ ≥ 0`.
+    EModification {
+        /// Leakage gain.
+        kappa: f64,
+    },
+}
+
+impl Leakage {
+    fn validate(&self) -> Result<(), ControlError> {
+        match *self {
+            Leakage::None => Ok(()),
+            Leakage::Sigma { sigma } => non_negative("leakage.sigma", sigma),
+            Leakage::EModification { kappa } => non_negative("leakage.kappa", kappa),
+        }
+    }
+
+    /// The leakage coefficient `c` of `−c θ` for sliding variable `alpha`.
+    fn coefficient(&self, alpha: &[f64]) -> f64 {
+        match *self {
+            Leakage::None => 0.0,
+            Leakage::Sigma { sigma } => sigma,
+            Leakage::EModification { kappa } => {
+                kappa * alpha.iter().map(|a| a * a).sum::<f64>().sqrt()
+            }
+        }
+    }
+}
+
+/// Options users of such controllers ask for. [`Default`] is the
+/// paper-literal configuration: `Sign` robust term and everything else off.
+///
+/// Serde: every field is optional (`#[serde(default)]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct AdaptOptions {
+    /// The robust term `u_R` (default `Sign`, Eq. (25)).
+    pub robust: RobustTerm,
+    /// Projection: widths are kept `≥ width_floor > 0` after each step.
+    pub width_floor: Option<f64>,
+    /// Projection: every parameter is kept in `[−param_bound, param_bound]`
+    /// after each step (a box projection, componentwise).
+    pub param_bound: Option<f64>,
+    /// Leakage against parameter drift (default none).
+    pub leakage: Leakage,
+    /// Torque saturation `|τ_i| ≤ torque_limit[i]`; clipping is reported in
+    /// [`Telemetry::saturated`].
+    pub torque_limit: Option<Vec<f64>>,
+}
+
+impl AdaptOptions {
+    /// Checks the options for `dof` joints.
+    pub fn validate(&self, dof: usize) -> Result<(), ControlError> {
+        self.robust.validate()?;
+        if let Some(f) = self.width_floor {
+            positive("width_floor", f)?;
+        }
+        if let Some(b) = self.param_bound {
+            positive("param_bound", b)?;
+        }
+        if let (Some(f), Some(b)) = (self.width_floor, self.param_bound)
+            && f > b
+        {
+            return Err(ControlError::InvalidParameter {
+                name: "width_floor".to_owned(),
+                value: f,
+                reason: "must not exceed param_bound",
+            });
+        }
+        self.leakage.validate()?;
+        if let Some(l) = &self.torque_limit {
+            check_len("torque_limit", l.len(), dof)?;
+            for (i, &v) in l.iter().enumerate() {
+                positive(format!("torque_limit[{i}]"), v)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One parameter group with its learning rate.
+#[derive(Debug, Clone, PartialEq)]
+struct Group {
+    kind: ParamKind,
+    start: usize,
+    end: usize,
+    rate: f64,
+}
+
+/// The continuous-time gradient update law shared by every adaptive
+/// controller here:
+///
+/// ```text
+/// θ̇_g = η_g Γ_g [ (∂f̂/∂θ_g)ᵀ α − c θ_g ]
+/// ```
+///
+/// with `c` the [`Leakage`] coefficient (output and recurrent weights only)
+/// and `Γ_g` the diagonal `Γ` over rules on the consequents (identity
+/// elsewhere). For the TSK fuzzy CMAC `f̂_j = (P_j X)ᵀ r` this is exactly
+/// Eqs. (22)–(24) written for several outputs: `Ṗ_j = η₁ Γ r Xᵀ α_j`,
+/// `ṁ = η₂ Σ_j r_m P_j X α_j`, `v̇ = η₃ Σ_j r_v P_j X α_j`; for CMAC, RCMAC
+/// and RBF it is their published gradient laws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AdaptationLaw {
+    groups: Vec<Group>,
+    gamma: Vec<f64>,
+    n_rules: usize,
+    n_terms: usize,
+    consequent_start: usize,
+    leakage: Leakage,
+    grad: Vec<f64>,
+}
+
+impl AdaptationLaw {
+    /// Builds the law for an approximator's parameter layout, validating the
+    /// rates and leakage.
+    pub fn new<A: Approximator>(
+        approx: &A,
+        rates: &LearningRates,
+        leakage: Leakage,
+    ) -> Result<Self, ControlError> {
+        let n_rules = approx.n_rules();
+        rates.validate(n_rules)?;
+        leakage.validate()?;
+        let n_params = approx.params().len();
+        let mut groups = Vec::with_capacity(approx.param_groups().len());
+        let mut n_terms = 0;
+        let mut consequent_start = 0;
+        for g in approx.param_groups() {
+            if g.range.start > g.range.end || g.range.end > n_params {
+                return Err(ControlError::ParamLayout {
+                    reason: "parameter group out of range",
+                    len: g.range.end,
+                });
+            }
+            if g.kind == ParamKind::Consequents {
+                let per = approx.n_outputs() * n_rules;
+                let len = g.range.len();
+                if per == 0 || len % per != 0 || len == 0 {
+                    return Err(ControlError::ParamLayout {
+                        reason: "consequent block is not n_outputs · n_rules · n_terms long",
+                        len,
+                    });
+                }
+                n_terms = len / per;
+                consequent_start = g.range.start;
+            }
+            groups.push(Group {
+                kind: g.kind,
+                start: g.range.start,
+                end: g.range.end,
+                rate: rates.rate(g.kind),
+            });
+        }
+        let gamma = rates.gamma.clone().unwrap_or_else(|| vec![1.0; n_rules]);
+        Ok(Self {
+            groups,
+            gamma,
+            n_rules,
+            n_terms,
+            consequent_start,
+            leakage,
+            grad: vec![0.0; n_params],
+        })
+    }
+
+    /// Whether any group adapts (some rate is positive).
+    pub fn is_adaptive(&self) -> bool {
+        self.groups.iter().any(|g| g.rate > 0.0)
+    }
+
+    /// The `Γ` entry of consequent parameter `index` (flat index into θ).
+    #[inline]
+    fn gamma_at(&self, index: usize) -> f64 {
+        let k = index - self.consequent_start;
+        self.gamma[(k / self.n_terms) % self.n_rules]
+    }
+
+    /// Writes the continuous-time parameter rate `θ̇` at input `x` and
+    /// sliding variable `alpha` into `theta_dot` (length `params().len()`).
+    /// Does not allocate.
+    pub fn rate_into<A: Approximator>(
+        &mut self,
+        approx: &mut A,
+        x: &[f64],
+        alpha: &[f64],
+        theta_dot: &mut [f64],
+    ) -> Result<(), ControlError> {
+        check_len("theta_dot", theta_dot.len(), self.grad.len())?;
+        check_len("theta", approx.params().len(), self.grad.len())?;
+        approx.vjp_into(x, alpha, &mut self.grad)?;
+        let c = self.leakage.coefficient(alpha);
+        let theta = approx.params();
+        for g in &self.groups {
+            let leaky = matches!(g.kind, ParamKind::Consequents | ParamKind::RecurrentWeights);
+            for i in g.start..g.end {
+                let mut d = self.grad[i];
+                if leaky {
+                    d -= c * theta[i];
+                }
+                let gain = if g.kind == ParamKind::Consequents {
+                    g.rate * self.gamma_at(i)
+                } else {
+                    g.rate
+                };
+                theta_dot[i] = gain * d;
+            }
+        }
+        Ok(())
+    }
+
+    /// The parameter part of the Lyapunov function (26):
+    /// `Σ_g 1/(2η_g) θ̃_gᵀ Γ_g⁻¹ θ̃_g` with `θ̃ = θ* − θ̂`, over the groups that
+    /// adapt (`η_g > 0`); fixed groups contribute nothing (the analysis
+    /// assumes them at their optimal values). For the TSK consequents this
+    /// is `1/(2η₁) Σ_j tr(P̃_jᵀ Γ⁻¹ P̃_j)`.
+    pub fn parameter_energy(
+        &self,
+        theta_hat: &[f64],
+        theta_star: &[f64],
+    ) -> Result<f64, ControlError> {
+        check_len("theta_hat", theta_hat.len(), self.grad.len())?;
+        check_len("theta_star", theta_star.len(), self.grad.len())?;
+        let mut v = 0.0;
+        for g in self.groups.iter().filter(|g| g.rate > 0.0) {
+            for i in g.start..g.end {
+                let d = theta_star[i] - theta_hat[i];
+                let gamma = if g.kind == ParamKind::Consequents {
+                    self.gamma_at(i)
+                } else {
+                    1.0
+                };
+                v += d * d / (2.0 * g.rate * gamma);
+            }
+        }
+        Ok(v)
+    }
+}
+
+/// The adaptive controller of Eq. (19), `τ = f̂(X) + K_v α − u_R`, with an
+/// approximator `A` and the [`AdaptationLaw`] discretised at the controller
+/// period by forward Euler:
+///
+/// ```text
+/// θ_{k+1} = Π( θ_k + T_s θ̇(X_k, α_k, θ_k) )
+/// ```
+///
+/// where `θ̇` is evaluated at the same `X_k` and `α_k` as the torque `τ_k`
+/// (so `τ_k` uses `θ_k`), `T_s` is the `period` passed to
+/// [`Controller::update`] (`0` evaluates without adapting) and `Π` is the
+/// optional projection of [`AdaptOptions`]. After each update
+/// [`Approximator::advance`] shifts the recurrent memory.
+///
+/// The paper's four controllers are this type with different approximators
+/// and rates (one generic law; see [`AdaptationLaw`]):
+/// RATFC (TSK fuzzy CMAC, [`LearningRates::ratfc`]), CMAC
+/// ([`LearningRates::cmac`]), RCMAC ([`LearningRates::rcmac`]) and the RBF
+/// controller of Lewis et al. (1995) ([`NeuralController::rbf_lewis`]).
+///
+/// If an update fails (non-finite approximator output or torque, or a
+/// rejected parameter step), `tau` is left untouched and the parameters are
+/// unchanged.
+#[derive(Debug)]
+pub struct NeuralController<A: Approximator> {
+    approx: A,
+    input: InputVector,
+    gains: Gains,
+    rates: LearningRates,
+    options: AdaptOptions,
+    law: AdaptationLaw,
+    theta0: Vec<f64>,
+    sliding: Sliding,
+    x: Vec<f64>,
+    f_hat: Vec<f64>,
+    u_r: Vec<f64>,
+    tau: Vec<f64>,
+    theta_dot: Vec<f64>,
+    saturated: bool,
+    param_norm: f64,
+}
+
+impl<A: Approximator> NeuralController<A> {
+    /// Builds the controller. Checks that the gains, rates and options are
+    /// valid, that `approx` has `gains.dof()` outputs and
+    /// `input.len(gains.dof())` inputs, and (with a width floor) that the
+    /// initial widths respect it.
+    pub fn new(
+        approx: A,
+        input: InputVector,
+        gains: Gains,
+        rates: LearningRates,
+        options: AdaptOptions,
+    ) -> Result<Self, ControlError> {
+        gains.validate()?;
+        let n = gains.dof();
+        options.validate(n)?;
+        check_len("approximator outputs", approx.n_outputs(), n)?;
+        check_len("approximator inputs", approx.n_inputs(), input.len(n))?;
+        let law = AdaptationLaw::new(&approx, &rates, options.leakage)?;
+        let theta0 = approx.params().to_vec();
+        if let Some(i) = theta0.iter().position(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "initial parameters",
+                index: i,
+                value: theta0[i],
+            });
+        }
+        if let Some(floor) = options.width_floor {
+            for g in approx
+                .param_groups()
+                .iter()
+                .filter(|g| g.kind == ParamKind::Widths)
+            {
+                for i in g.range.clone() {
+                    if theta0[i] < floor {
+                        return Err(ControlError::InvalidParameter {
+                            name: format!("initial width θ[{i}]"),
+                            value: theta0[i],
+                            reason: "below width_floor",
+                        });
+                    }
+                }
+            }
+        }
+        let p = theta0.len();
+        let param_norm = norm(&theta0);
+        Ok(Self {
+            x: vec![0.0; input.len(n)],
+            approx,
+            input,
+            gains,
+            rates,
+            options,
+            law,
+            theta0,
+            sliding: Sliding::new(n),
+            f_hat: vec![0.0; n],
+            u_r: vec![0.0; n],
+            tau: vec![0.0; n],
+            theta_dot: vec![0.0; p],
+            saturated: false,
+            param_norm,
+        })
+    }
+
+    /// The RBF controller of Lewis et al. (1995): output weights only
+    /// (`F = f·I`, centres and widths fixed) with the e-modification
+    /// `Ŵ̇ = F φ αᵀ − κ ‖α‖ F Ŵ`, and the other options paper-literal.
+    pub fn rbf_lewis(
+        approx: A,
+        input: InputVector,
+        gains: Gains,
+        f: f64,
+        kappa: f64,
+    ) -> Result<Self, ControlError> {
+        let options = AdaptOptions {
+            leakage: Leakage::EModification { kappa },
+            ..AdaptOptions::default()
+        };
+        Self::new(
+            approx,
+            input,
+            gains,
+            LearningRates::consequents_only(f),
+            options,
+        )
+    }
+
+    /// Approximator output `f̂(X)` at the last update.
+    pub fn f_hat(&self) -> &[f64] {
+        &self.f_hat
+    }
+
+    /// The approximator.
+    pub fn approximator(&self) -> &A {
+        &self.approx
+    }
+
+    /// Mutable access to the approximator (e.g. to set parameters in a
+    /// test); [`Controller::reset`] restores the parameters held at
+    /// construction.
+    pub fn approximator_mut(&mut self) -> &mut A {
+        &mut self.approx
+    }
+
+    /// The NN input `X` of the last update.
+    pub fn input(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// Which NN input is used.
+    pub fn input_vector(&self) -> InputVector {
+        self.input
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &Gains {
+        &self.gains
+    }
+
+    /// The learning rates.
+    pub fn rates(&self) -> &LearningRates {
+        &self.rates
+    }
+
+    /// The options.
+    pub fn options(&self) -> &AdaptOptions {
+        &self.options
+    }
+
+    /// The update law (for Lyapunov analyses: [`AdaptationLaw::parameter_energy`]).
+    pub fn law(&self) -> &AdaptationLaw {
+        &self.law
+    }
+
+    /// Writes the continuous-time parameter rate `θ̇` at the `X` and `α` of
+    /// the last update into `theta_dot`, without changing anything (for
+    /// continuous-time closed-loop analyses; `update` with `period = 0`
+    /// computes `X` and `α` without adapting).
+    pub fn parameter_rate_into(&mut self, theta_dot: &mut [f64]) -> Result<(), ControlError> {
+        self.law
+            .rate_into(&mut self.approx, &self.x, &self.sliding.alpha, theta_dot)
+    }
+
+    /// Projection `Π` of [`AdaptOptions`] applied to the step in
+    /// `self.theta_dot` (scaled to a step in place).
+    fn project_step(&mut self) {
+        let theta = self.approx.params();
+        let bound = self.options.param_bound;
+        let floor = self.options.width_floor;
+        if bound.is_none() && floor.is_none() {
+            return;
+        }
+        for g in self.approx.param_groups() {
+            let is_width = g.kind == ParamKind::Widths;
+            for i in g.range.clone() {
+                let mut next = theta[i] + self.theta_dot[i];
+                if let Some(b) = bound {
+                    next = next.clamp(-b, b);
+                }
+                if is_width && let Some(f) = floor {
+                    next = next.max(f);
+                }
+                self.theta_dot[i] = next - theta[i];
+            }
+        }
+    }
+}
+
+fn norm(x: &[f64]) -> f64 {
+    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+impl<A: Approximator> Controller for NeuralController<A> {
+    fn dof(&self) -> usize {
+        self.gains.dof()
+    }
+
+    fn update(
+        &mut self,
+        t: f64,
+        period: f64,
+        measured: Measurement<'_>,
+        reference: ReferenceSample<'_>,
+        tau: &mut [f64],
+    ) -> Result<(), ControlError> {
+        let _ = t;
+        let n = self.dof();
+        check_update(n, period, &measured, &reference, tau)?;
+        self.sliding
+            .compute(&self.gains.lambda, &measured, &reference)?;
+        self.input
+            .fill(&self.sliding, &measured, &reference, &mut self.x);
+        self.approx.evaluate_into(&self.x, &mut self.f_hat)?;
+        if let Some(i) = self.f_hat.iter().position(|v| !v.is_finite()) {
+            return Err(ControlError::NonFinite {
+                what: "f_hat",
+                index: i,
+                value: self.f_hat[i],
+            });
+        }
+        self.options
+            .robust
+            .u_r_into(self.gains.mu, &self.sliding.alpha, &mut self.u_r);
+        let mut saturated = false;
+        for i in 0..n {
+            let mut v = self.f_hat[i] + self.gains.kv[i] * self.sliding.alpha[i] - self.u_r[i];
+            if !v.is_finite() {
+                return Err(ControlError::NonFinite {
+                    what: "tau",
+                    index: i,
+                    value: v,
+                });
+            }
+            if let Some(lim) = &self.options.torque_limit
+                && v.abs() > lim[i]
+            {
+                v = v.clamp(-lim[i], lim[i]);
+                saturated = true;
+            }
+            self.tau[i] = v;
+        }
+        if period > 0.0 && self.law.is_adaptive() {
+            self.law.rate_into(
+                &mut self.approx,
+                &self.x,
+                &self.sliding.alpha,
+                &mut self.theta_dot,
+            )?;
+            for d in &mut self.theta_dot {
+                *d *= period;
+            }
+            self.project_step();
+            self.approx.apply_step(&self.theta_dot)?;
+            self.param_norm = norm(self.approx.params());
+        }
+        self.approx.advance();
+        self.saturated = saturated;
+        tau.copy_from_slice(&self.tau);
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        // The initial parameters were accepted by the approximator when it was
+        // built (and checked finite in `new`), so setting them back cannot fail.
+        self.approx
+            .set_params(&self.theta0)
+            .expect("initial parameters are valid");
+        self.approx.reset_state();
+        self.sliding.clear();
+        self.x.fill(0.0);
+        self.f_hat.fill(0.0);
+        self.u_r.fill(0.0);
+        self.tau.fill(0.0);
+        self.saturated = false;
+        self.param_norm = norm(&self.theta0);
+    }
+
+    fn telemetry(&self) -> Telemetry<'_> {
+        Telemetry {
+            alpha: &self.sliding.alpha,
+            f_hat: &self.f_hat,
+            u_r: &self.u_r,
+            saturated: self.saturated,
+            param_norm: Some(self.param_norm),
+        }
+    }
+}
