@@ -1,8 +1,19 @@
 #![doc = include_str!("../README.md")]
 
+mod cmac;
+mod core;
 mod error;
+mod rbf;
+mod rcmac;
+mod spec;
+mod tfcmac;
 
+pub use cmac::{Cmac, CmacParts, CmacSpec};
 pub use error::FcmacError;
+pub use rbf::{MAX_GRID_CENTRES, Rbf, RbfCentres, RbfParts, RbfSpec};
+pub use rcmac::{RecurrentCmac, RecurrentCmacParts, RecurrentCmacSpec};
+pub use spec::{DEFAULT_WIDTH_SCALE, Init};
+pub use tfcmac::{ConsequentForm, Tfcmac, TfcmacParts, TfcmacSpec};
 
 use std::ops::Range;
 
@@ -38,6 +49,40 @@ pub struct ParamGroup {
 /// Scratch memory lives inside the approximator (allocated at construction),
 /// so that [`Approximator::evaluate_into`] and [`Approximator::vjp_into`] do
 /// not allocate.
+///
+/// # Example: one gradient step on `½‖y − y*‖²`, for any approximator
+///
+/// ```
+/// use fcmac::{Approximator, Tfcmac, TfcmacSpec, ConsequentForm, Init};
+///
+/// fn descend(net: &mut dyn Approximator, x: &[f64], target: &[f64], rate: f64) {
+///     let mut y = vec![0.0; net.n_outputs()];
+///     net.evaluate_into(x, &mut y).unwrap();
+///     let c: Vec<f64> = y.iter().zip(target).map(|(a, b)| a - b).collect();
+///     let mut g = vec![0.0; net.params().len()];
+///     net.vjp_into(x, &c, &mut g).unwrap();
+///     let step: Vec<f64> = g.iter().map(|gi| -rate * gi).collect();
+///     net.apply_step(&step).unwrap();
+/// }
+///
+/// let spec = TfcmacSpec {
+///     ranges: vec![[-1.0, 1.0]; 2],
+///     layers: 2,
+///     blocks: 3,
+///     n_outputs: 1,
+///     width_scale: 1.0,
+///     consequent: ConsequentForm::Affine,
+///     init: Init::Zeros,
+/// };
+/// let mut net = Tfcmac::from_spec(&spec).unwrap();
+/// let (x, target) = ([0.3, -0.2], [0.5]);
+/// let before = (net.evaluate(&x).unwrap()[0] - target[0]).abs();
+/// for _ in 0..50 {
+///     descend(&mut net, &x, &target, 0.5);
+/// }
+/// let after = (net.evaluate(&x).unwrap()[0] - target[0]).abs();
+/// assert!(after < 1e-3 * before);
+/// ```
 pub trait Approximator {
     /// Input dimension `n_i`.
     fn n_inputs(&self) -> usize;
@@ -64,4 +109,134 @@ pub trait Approximator {
     fn advance(&mut self) {}
     /// Clears recurrent memory (no-op for static approximators).
     fn reset_state(&mut self) {}
+
+    /// Length of θ.
+    fn n_params(&self) -> usize {
+        self.params().len()
+    }
+    /// The index range of the group of `kind`, if the approximator has one.
+    fn group(&self, kind: ParamKind) -> Option<Range<usize>> {
+        self.param_groups()
+            .iter()
+            .find(|g| g.kind == kind)
+            .map(|g| g.range.clone())
+    }
+    /// Allocating wrapper of [`Approximator::evaluate_into`].
+    fn evaluate(&mut self, x: &[f64]) -> Result<Vec<f64>, FcmacError> {
+        let mut y = vec![0.0; self.n_outputs()];
+        self.evaluate_into(x, &mut y)?;
+        Ok(y)
+    }
+    /// Allocating wrapper of [`Approximator::vjp_into`].
+    fn vjp(&mut self, x: &[f64], c: &[f64]) -> Result<Vec<f64>, FcmacError> {
+        let mut g = vec![0.0; self.params().len()];
+        self.vjp_into(x, c, &mut g)?;
+        Ok(g)
+    }
 }
+
+pub(crate) fn check_outputs(n: usize) -> Result<(), FcmacError> {
+    if n == 0 {
+        Err(FcmacError::InvalidSpec {
+            field: "n_outputs".into(),
+            value: 0.0,
+            reason: "at least one output is required",
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// The accessors and the [`Approximator`] implementation every network shares
+/// (all delegate to `self.core`).
+macro_rules! common_impl {
+    ($t:ty) => {
+        impl $t {
+            /// Consequent terms per rule and output (`1` for singleton weights).
+            pub fn n_terms(&self) -> usize {
+                self.core.n_terms()
+            }
+            /// Means / centres `m_il`, rule-major (`l · n_inputs + i`).
+            pub fn means(&self) -> &[f64] {
+                self.core.means()
+            }
+            /// Widths `v_il`, rule-major (`l · n_inputs + i`).
+            pub fn widths(&self) -> &[f64] {
+                self.core.widths()
+            }
+            /// Consequents / output weights at `(o · n_rules + l) · n_terms + t`.
+            pub fn consequents(&self) -> &[f64] {
+                self.core.consequents()
+            }
+            /// Writes the receptive-field vector `r` of Eq. (14) (length `n_rules`).
+            pub fn receptive_fields_into(
+                &mut self,
+                x: &[f64],
+                r: &mut [f64],
+            ) -> Result<(), $crate::FcmacError> {
+                self.core.receptive_fields_into(x, r)
+            }
+            /// Writes `r` and the receptive-field Jacobians of Eq. (21):
+            /// `r_m[l · n_i + i] = ∂r_l/∂m_il = 2 r_l F_il / v_il` and
+            /// `r_v[l · n_i + i] = ∂r_l/∂v_il = 2 r_l F_il² / v_il`.
+            /// These are the only non-zeros of the paper's
+            /// `(n_i·n_l) × n_l` matrices (row `l · n_i + i`, column `l`): `r_l`
+            /// depends on its own means and widths only.
+            pub fn receptive_field_jacobians_into(
+                &mut self,
+                x: &[f64],
+                r: &mut [f64],
+                r_m: &mut [f64],
+                r_v: &mut [f64],
+            ) -> Result<(), $crate::FcmacError> {
+                self.core.receptive_field_jacobians_into(x, r, r_m, r_v)
+            }
+        }
+
+        impl $crate::Approximator for $t {
+            fn n_inputs(&self) -> usize {
+                self.core.n_inputs()
+            }
+            fn n_outputs(&self) -> usize {
+                self.core.n_outputs()
+            }
+            fn n_rules(&self) -> usize {
+                self.core.n_rules()
+            }
+            fn params(&self) -> &[f64] {
+                self.core.params()
+            }
+            fn param_groups(&self) -> &[$crate::ParamGroup] {
+                self.core.param_groups()
+            }
+            fn evaluate_into(
+                &mut self,
+                x: &[f64],
+                y: &mut [f64],
+            ) -> Result<(), $crate::FcmacError> {
+                self.core.evaluate_into(x, y)
+            }
+            fn vjp_into(
+                &mut self,
+                x: &[f64],
+                c: &[f64],
+                grad: &mut [f64],
+            ) -> Result<(), $crate::FcmacError> {
+                self.core.vjp_into(x, c, grad)
+            }
+            fn set_params(&mut self, theta: &[f64]) -> Result<(), $crate::FcmacError> {
+                self.core.set_params(theta)
+            }
+            fn apply_step(&mut self, step: &[f64]) -> Result<(), $crate::FcmacError> {
+                self.core.apply_step(step)
+            }
+            fn advance(&mut self) {
+                self.core.advance()
+            }
+            fn reset_state(&mut self) {
+                self.core.reset_state()
+            }
+        }
+    };
+}
+pub(crate) use common_impl;

@@ -1,0 +1,498 @@
+//! The shared Gaussian receptive-field network behind all four approximators.
+//!
+//! Every approximator of this crate is a special case of
+//!
+//! ```text
+//! z_il = X_i + μ_il(t−T) · wʳ_il        (recurrent only; otherwise z_il = X_i)
+//! F_il = (z_il − m_il) / v_il
+//! r_l  = exp(−Σ_i F_il²)
+//! y_o  = Σ_l r_l · Σ_t p_olt φ_t(X)
+//! ```
+//!
+//! with φ(X) = `[1]` (singleton), `[X_1 … X_ni]` (paper TSK) or
+//! `[1, X_1 … X_ni]` (affine TSK). Only this module holds numeric kernels.
+
+use std::ops::Range;
+
+use crate::{FcmacError, ParamGroup, ParamKind};
+
+/// What the consequent of a rule multiplies (internal; the public TFCMAC form
+/// is [`crate::ConsequentForm`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Terms {
+    /// φ = [1]: one weight per rule and output.
+    Constant,
+    /// φ = X (Eq. (15)/(16), paper-literal).
+    Linear,
+    /// φ = [1, X]; term 0 is the constant.
+    Affine,
+}
+
+impl Terms {
+    pub(crate) fn count(self, n_i: usize) -> usize {
+        match self {
+            Terms::Constant => 1,
+            Terms::Linear => n_i,
+            Terms::Affine => n_i + 1,
+        }
+    }
+}
+
+/// Where the means or widths live: in θ (adaptive) or outside it (fixed).
+#[derive(Debug, Clone, PartialEq)]
+enum Store {
+    Theta(Range<usize>),
+    Fixed(Vec<f64>),
+}
+
+/// Per-evaluation scratch memory (allocated once).
+#[derive(Debug, Clone, PartialEq)]
+struct Scratch {
+    /// F_il, rule-major.
+    f: Vec<f64>,
+    /// r_l.
+    r: Vec<f64>,
+    /// φ_t(X).
+    phi: Vec<f64>,
+    /// Candidate θ for validated steps.
+    cand: Vec<f64>,
+}
+
+/// Numeric core: the generic Gaussian receptive-field network.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Core {
+    n_i: usize,
+    n_o: usize,
+    n_l: usize,
+    terms: Terms,
+    n_t: usize,
+    theta: Vec<f64>,
+    groups: Vec<ParamGroup>,
+    cons: Range<usize>,
+    means: Store,
+    widths: Store,
+    rec: Option<Range<usize>>,
+    /// μ_il(t−T): membership values of the previous evaluation (recurrent only).
+    prev: Vec<f64>,
+    /// μ_il of the last evaluation, moved into `prev` by `advance`.
+    last: Vec<f64>,
+    s: Scratch,
+}
+
+/// Construction parameters of [`Core`].
+pub(crate) struct CoreParts {
+    pub(crate) n_i: usize,
+    pub(crate) n_o: usize,
+    pub(crate) terms: Terms,
+    pub(crate) means: Vec<f64>,
+    pub(crate) widths: Vec<f64>,
+    pub(crate) consequents: Vec<f64>,
+    pub(crate) adaptive_means: bool,
+    pub(crate) adaptive_widths: bool,
+    /// Recurrent weights (rule-major like the means), if recurrent.
+    pub(crate) recurrent: Option<Vec<f64>>,
+}
+
+fn check_finite(what: &'static str, v: &[f64]) -> Result<(), FcmacError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(FcmacError::NonFinite {
+            what,
+            index,
+            value: v[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+fn check_widths(v: &[f64]) -> Result<(), FcmacError> {
+    match v.iter().position(|w| !(w.is_finite() && *w > 0.0)) {
+        Some(k) => Err(FcmacError::InvalidSpec {
+            field: format!("widths[{k}]"),
+            value: v[k],
+            reason: "widths must be finite and positive",
+        }),
+        None => Ok(()),
+    }
+}
+
+fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), FcmacError> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(FcmacError::DimensionMismatch {
+            what,
+            expected,
+            got,
+        })
+    }
+}
+
+impl Core {
+    pub(crate) fn new(p: CoreParts) -> Result<Self, FcmacError> {
+        if p.n_i == 0 {
+            return Err(FcmacError::InvalidSpec {
+                field: "n_inputs".into(),
+                value: 0.0,
+                reason: "at least one input is required",
+            });
+        }
+        if p.n_o == 0 {
+            return Err(FcmacError::InvalidSpec {
+                field: "n_outputs".into(),
+                value: 0.0,
+                reason: "at least one output is required",
+            });
+        }
+        if p.means.is_empty() || !p.means.len().is_multiple_of(p.n_i) {
+            return Err(FcmacError::InvalidSpec {
+                field: "means".into(),
+                value: p.means.len() as f64,
+                reason: "length must be a positive multiple of n_inputs (n_rules · n_inputs)",
+            });
+        }
+        let n_l = p.means.len() / p.n_i;
+        let n_t = p.terms.count(p.n_i);
+        check_len("widths", n_l * p.n_i, p.widths.len())?;
+        check_len("consequents", p.n_o * n_l * n_t, p.consequents.len())?;
+        check_finite("means", &p.means)?;
+        check_widths(&p.widths)?;
+        check_finite("consequents", &p.consequents)?;
+        if let Some(wr) = &p.recurrent {
+            check_len("recurrent_weights", n_l * p.n_i, wr.len())?;
+            check_finite("recurrent_weights", wr)?;
+        }
+
+        let mut theta = Vec::new();
+        let mut groups = Vec::new();
+        let mut push = |kind: ParamKind, v: &[f64]| -> Range<usize> {
+            let start = theta.len();
+            theta.extend_from_slice(v);
+            let range = start..theta.len();
+            groups.push(ParamGroup {
+                kind,
+                range: range.clone(),
+            });
+            range
+        };
+        let cons = push(ParamKind::Consequents, &p.consequents);
+        let means = if p.adaptive_means {
+            Store::Theta(push(ParamKind::Means, &p.means))
+        } else {
+            Store::Fixed(p.means)
+        };
+        let widths = if p.adaptive_widths {
+            Store::Theta(push(ParamKind::Widths, &p.widths))
+        } else {
+            Store::Fixed(p.widths)
+        };
+        let rec = p
+            .recurrent
+            .as_ref()
+            .map(|wr| push(ParamKind::RecurrentWeights, wr));
+        let n_mem = n_l * p.n_i;
+        let mem = if rec.is_some() { n_mem } else { 0 };
+        let n_theta = theta.len();
+        Ok(Core {
+            n_i: p.n_i,
+            n_o: p.n_o,
+            n_l,
+            terms: p.terms,
+            n_t,
+            theta,
+            groups,
+            cons,
+            means,
+            widths,
+            rec,
+            prev: vec![0.0; mem],
+            last: vec![0.0; mem],
+            s: Scratch {
+                f: vec![0.0; n_mem],
+                r: vec![0.0; n_l],
+                phi: vec![0.0; n_t],
+                cand: vec![0.0; n_theta],
+            },
+        })
+    }
+
+    pub(crate) fn n_inputs(&self) -> usize {
+        self.n_i
+    }
+    pub(crate) fn n_outputs(&self) -> usize {
+        self.n_o
+    }
+    pub(crate) fn n_rules(&self) -> usize {
+        self.n_l
+    }
+    pub(crate) fn n_terms(&self) -> usize {
+        self.n_t
+    }
+    pub(crate) fn params(&self) -> &[f64] {
+        &self.theta
+    }
+    pub(crate) fn param_groups(&self) -> &[ParamGroup] {
+        &self.groups
+    }
+    pub(crate) fn consequents(&self) -> &[f64] {
+        &self.theta[self.cons.clone()]
+    }
+    pub(crate) fn means(&self) -> &[f64] {
+        match &self.means {
+            Store::Theta(r) => &self.theta[r.clone()],
+            Store::Fixed(v) => v,
+        }
+    }
+    pub(crate) fn widths(&self) -> &[f64] {
+        match &self.widths {
+            Store::Theta(r) => &self.theta[r.clone()],
+            Store::Fixed(v) => v,
+        }
+    }
+    pub(crate) fn recurrent_weights(&self) -> &[f64] {
+        match &self.rec {
+            Some(r) => &self.theta[r.clone()],
+            None => &[],
+        }
+    }
+    /// μ(t−T), the recurrent memory (empty when not recurrent).
+    pub(crate) fn memory(&self) -> &[f64] {
+        &self.prev
+    }
+
+    fn check_x(&self, x: &[f64]) -> Result<(), FcmacError> {
+        check_len("x", self.n_i, x.len())?;
+        check_finite("x", x)
+    }
+
+    /// Computes F_il, r_l (and the memberships into `last` when recurrent).
+    fn forward(&mut self, x: &[f64]) {
+        let n_i = self.n_i;
+        let (means, widths): (&[f64], &[f64]) = (
+            match &self.means {
+                Store::Theta(r) => &self.theta[r.clone()],
+                Store::Fixed(v) => v,
+            },
+            match &self.widths {
+                Store::Theta(r) => &self.theta[r.clone()],
+                Store::Fixed(v) => v,
+            },
+        );
+        let wr: &[f64] = match &self.rec {
+            Some(r) => &self.theta[r.clone()],
+            None => &[],
+        };
+        let recurrent = !wr.is_empty();
+        for l in 0..self.n_l {
+            let mut s = 0.0;
+            for i in 0..n_i {
+                let idx = l * n_i + i;
+                let z = if recurrent {
+                    x[i] + self.prev[idx] * wr[idx]
+                } else {
+                    x[i]
+                };
+                let f = (z - means[idx]) / widths[idx];
+                self.s.f[idx] = f;
+                s += f * f;
+                if recurrent {
+                    self.last[idx] = (-f * f).exp();
+                }
+            }
+            self.s.r[l] = (-s).exp();
+        }
+        match self.terms {
+            Terms::Constant => self.s.phi[0] = 1.0,
+            Terms::Linear => self.s.phi.copy_from_slice(x),
+            Terms::Affine => {
+                self.s.phi[0] = 1.0;
+                self.s.phi[1..].copy_from_slice(x);
+            }
+        }
+    }
+
+    pub(crate) fn evaluate_into(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), FcmacError> {
+        self.check_x(x)?;
+        check_len("y", self.n_o, y.len())?;
+        self.forward(x);
+        let p = &self.theta[self.cons.clone()];
+        let (n_l, n_t) = (self.n_l, self.n_t);
+        for (o, yo) in y.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for l in 0..n_l {
+                let base = (o * n_l + l) * n_t;
+                let w: f64 = p[base..base + n_t]
+                    .iter()
+                    .zip(&self.s.phi)
+                    .map(|(a, b)| a * b)
+                    .sum();
+                acc += w * self.s.r[l];
+            }
+            *yo = acc;
+        }
+        check_finite("y", y)
+    }
+
+    pub(crate) fn vjp_into(
+        &mut self,
+        x: &[f64],
+        c: &[f64],
+        grad: &mut [f64],
+    ) -> Result<(), FcmacError> {
+        self.check_x(x)?;
+        check_len("c", self.n_o, c.len())?;
+        check_finite("c", c)?;
+        check_len("grad", self.theta.len(), grad.len())?;
+        self.forward(x);
+        let (n_i, n_l, n_t) = (self.n_i, self.n_l, self.n_t);
+        // Consequents: ∂y_o/∂p_olt = r_l φ_t.
+        let cons = self.cons.clone();
+        for o in 0..self.n_o {
+            for l in 0..n_l {
+                let base = cons.start + (o * n_l + l) * n_t;
+                let cr = c[o] * self.s.r[l];
+                for t in 0..n_t {
+                    grad[base + t] = cr * self.s.phi[t];
+                }
+            }
+        }
+        // Antecedent groups: g_l = Σ_o c_o w_ol = ∂(cᵀy)/∂r_l.
+        let m_at = match &self.means {
+            Store::Theta(r) => Some(r.start),
+            Store::Fixed(_) => None,
+        };
+        let v_at = match &self.widths {
+            Store::Theta(r) => Some(r.start),
+            Store::Fixed(_) => None,
+        };
+        let rec_at = self.rec.as_ref().map(|r| r.start);
+        if m_at.is_some() || v_at.is_some() || rec_at.is_some() {
+            let widths: &[f64] = match &self.widths {
+                Store::Theta(r) => &self.theta[r.clone()],
+                Store::Fixed(v) => v,
+            };
+            let p = &self.theta[cons.clone()];
+            for l in 0..n_l {
+                let mut g = 0.0;
+                for o in 0..self.n_o {
+                    let base = (o * n_l + l) * n_t;
+                    let w: f64 = p[base..base + n_t]
+                        .iter()
+                        .zip(&self.s.phi)
+                        .map(|(a, b)| a * b)
+                        .sum();
+                    g += c[o] * w;
+                }
+                let gr = g * self.s.r[l];
+                for i in 0..n_i {
+                    let idx = l * n_i + i;
+                    let f = self.s.f[idx];
+                    // ∂r_l/∂m_il = 2 r_l F_il / v_il
+                    let dm = 2.0 * gr * f / widths[idx];
+                    if let Some(a) = m_at {
+                        grad[a + idx] = dm;
+                    }
+                    // ∂r_l/∂v_il = 2 r_l F_il² / v_il
+                    if let Some(a) = v_at {
+                        grad[a + idx] = dm * f;
+                    }
+                    // ∂r_l/∂wʳ_il = −2 r_l F_il μ_il(t−T) / v_il
+                    if let Some(a) = rec_at {
+                        grad[a + idx] = -dm * self.prev[idx];
+                    }
+                }
+            }
+        }
+        check_finite("grad", grad)
+    }
+
+    /// r_l into `r` (length n_l).
+    pub(crate) fn receptive_fields_into(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+    ) -> Result<(), FcmacError> {
+        self.check_x(x)?;
+        check_len("r", self.n_l, r.len())?;
+        self.forward(x);
+        r.copy_from_slice(&self.s.r);
+        Ok(())
+    }
+
+    /// r, and the compact Jacobians ∂r_l/∂m_il, ∂r_l/∂v_il (rule-major).
+    pub(crate) fn receptive_field_jacobians_into(
+        &mut self,
+        x: &[f64],
+        r: &mut [f64],
+        r_m: &mut [f64],
+        r_v: &mut [f64],
+    ) -> Result<(), FcmacError> {
+        self.check_x(x)?;
+        check_len("r", self.n_l, r.len())?;
+        check_len("r_m", self.n_l * self.n_i, r_m.len())?;
+        check_len("r_v", self.n_l * self.n_i, r_v.len())?;
+        self.forward(x);
+        let widths: &[f64] = match &self.widths {
+            Store::Theta(rg) => &self.theta[rg.clone()],
+            Store::Fixed(v) => v,
+        };
+        for l in 0..self.n_l {
+            r[l] = self.s.r[l];
+            for i in 0..self.n_i {
+                let idx = l * self.n_i + i;
+                let f = self.s.f[idx];
+                let dm = 2.0 * self.s.r[l] * f / widths[idx];
+                r_m[idx] = dm;
+                r_v[idx] = dm * f;
+            }
+        }
+        Ok(())
+    }
+
+    /// Validates a full candidate θ.
+    fn validate(&self, theta: &[f64]) -> Result<(), FcmacError> {
+        check_finite("theta", theta)?;
+        if let Store::Theta(r) = &self.widths {
+            check_widths(&theta[r.clone()])?;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn set_params(&mut self, theta: &[f64]) -> Result<(), FcmacError> {
+        check_len("theta", self.theta.len(), theta.len())?;
+        self.validate(theta)?;
+        self.theta.copy_from_slice(theta);
+        Ok(())
+    }
+
+    pub(crate) fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError> {
+        check_len("step", self.theta.len(), step.len())?;
+        check_finite("step", step)?;
+        let mut cand = std::mem::take(&mut self.s.cand);
+        for ((c, t), s) in cand.iter_mut().zip(&self.theta).zip(step) {
+            *c = t + s;
+        }
+        let res = self.validate(&cand);
+        if res.is_ok() {
+            std::mem::swap(&mut self.theta, &mut cand);
+        }
+        self.s.cand = cand;
+        res
+    }
+
+    pub(crate) fn advance(&mut self) {
+        self.prev.copy_from_slice(&self.last);
+    }
+
+    pub(crate) fn reset_state(&mut self) {
+        self.prev.fill(0.0);
+        self.last.fill(0.0);
+    }
+
+    /// Replaces the recurrent memory (validated: finite, right length).
+    pub(crate) fn set_memory(&mut self, mem: &[f64]) -> Result<(), FcmacError> {
+        check_len("memory", self.prev.len(), mem.len())?;
+        check_finite("memory", mem)?;
+        self.prev.copy_from_slice(mem);
+        Ok(())
+    }
+}
