@@ -1,6 +1,27 @@
-//! Time series recorded by a closed-loop run.
+//! Time series recorded by a closed-loop run, and their CSV form.
+//!
+//! # CSV format
+//!
+//! One header line, then one line per controller sample, comma-separated,
+//! numbers in Rust's shortest round-trip decimal form (so a trace read back
+//! is bit-identical). Joints are numbered from 1. Columns, in this order
+//! (shown for `dof = 2`):
+//!
+//! ```text
+//! t, q1, q2, qd1, qd2, q_des1, q_des2, qd_des1, qd_des2, e1, e2,
+//! alpha1, alpha2, tau1, tau2, [f_hat1, f_hat2,] [f_star1, f_star2,] l1, [param_norm]
+//! ```
+//!
+//! `qd` is the joint velocity `q̇`, `q_des`/`qd_des` the desired position and
+//! velocity; bracketed groups are present only when recorded.
+
+use std::io::{BufRead, BufReader};
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+use crate::atomic::write_atomic;
 
 /// Signals recorded at every controller sample. Each multi-joint signal is
 /// stored sample-major: entry `k * dof + j` is joint `j` at sample `k`.
@@ -30,9 +51,33 @@ pub struct Trace {
     pub f_star: Vec<f64>,
     /// Lyapunov function `L₁ = ½ αᵀ M α`, one per sample.
     pub l1: Vec<f64>,
+    /// Euclidean norm of the controller's adaptive parameters, one per
+    /// sample; empty for non-adaptive controllers.
+    #[serde(default)]
+    pub param_norm: Vec<f64>,
 }
 
 impl Trace {
+    /// An empty trace for `dof` joints with room for `samples` samples.
+    pub fn with_capacity(dof: usize, samples: usize) -> Self {
+        let v = || Vec::with_capacity(dof * samples);
+        Self {
+            dof,
+            t: Vec::with_capacity(samples),
+            q: v(),
+            qd: v(),
+            q_des: v(),
+            qd_des: v(),
+            e: v(),
+            alpha: v(),
+            tau: v(),
+            f_hat: v(),
+            f_star: v(),
+            l1: Vec::with_capacity(samples),
+            param_norm: Vec::with_capacity(samples),
+        }
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -48,5 +93,293 @@ impl Trace {
     pub fn joint<'a>(&self, signal: &'a [f64], j: usize) -> impl Iterator<Item = f64> + 'a {
         assert!(j < self.dof, "joint {j} out of range for dof {}", self.dof);
         signal.iter().skip(j).step_by(self.dof.max(1)).copied()
+    }
+
+    /// The column groups present, in CSV order: (name, per-joint?, data).
+    fn groups(&self) -> Vec<(&'static str, bool, &[f64])> {
+        let mut g: Vec<(&'static str, bool, &[f64])> = vec![
+            ("q", true, &self.q),
+            ("qd", true, &self.qd),
+            ("q_des", true, &self.q_des),
+            ("qd_des", true, &self.qd_des),
+            ("e", true, &self.e),
+            ("alpha", true, &self.alpha),
+            ("tau", true, &self.tau),
+        ];
+        if !self.f_hat.is_empty() {
+            g.push(("f_hat", true, &self.f_hat));
+        }
+        if !self.f_star.is_empty() {
+            g.push(("f_star", true, &self.f_star));
+        }
+        g.push(("l1", false, &self.l1));
+        if !self.param_norm.is_empty() {
+            g.push(("param_norm", false, &self.param_norm));
+        }
+        g
+    }
+
+    /// The CSV header line (without newline) for this trace.
+    pub fn csv_header(&self) -> String {
+        let mut cols = vec!["t".to_owned()];
+        for (name, per_joint, _) in self.groups() {
+            if per_joint {
+                cols.extend((1..=self.dof).map(|j| format!("{name}{j}")));
+            } else {
+                cols.push(name.to_owned());
+            }
+        }
+        cols.join(",")
+    }
+
+    /// Checks that every signal has the length implied by `dof` and `t`.
+    #[track_caller]
+    fn assert_consistent(&self) {
+        let k = self.len();
+        for (name, per_joint, data) in self.groups() {
+            let want = if per_joint { k * self.dof } else { k };
+            assert_eq!(
+                data.len(),
+                want,
+                "trace signal `{name}` has the wrong length"
+            );
+        }
+    }
+
+    /// Writes the trace as CSV (format in the module docs), atomically.
+    #[track_caller]
+    pub fn write_csv(&self, path: &Path) -> Result<(), SimError> {
+        self.assert_consistent();
+        let groups = self.groups();
+        let header = self.csv_header();
+        write_atomic(path, |w| {
+            writeln!(w, "{header}")?;
+            for k in 0..self.len() {
+                write!(w, "{}", self.t[k])?;
+                for (_, per_joint, data) in &groups {
+                    if *per_joint {
+                        for v in &data[k * self.dof..(k + 1) * self.dof] {
+                            write!(w, ",{v}")?;
+                        }
+                    } else {
+                        write!(w, ",{}", data[k])?;
+                    }
+                }
+                writeln!(w)?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Reads a trace written by [`Trace::write_csv`]. The header must have
+    /// exactly the documented columns; any malformed line is a
+    /// [`SimError::TraceFormat`] naming the line.
+    pub fn read_csv(path: &Path) -> Result<Self, SimError> {
+        let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
+        let bad = |line: usize, reason: String| SimError::TraceFormat {
+            path: path.to_path_buf(),
+            line,
+            reason,
+        };
+        let mut lines = BufReader::new(file).lines();
+        let header = match lines.next() {
+            Some(h) => h.map_err(|e| SimError::io(path, e))?,
+            None => return Err(bad(1, "empty file (no header)".to_owned())),
+        };
+        let cols: Vec<&str> = header.trim_end().split(',').collect();
+        if cols.first() != Some(&"t") {
+            return Err(bad(1, "first column must be `t`".to_owned()));
+        }
+        let dof = cols
+            .iter()
+            .filter(|c| {
+                c.strip_prefix('q')
+                    .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+            })
+            .count();
+        if dof == 0 {
+            return Err(bad(1, "no joint columns `q1`, `q2`, …".to_owned()));
+        }
+        let mut trace = Trace {
+            dof,
+            ..Trace::default()
+        };
+        // Mark optional groups present so that `groups()` yields the layout
+        // the header claims, then compare headers.
+        let has = |name: &str| cols.iter().any(|c| *c == name);
+        if has("f_hat1") {
+            trace.f_hat.push(0.0);
+        }
+        if has("f_star1") {
+            trace.f_star.push(0.0);
+        }
+        if has("param_norm") {
+            trace.param_norm.push(0.0);
+        }
+        let expected = trace.csv_header();
+        if header.trim_end() != expected {
+            return Err(bad(
+                1,
+                format!("header does not match the trace format; expected `{expected}`"),
+            ));
+        }
+        let layout: Vec<(&'static str, bool)> =
+            trace.groups().iter().map(|(n, p, _)| (*n, *p)).collect();
+        trace.f_hat.clear();
+        trace.f_star.clear();
+        trace.param_norm.clear();
+        let width = cols.len();
+        for (i, line) in lines.enumerate() {
+            let lineno = i + 2;
+            let line = line.map_err(|e| SimError::io(path, e))?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let fields: Vec<&str> = line.trim_end().split(',').collect();
+            if fields.len() != width {
+                return Err(bad(
+                    lineno,
+                    format!("{} fields, expected {width}", fields.len()),
+                ));
+            }
+            let mut vals = fields.iter().enumerate().map(|(c, s)| {
+                s.parse::<f64>().map_err(|_| {
+                    bad(
+                        lineno,
+                        format!("column `{}`: `{s}` is not a number", cols[c]),
+                    )
+                })
+            });
+            trace.t.push(vals.next().expect("width ≥ 1")?);
+            for (name, per_joint) in &layout {
+                let count = if *per_joint { dof } else { 1 };
+                for _ in 0..count {
+                    let v = vals.next().expect("width checked")?;
+                    trace.signal_mut(name).push(v);
+                }
+            }
+        }
+        Ok(trace)
+    }
+
+    fn signal_mut(&mut self, name: &str) -> &mut Vec<f64> {
+        match name {
+            "q" => &mut self.q,
+            "qd" => &mut self.qd,
+            "q_des" => &mut self.q_des,
+            "qd_des" => &mut self.qd_des,
+            "e" => &mut self.e,
+            "alpha" => &mut self.alpha,
+            "tau" => &mut self.tau,
+            "f_hat" => &mut self.f_hat,
+            "f_star" => &mut self.f_star,
+            "l1" => &mut self.l1,
+            "param_norm" => &mut self.param_norm,
+            other => unreachable!("unknown trace signal {other}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample_trace(with_optional: bool) -> Trace {
+        let mut tr = Trace::with_capacity(2, 3);
+        for k in 0..3 {
+            let x = k as f64;
+            tr.t.push(x * 1e-3);
+            for j in 0..2 {
+                let y = x + j as f64;
+                tr.q.push(0.1 * y + 1e-17);
+                tr.qd.push(-y / 3.0);
+                tr.q_des.push(y.sin());
+                tr.qd_des.push(y.cos());
+                tr.e.push(std::f64::consts::PI * y);
+                tr.alpha.push(1e-300 * y);
+                tr.tau.push(-1e10 * y);
+                if with_optional {
+                    tr.f_hat.push(y * 7.0);
+                    tr.f_star.push(y / 7.0);
+                }
+            }
+            tr.l1.push(x.sqrt());
+            if with_optional {
+                tr.param_norm.push(2.0 * x);
+            }
+        }
+        tr
+    }
+
+    fn tmp(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("sim-trace-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    #[test]
+    fn csv_round_trip_is_bit_identical() {
+        for opt in [false, true] {
+            let tr = sample_trace(opt);
+            let p = tmp(&format!("rt{opt}.csv"));
+            tr.write_csv(&p).unwrap();
+            let back = Trace::read_csv(&p).unwrap();
+            assert_eq!(back, tr);
+        }
+    }
+
+    #[test]
+    fn header_is_documented_layout() {
+        let tr = sample_trace(true);
+        assert_eq!(
+            tr.csv_header(),
+            "t,q1,q2,qd1,qd2,q_des1,q_des2,qd_des1,qd_des2,e1,e2,alpha1,alpha2,tau1,tau2,\
+             f_hat1,f_hat2,f_star1,f_star2,l1,param_norm"
+        );
+        assert_eq!(
+            sample_trace(false).csv_header(),
+            "t,q1,q2,qd1,qd2,q_des1,q_des2,qd_des1,qd_des2,e1,e2,alpha1,alpha2,tau1,tau2,l1"
+        );
+    }
+
+    /// Replaces field `field` of line index `line` (0 = header) by `zz`.
+    fn corrupt_field(text: &str, line: usize, field: usize) -> String {
+        text.lines()
+            .enumerate()
+            .map(|(i, l)| {
+                if i == line {
+                    let mut f: Vec<&str> = l.split(',').collect();
+                    f[field] = "zz";
+                    f.join(",") + "\n"
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn malformed_files_name_the_line() {
+        let tr = sample_trace(false);
+        let p = tmp("bad.csv");
+        tr.write_csv(&p).unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let cases = [
+            (corrupt_field(&text, 2, 3), 3),
+            (text.replace("alpha1", "alphaX"), 1),
+            (format!("{text}1,2,3\n"), 5),
+            (String::new(), 1),
+        ];
+        for (body, line) in cases {
+            std::fs::write(&p, body).unwrap();
+            match Trace::read_csv(&p) {
+                Err(SimError::TraceFormat { line: l, .. }) => assert_eq!(l, line),
+                other => panic!("expected TraceFormat at line {line}, got {other:?}"),
+            }
+        }
+        assert!(matches!(
+            Trace::read_csv(&tmp("absent.csv")),
+            Err(SimError::Io { .. })
+        ));
     }
 }
