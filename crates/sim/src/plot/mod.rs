@@ -222,13 +222,13 @@ pub fn run_figures(
 /// `trace_csv` into `out_dir` and returns the files written (see
 /// [`run_figures`]; the file stem and legend are the CSV's file stem).
 pub fn plot_trace_file(trace_csv: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, SimError> {
-    // `Trace::read_csv` is being written by the `sim` engineer; until it
-    // lands this entry point reports that it cannot read the file.
-    let _ = out_dir;
-    Err(SimError::Plot {
-        path: trace_csv.to_path_buf(),
-        message: "reading a trace CSV is not implemented yet (needs `Trace::read_csv`)".to_owned(),
-    })
+    let trace = Trace::read_csv(trace_csv)?;
+    let stem = trace_csv
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("trace")
+        .to_owned();
+    run_figures(&trace, &stem, &stem, out_dir)
 }
 
 fn create_dir(dir: &Path) -> Result<(), SimError> {

@@ -253,3 +253,17 @@ fn decimation_keeps_extremes_and_order() {
     assert_eq!(short.len(), 10);
     assert_eq!(short[3], (3.0, y[3]));
 }
+
+#[test]
+fn plot_trace_file_reads_a_csv_and_reports_a_missing_one() {
+    let dir = scratch("csv");
+    let trace = synthetic(500, true);
+    let csv = dir.join("run1.csv");
+    trace.write_csv(&csv).unwrap();
+    let files = plot_trace_file(&csv, &dir.join("figs")).unwrap();
+    assert_eq!(files.len(), 8);
+    assert!(files.iter().all(|f| f.exists()));
+    assert!(dir.join("figs").join("run1-tracking.png").exists());
+    let err = plot_trace_file(&dir.join("missing.csv"), &dir).unwrap_err();
+    assert!(!matches!(err, SimError::Plot { .. }), "{err:?}");
+}
