@@ -1,24 +1,12 @@
 //! Computed-torque control with the exact model, `f̂ = f*` (Eq. (5)).
 
 use nalgebra::DMatrix;
-use robot_dynamics::{DynamicsError, Friction, RigidBody};
+use robot_dynamics::{Friction, NoFriction, RigidBody};
 
 use crate::check::check_update;
 use crate::{
     ControlError, Controller, Gains, Measurement, ReferenceSample, RobustTerm, Sliding, Telemetry,
 };
-
-/// No friction: `F(q̇) = 0`. Use it as the `F` of [`ComputedTorque`] when the
-/// model compensation should leave friction to the robust term.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct NoFriction;
-
-impl Friction for NoFriction {
-    fn friction_into(&self, _qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
-        f.fill(0.0);
-        Ok(())
-    }
-}
 
 /// The upper bracket of the comparison: Eq. (19) with the exact model in
 /// place of the approximator,

@@ -9,7 +9,7 @@ mod neural;
 mod pd;
 mod reference;
 
-pub use computed_torque::{ComputedTorque, NoFriction};
+pub use computed_torque::ComputedTorque;
 pub use error::ControlError;
 pub use gains::{Gains, RobustTerm, sgn};
 pub use neural::{
@@ -17,6 +17,8 @@ pub use neural::{
 };
 pub use pd::Pd;
 pub use reference::{SineReference, Sliding};
+/// Re-exported from `robot-dynamics`: `F(q̇) = 0`, the default friction of [`ComputedTorque`].
+pub use robot_dynamics::NoFriction;
 
 /// A measured joint state.
 #[derive(Debug, Clone, Copy)]
