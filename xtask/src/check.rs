@@ -1,0 +1,396 @@
+//! `reproduce-paper --check`: the regression guard against the committed
+//! expected results, the paper's TFCMAC bound, and the ranking verdict.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::paper;
+
+/// Per-controller RMSE of joint positions (rad), joint 1 and joint 2.
+pub(crate) type RmseTable = BTreeMap<String, [f64; 2]>;
+
+/// The committed expected-results file (`xtask/expected-results.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ExpectedResults {
+    /// What the file is, for a human reader.
+    pub(crate) description: String,
+    /// Relative tolerance of the regression guard.
+    pub(crate) rel_tol: f64,
+    /// Absolute tolerance of the regression guard (rad).
+    pub(crate) abs_tol: f64,
+    /// RMSE of the joint positions, per controller.
+    pub(crate) rmse_q: RmseTable,
+}
+
+/// Tolerance written into a freshly generated expected-results file: the run
+/// is deterministic, so anything beyond floating-point noise across
+/// platforms (libm `sin`/`cos` differ in the last bits) is a change.
+pub(crate) const DEFAULT_REL_TOL: f64 = 1e-6;
+/// Absolute tolerance written into a fresh file (rad).
+pub(crate) const DEFAULT_ABS_TOL: f64 = 1e-10;
+
+impl ExpectedResults {
+    /// Expected results recording `rmse_q` with the default tolerances.
+    pub(crate) fn from_results(rmse_q: &RmseTable) -> Self {
+        Self {
+            description: "RMSE of joint positions (rad) of `cargo xtask reproduce-paper` with the \
+                          shipped scenario crates/sim/scenarios/paper.toml; regenerate with \
+                          `cargo xtask reproduce-paper --bless` after an intended change."
+                .to_owned(),
+            rel_tol: DEFAULT_REL_TOL,
+            abs_tol: DEFAULT_ABS_TOL,
+            rmse_q: rmse_q.clone(),
+        }
+    }
+}
+
+/// One reason `--check` fails.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Failure {
+    /// A value differs from the expected one beyond the tolerance.
+    Regression {
+        /// Controller.
+        controller: String,
+        /// Joint (1-based).
+        joint: usize,
+        /// Expected RMSE.
+        expected: f64,
+        /// Obtained RMSE.
+        actual: f64,
+        /// Allowed difference.
+        allowed: f64,
+    },
+    /// The expected-results file lists a controller the run did not produce.
+    MissingController {
+        /// Controller.
+        controller: String,
+    },
+    /// The run produced a controller the expected-results file lacks.
+    UnexpectedController {
+        /// Controller.
+        controller: String,
+    },
+    /// The expected-results file is unusable (tolerance not finite or negative).
+    BadTolerance {
+        /// Which tolerance.
+        which: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A value is NaN or infinite.
+    NotFinite {
+        /// Controller.
+        controller: String,
+        /// Joint (1-based).
+        joint: usize,
+    },
+    /// TFCMAC's RMSE exceeds the paper's Table 1 value.
+    AbovePaper {
+        /// Joint (1-based).
+        joint: usize,
+        /// Obtained RMSE.
+        actual: f64,
+        /// The paper's value.
+        paper: f64,
+    },
+    /// A stated parameter in the scenario differs from the paper's.
+    NotPaperSetting {
+        /// Which parameter.
+        parameter: &'static str,
+        /// What the scenario has.
+        found: String,
+        /// What the paper states.
+        stated: String,
+    },
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::Regression {
+                controller,
+                joint,
+                expected,
+                actual,
+                allowed,
+            } => write!(
+                f,
+                "regression: {controller} joint {joint}: RMSE {actual:.6e}, expected {expected:.6e} \
+                 (|Δ| = {:.3e} > {allowed:.3e})",
+                (actual - expected).abs()
+            ),
+            Failure::MissingController { controller } => {
+                write!(
+                    f,
+                    "regression: expected results list `{controller}`, which did not run"
+                )
+            }
+            Failure::UnexpectedController { controller } => write!(
+                f,
+                "regression: `{controller}` ran but has no expected results (bless the file)"
+            ),
+            Failure::BadTolerance { which, value } => {
+                write!(
+                    f,
+                    "expected results: tolerance `{which}` = {value} is not a finite value ≥ 0"
+                )
+            }
+            Failure::NotFinite { controller, joint } => {
+                write!(f, "{controller} joint {joint}: RMSE is not finite")
+            }
+            Failure::AbovePaper {
+                joint,
+                actual,
+                paper,
+            } => write!(
+                f,
+                "paper bound: TFCMAC joint {joint}: RMSE {actual:.5} > the paper's {paper:.4}"
+            ),
+            Failure::NotPaperSetting {
+                parameter,
+                found,
+                stated,
+            } => write!(
+                f,
+                "paper bound: the scenario's {parameter} is {found}, the paper states {stated}"
+            ),
+        }
+    }
+}
+
+/// Compares `actual` with `expected`: every controller in either must be in
+/// both, and every RMSE must satisfy `|a − e| ≤ abs_tol + rel_tol·|e|`.
+pub(crate) fn regression(expected: &ExpectedResults, actual: &RmseTable) -> Vec<Failure> {
+    let mut failures = Vec::new();
+    for (which, value) in [("rel_tol", expected.rel_tol), ("abs_tol", expected.abs_tol)] {
+        if !(value.is_finite() && value >= 0.0) {
+            failures.push(Failure::BadTolerance { which, value });
+        }
+    }
+    if !failures.is_empty() {
+        return failures;
+    }
+    for (controller, exp) in &expected.rmse_q {
+        let Some(act) = actual.get(controller) else {
+            failures.push(Failure::MissingController {
+                controller: controller.clone(),
+            });
+            continue;
+        };
+        for j in 0..2 {
+            if !act[j].is_finite() || !exp[j].is_finite() {
+                failures.push(Failure::NotFinite {
+                    controller: controller.clone(),
+                    joint: j + 1,
+                });
+                continue;
+            }
+            let allowed = expected.abs_tol + expected.rel_tol * exp[j].abs();
+            if (act[j] - exp[j]).abs() > allowed {
+                failures.push(Failure::Regression {
+                    controller: controller.clone(),
+                    joint: j + 1,
+                    expected: exp[j],
+                    actual: act[j],
+                    allowed,
+                });
+            }
+        }
+    }
+    for controller in actual.keys() {
+        if !expected.rmse_q.contains_key(controller) {
+            failures.push(Failure::UnexpectedController {
+                controller: controller.clone(),
+            });
+        }
+    }
+    failures
+}
+
+/// The paper's bound: TFCMAC's RMSE must not exceed Table 1's
+/// `0.0047 / 0.0032` on either joint.
+pub(crate) fn paper_bound(actual: &RmseTable) -> Vec<Failure> {
+    let paper = paper::published("tfcmac").expect("Table 1 lists TFCMAC");
+    let Some(act) = actual.get("tfcmac") else {
+        return vec![Failure::MissingController {
+            controller: "tfcmac".to_owned(),
+        }];
+    };
+    (0..2)
+        .filter(|&j| !(act[j] <= paper[j]))
+        .map(|j| Failure::AbovePaper {
+            joint: j + 1,
+            actual: act[j],
+            paper: paper[j],
+        })
+        .collect()
+}
+
+/// Whether the paper's ranking `TFCMAC < RCMAC < CMAC < RBF` holds on one
+/// joint, and the order we obtained (best first).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Ranking {
+    /// Whether the ranking holds, per joint.
+    pub(crate) holds: [bool; 2],
+    /// Scheme names from lowest to highest RMSE, per joint.
+    pub(crate) order: [Vec<String>; 2],
+}
+
+impl Ranking {
+    /// Whether it holds on both joints.
+    pub(crate) fn holds_on_both(&self) -> bool {
+        self.holds[0] && self.holds[1]
+    }
+}
+
+/// Ranks the four schemes of Table 1 by RMSE, per joint. A scheme missing
+/// from `actual` makes the ranking fail on both joints.
+pub(crate) fn ranking(actual: &RmseTable) -> Ranking {
+    let paper_order: Vec<&str> = ["tfcmac", "rcmac", "cmac", "rbf"].to_vec();
+    let mut holds = [true, true];
+    let mut order: [Vec<String>; 2] = [Vec::new(), Vec::new()];
+    for j in 0..2 {
+        let mut present: Vec<(&str, f64)> = paper_order
+            .iter()
+            .filter_map(|n| actual.get(*n).map(|v| (*n, v[j])))
+            .collect();
+        present.sort_by(|a, b| a.1.total_cmp(&b.1));
+        order[j] = present.iter().map(|(n, _)| (*n).to_owned()).collect();
+        holds[j] = present.len() == paper_order.len()
+            && present.windows(2).all(|w| w[0].1 < w[1].1)
+            && order[j]
+                .iter()
+                .map(String::as_str)
+                .eq(paper_order.iter().copied());
+    }
+    Ranking { holds, order }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(values: &[(&str, [f64; 2])]) -> RmseTable {
+        values.iter().map(|(n, v)| ((*n).to_owned(), *v)).collect()
+    }
+
+    fn paper_like() -> RmseTable {
+        table(&[
+            ("rbf", [0.0178, 0.0079]),
+            ("cmac", [0.0094, 0.0065]),
+            ("rcmac", [0.0063, 0.0060]),
+            ("tfcmac", [0.0040, 0.0030]),
+            ("pd", [0.05, 0.04]),
+        ])
+    }
+
+    #[test]
+    fn identical_results_pass_the_regression_guard() {
+        let actual = paper_like();
+        let expected = ExpectedResults::from_results(&actual);
+        assert_eq!(regression(&expected, &actual), vec![]);
+    }
+
+    #[test]
+    fn a_perturbed_expected_file_fails() {
+        let actual = paper_like();
+        let mut expected = ExpectedResults::from_results(&actual);
+        expected.rmse_q.get_mut("cmac").unwrap()[1] *= 1.0 + 1e-4;
+        let failures = regression(&expected, &actual);
+        assert_eq!(failures.len(), 1, "{failures:?}");
+        assert!(matches!(
+            &failures[0],
+            Failure::Regression { controller, joint: 2, .. } if controller == "cmac"
+        ));
+        // Within tolerance passes.
+        let mut expected = ExpectedResults::from_results(&actual);
+        expected.rmse_q.get_mut("cmac").unwrap()[1] *= 1.0 + 1e-8;
+        assert_eq!(regression(&expected, &actual), vec![]);
+    }
+
+    #[test]
+    fn missing_extra_and_nan_entries_fail() {
+        let actual = paper_like();
+        let mut expected = ExpectedResults::from_results(&actual);
+        expected.rmse_q.remove("pd");
+        expected.rmse_q.insert("lqr".to_owned(), [1.0, 1.0]);
+        let failures = regression(&expected, &actual);
+        assert!(failures.contains(&Failure::MissingController {
+            controller: "lqr".into()
+        }));
+        assert!(failures.contains(&Failure::UnexpectedController {
+            controller: "pd".into()
+        }));
+        let mut nan = actual.clone();
+        nan.get_mut("rbf").unwrap()[0] = f64::NAN;
+        let failures = regression(&ExpectedResults::from_results(&actual), &nan);
+        assert_eq!(
+            failures,
+            vec![Failure::NotFinite {
+                controller: "rbf".into(),
+                joint: 1
+            }]
+        );
+        let mut bad = ExpectedResults::from_results(&actual);
+        bad.rel_tol = -1.0;
+        assert!(matches!(
+            regression(&bad, &actual)[0],
+            Failure::BadTolerance { .. }
+        ));
+    }
+
+    #[test]
+    fn the_paper_bound_fails_above_table_1() {
+        assert_eq!(paper_bound(&paper_like()), vec![]);
+        let mut worse = paper_like();
+        worse.get_mut("tfcmac").unwrap()[1] = 0.00321;
+        assert_eq!(
+            paper_bound(&worse),
+            vec![Failure::AbovePaper {
+                joint: 2,
+                actual: 0.00321,
+                paper: 0.0032
+            }]
+        );
+        worse.get_mut("tfcmac").unwrap()[0] = f64::NAN;
+        assert_eq!(paper_bound(&worse).len(), 2, "NaN never passes the bound");
+        worse.remove("tfcmac");
+        assert!(matches!(
+            paper_bound(&worse)[0],
+            Failure::MissingController { .. }
+        ));
+    }
+
+    #[test]
+    fn ranking_is_judged_per_joint() {
+        let r = ranking(&paper_like());
+        assert!(r.holds_on_both());
+        assert_eq!(r.order[0], ["tfcmac", "rcmac", "cmac", "rbf"]);
+        let mut swapped = paper_like();
+        swapped.get_mut("cmac").unwrap()[0] = 0.02;
+        let r = ranking(&swapped);
+        assert_eq!(r.holds, [false, true]);
+        assert_eq!(r.order[0], ["tfcmac", "rcmac", "rbf", "cmac"]);
+        let mut tie = paper_like();
+        tie.get_mut("rcmac").unwrap()[1] = 0.0065;
+        assert_eq!(
+            ranking(&tie).holds,
+            [true, false],
+            "a tie is not a strict ranking"
+        );
+        let mut missing = paper_like();
+        missing.remove("rbf");
+        assert_eq!(ranking(&missing).holds, [false, false]);
+    }
+
+    #[test]
+    fn expected_results_round_trip_through_json() {
+        let e = ExpectedResults::from_results(&paper_like());
+        let s = serde_json::to_string_pretty(&e).unwrap();
+        let back: ExpectedResults = serde_json::from_str(&s).unwrap();
+        assert_eq!(back, e);
+        assert!(serde_json::from_str::<ExpectedResults>("{\"rel_tol\": 1}").is_err());
+    }
+}

@@ -1,0 +1,619 @@
+//! `cargo xtask reproduce-paper`: runs, table, figures, sensitivity, report,
+//! checks.
+
+use std::path::{Path, PathBuf};
+
+use sim::plot::{self, Labelled};
+
+use crate::check::{self, ExpectedResults, Failure, Ranking, RmseTable};
+use crate::doc::{self, Block};
+use crate::paper;
+use crate::parallel;
+use crate::setup::{self, Error, Outcome, Setup};
+use crate::tune::TuningRecord;
+
+/// Path of the committed expected-results file.
+pub(crate) fn expected_path(root: &Path) -> PathBuf {
+    root.join("xtask/expected-results.json")
+}
+
+/// Path of the committed tuning record.
+pub(crate) fn tuning_record_path(root: &Path) -> PathBuf {
+    root.join("xtask/tuning-record.json")
+}
+
+/// All controllers of the report: the four schemes, then the references.
+fn all_controllers() -> Vec<&'static str> {
+    paper::SCHEMES
+        .iter()
+        .chain(paper::REFERENCES.iter())
+        .map(|(n, _)| *n)
+        .collect()
+}
+
+/// One variation of the sensitivity study.
+struct Variation {
+    /// What is varied (`duration`, `sample time`, `learning rates`).
+    axis: &'static str,
+    /// The value, as shown.
+    value: String,
+    /// The scenario.
+    setup: Setup,
+}
+
+/// The RMSE table of the successful runs.
+fn table_of(outcomes: &[Result<Outcome, Error>]) -> RmseTable {
+    outcomes
+        .iter()
+        .filter_map(|o| o.as_ref().ok())
+        .map(|o| (o.controller.clone(), o.rmse_q))
+        .collect()
+}
+
+/// Runs everything, writes the report into `out`, prints the table and the
+/// verdicts. Returns `Ok(false)` when `check` is set and a check fails.
+pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Result<bool, Error> {
+    let start = std::time::Instant::now();
+    let setup = Setup::load(root)?;
+    let names = all_controllers();
+    let available = setup.controllers();
+    if let Some(missing) = names.iter().find(|n| !available.iter().any(|a| a == *n)) {
+        return Err(Error::Sim(sim::SimError::UnknownController {
+            name: (*missing).to_owned(),
+            available,
+        }));
+    }
+
+    // The main runs and the sensitivity variations, all in one parallel batch.
+    let mut variations = Vec::new();
+    for d in [10.0, 20.0, 40.0] {
+        variations.push(Variation {
+            axis: "duration",
+            value: format!("{d} s"),
+            setup: setup.with_duration(d),
+        });
+    }
+    let ts = setup.sample_time();
+    for f in [0.5, 2.0] {
+        variations.push(Variation {
+            axis: "sample time",
+            value: format!("{} ms", ts * f * 1e3),
+            setup: setup.with_sample_time(ts * f),
+        });
+    }
+    for f in [0.5, 2.0] {
+        variations.push(Variation {
+            axis: "learning rates",
+            value: format!("× {f}"),
+            setup: setup.with_rates_scaled(f),
+        });
+    }
+    let schemes: Vec<&str> = paper::SCHEMES.iter().map(|(n, _)| *n).collect();
+    let mut jobs: Vec<(usize, &str)> = names.iter().map(|n| (usize::MAX, *n)).collect();
+    for (i, _) in variations.iter().enumerate() {
+        jobs.extend(schemes.iter().map(|n| (i, *n)));
+    }
+    let results = parallel::map(&jobs, |&(v, name)| {
+        if v == usize::MAX {
+            setup.run(name)
+        } else {
+            variations[v].setup.run(name)
+        }
+    });
+    let (main, rest) = results.split_at(names.len());
+    let mut outcomes = Vec::new();
+    for (r, name) in main.iter().zip(&names) {
+        match r {
+            Ok(o) => outcomes.push(o.clone()),
+            Err(e) => {
+                return Err(Error::RunFailed {
+                    controller: (*name).to_owned(),
+                    reason: e.to_string(),
+                });
+            }
+        }
+    }
+    let sensitivity: Vec<(&Variation, RmseTable, Vec<String>)> = variations
+        .iter()
+        .zip(rest.chunks(schemes.len()))
+        .map(|(v, runs)| {
+            let failures = runs
+                .iter()
+                .zip(&schemes)
+                .filter_map(|(r, n)| r.as_ref().err().map(|e| format!("{n}: {e}")))
+                .collect();
+            (v, table_of(runs), failures)
+        })
+        .collect();
+
+    let table: RmseTable = outcomes
+        .iter()
+        .map(|o| (o.controller.clone(), o.rmse_q))
+        .collect();
+    let ranking = check::ranking(&table);
+    let mut bound = setup.stated_mismatches();
+    bound.extend(check::paper_bound(&table));
+
+    let expected_file = expected_path(root);
+    if bless {
+        let e = ExpectedResults::from_results(&table);
+        let json = serde_json::to_string_pretty(&e).expect("expected results serialise");
+        setup::write(&expected_file, &(json + "\n"))?;
+        println!("blessed {}", expected_file.display());
+    }
+    let regression = match setup::read(&expected_file) {
+        Ok(text) => {
+            let expected: ExpectedResults =
+                serde_json::from_str(&text).map_err(|source| Error::Json {
+                    path: expected_file.clone(),
+                    source,
+                })?;
+            Some((expected.clone(), check::regression(&expected, &table)))
+        }
+        Err(_) => None,
+    };
+    let tuning: Option<TuningRecord> = match setup::read(&tuning_record_path(root)) {
+        Ok(text) => Some(serde_json::from_str(&text).map_err(|source| Error::Json {
+            path: tuning_record_path(root),
+            source,
+        })?),
+        Err(_) => None,
+    };
+
+    // Figures.
+    let fig_dir = out.join("figures");
+    let figures = draw_figures(&outcomes, &fig_dir)?;
+
+    // Report.
+    let blocks = report_blocks(&ReportInput {
+        setup: &setup,
+        outcomes: &outcomes,
+        table: &table,
+        ranking: &ranking,
+        bound: &bound,
+        regression: regression.as_ref(),
+        sensitivity: &sensitivity,
+        tuning: tuning.as_ref(),
+        figures: &figures,
+    })?;
+    setup::write(&out.join("report.md"), &doc::markdown(&blocks))?;
+    setup::write(
+        &out.join("report.html"),
+        &doc::html("Reproduction of Guan, Lin et al. (2018)", &blocks),
+    )?;
+
+    // Console.
+    println!("{}", console_table(&table));
+    println!("{}", ranking_sentence(&ranking));
+    if bound.is_empty() {
+        println!(
+            "paper bound: TFCMAC RMSE ≤ 0.0047 / 0.0032 under the paper's gains, plant and initial state: PASS"
+        );
+    } else {
+        for f in &bound {
+            println!("{f}");
+        }
+    }
+    let mut ok = bound.is_empty();
+    match &regression {
+        Some((e, failures)) if failures.is_empty() => println!(
+            "regression guard ({}): PASS (rel {:.0e}, abs {:.0e})",
+            expected_file.display(),
+            e.rel_tol,
+            e.abs_tol
+        ),
+        Some((_, failures)) => {
+            ok = false;
+            for f in failures {
+                println!("{f}");
+            }
+        }
+        None => {
+            ok = false;
+            println!(
+                "regression guard: no expected results at {} (create with --bless)",
+                expected_file.display()
+            );
+        }
+    }
+    println!("report: {}", out.join("report.html").display());
+    eprintln!(
+        "reproduce-paper took {:.2} s",
+        start.elapsed().as_secs_f64()
+    );
+    if check && !ok {
+        println!("--check: FAILED");
+        return Ok(false);
+    }
+    if check {
+        println!("--check: PASS");
+    }
+    Ok(true)
+}
+
+/// A figure written in both formats.
+struct Figure {
+    caption: String,
+    stem: String,
+    svg: PathBuf,
+}
+
+fn draw_figures(outcomes: &[Outcome], dir: &Path) -> Result<Vec<Figure>, Error> {
+    let find = |n: &str| outcomes.iter().find(|o| o.controller == n);
+    let mut jobs: Vec<(
+        String,
+        String,
+        Box<dyn Fn(&Path) -> Result<(), sim::SimError> + Sync + '_>,
+    )> = Vec::new();
+    for (k, (name, label)) in paper::SCHEMES.iter().enumerate() {
+        let Some(o) = find(name) else { continue };
+        let title = format!(
+            "Fig. {}: {label} (computed-torque loop with a {label} approximator)",
+            k + 4
+        );
+        jobs.push((
+            format!("fig{}-{name}", k + 4),
+            format!(
+                "Fig. {} — {label}: (a), (b) position tracking, (c), (d) speed tracking, (e), (f) tracking error for links 1 and 2, desired against actual.",
+                k + 4
+            ),
+            Box::new(move |p: &Path| plot::tracking_figure(&o.trace, &title, p)),
+        ));
+    }
+    let schemes: Vec<Labelled<'_>> = paper::SCHEMES
+        .iter()
+        .filter_map(|(n, l)| find(n).map(|o| Labelled::new(l, &o.trace)))
+        .collect();
+    let everything: Vec<Labelled<'_>> = paper::SCHEMES
+        .iter()
+        .chain(paper::REFERENCES.iter())
+        .filter_map(|(n, l)| find(n).map(|o| Labelled::new(l, &o.trace)))
+        .collect();
+    {
+        let s = schemes.clone();
+        jobs.push((
+            "fig8-errors".to_owned(),
+            "Fig. 8 — tracking error of the four schemes on common axes: (a) joint 1, (b) joint 2."
+                .to_owned(),
+            Box::new(move |p: &Path| {
+                plot::error_comparison_figure(&s, "Fig. 8: tracking error of the four schemes", p)
+            }),
+        ));
+    }
+    {
+        let s = everything.clone();
+        jobs.push((
+            "torques".to_owned(),
+            "Control torques τ₁, τ₂ of every controller (not in the paper).".to_owned(),
+            Box::new(move |p: &Path| plot::torque_figure(&s, "Control torques", p)),
+        ));
+    }
+    {
+        let s = everything.clone();
+        jobs.push((
+            "lyapunov".to_owned(),
+            "Lyapunov function L₁(t) = ½ αᵀ M α on a log axis (not in the paper).".to_owned(),
+            Box::new(move |p: &Path| plot::lyapunov_figure(&s, "Lyapunov function L₁(t)", p)),
+        ));
+    }
+    for (name, label) in paper::SCHEMES.iter() {
+        let Some(o) = find(name) else { continue };
+        if o.trace.f_hat.is_empty() || o.trace.f_star.is_empty() {
+            continue;
+        }
+        let title = format!("{label}: approximator output fˆ against the true term f*");
+        jobs.push((
+            format!("approximation-{name}"),
+            format!("{label}: approximator output f̂ against the true model term f* = M q̈_r + V q̇_r + G + F (not in the paper)."),
+            Box::new(move |p: &Path| plot::approximation_figure(&o.trace, &title, p)),
+        ));
+    }
+    let mut tasks: Vec<(usize, plot::ImageFormat)> = Vec::new();
+    for i in 0..jobs.len() {
+        for f in plot::ImageFormat::ALL {
+            tasks.push((i, f));
+        }
+    }
+    let results = parallel::map(&tasks, |&(i, f)| {
+        let path = dir.join(format!("{}.{}", jobs[i].0, f.extension()));
+        (jobs[i].2)(&path)
+    });
+    for r in results {
+        r?;
+    }
+    Ok(jobs
+        .iter()
+        .map(|(stem, caption, _)| Figure {
+            caption: caption.clone(),
+            stem: stem.clone(),
+            svg: dir.join(format!("{stem}.svg")),
+        })
+        .collect())
+}
+
+fn fmt_rmse(v: f64) -> String {
+    format!("{v:.5}")
+}
+
+fn ratio(ours: f64, theirs: f64) -> String {
+    format!("{:.2}", ours / theirs)
+}
+
+/// Table 1 side by side, as rows: scheme, ours j1, paper j1, ratio, ours j2,
+/// paper j2, ratio.
+fn table_rows(table: &RmseTable) -> Vec<Vec<String>> {
+    paper::SCHEMES
+        .iter()
+        .chain(paper::REFERENCES.iter())
+        .filter_map(|(name, label)| {
+            let ours = table.get(*name)?;
+            let mut row = vec![(*label).to_owned()];
+            for j in 0..2 {
+                row.push(fmt_rmse(ours[j]));
+                match paper::published(name) {
+                    Some(p) => {
+                        row.push(format!("{:.4}", p[j]));
+                        row.push(ratio(ours[j], p[j]));
+                    }
+                    None => {
+                        row.push("—".to_owned());
+                        row.push("—".to_owned());
+                    }
+                }
+            }
+            Some(row)
+        })
+        .collect()
+}
+
+const TABLE_HEADER: [&str; 7] = [
+    "Controller",
+    "RMSE joint 1 (ours)",
+    "joint 1 (paper)",
+    "ratio",
+    "RMSE joint 2 (ours)",
+    "joint 2 (paper)",
+    "ratio",
+];
+
+fn console_table(table: &RmseTable) -> String {
+    let mut s = String::from("Table 1 — RMSE of joint positions (rad), ours against the paper's\n");
+    s.push_str(&format!(
+        "{:<32} {:>10} {:>9} {:>6}   {:>10} {:>9} {:>6}\n",
+        "controller", "ours j1", "paper j1", "ratio", "ours j2", "paper j2", "ratio"
+    ));
+    for row in table_rows(table) {
+        s.push_str(&format!(
+            "{:<32} {:>10} {:>9} {:>6}   {:>10} {:>9} {:>6}\n",
+            row[0], row[1], row[2], row[3], row[4], row[5], row[6]
+        ));
+    }
+    s
+}
+
+fn ranking_sentence(r: &Ranking) -> String {
+    let order = |j: usize| {
+        r.order[j]
+            .iter()
+            .map(|n| paper::label(n))
+            .collect::<Vec<_>>()
+            .join(" < ")
+    };
+    let verdict = |b: bool| if b { "holds" } else { "does NOT hold" };
+    format!(
+        "paper's ranking TFCMAC < RCMAC < CMAC < RBF: joint 1 {} (ours: {}), joint 2 {} (ours: {})",
+        verdict(r.holds[0]),
+        order(0),
+        verdict(r.holds[1]),
+        order(1)
+    )
+}
+
+struct ReportInput<'a> {
+    setup: &'a Setup,
+    outcomes: &'a [Outcome],
+    table: &'a RmseTable,
+    ranking: &'a Ranking,
+    bound: &'a [Failure],
+    regression: Option<&'a (ExpectedResults, Vec<Failure>)>,
+    sensitivity: &'a [(&'a Variation, RmseTable, Vec<String>)],
+    tuning: Option<&'a TuningRecord>,
+    figures: &'a [Figure],
+}
+
+fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
+    let mut b = Vec::new();
+    let h = |l: u8, s: &str| Block::Heading(l, s.to_owned());
+    let p = |s: &str| Block::Para(s.to_owned());
+    b.push(h(
+        1,
+        "Reproduction of Guan, Lin et al. (2018), Table 1 and Figs. 4–8",
+    ));
+    b.push(p(
+        "Robust adaptive tracking control of a two-link manipulator with a TSK fuzzy CMAC \
+         (RATFC), compared with RBF, CMAC and recurrent CMAC approximators in the same \
+         computed-torque loop (Section V of the paper), plus a PD loop and computed torque with \
+         the exact model as references. Generated by `cargo xtask reproduce-paper`; every \
+         number below comes from this run.",
+    ));
+    b.push(h(2, "Table 1, side by side"));
+    b.push(Block::Table {
+        header: TABLE_HEADER.iter().map(|s| (*s).to_owned()).collect(),
+        rows: table_rows(r.table),
+    });
+    b.push(p(&format!(
+        "RMSE of the joint positions over the whole run (rad); ratio = ours / paper. Velocity \
+         RMSE (rad/s): {}.",
+        r.outcomes
+            .iter()
+            .map(|o| format!(
+                "{} {:.5} / {:.5}",
+                paper::label(&o.controller),
+                o.rmse_qd[0],
+                o.rmse_qd[1]
+            ))
+            .collect::<Vec<_>>()
+            .join("; ")
+    )));
+    b.push(h(2, "Verdicts"));
+    let mut verdicts = vec![format!("**Ranking.** {}.", ranking_sentence(r.ranking))];
+    if r.ranking.holds_on_both() {
+        verdicts.push(
+            "The paper's ranking is reproduced on both joints under equal tuning.".to_owned(),
+        );
+    } else {
+        verdicts.push(
+            "**The paper's ranking is not reproduced under equal tuning** on the joint(s) marked \
+             above; see `docs/reproduction.md` for why."
+                .to_owned(),
+        );
+    }
+    if r.bound.is_empty() {
+        verdicts.push(
+            "**Paper bound.** TFCMAC's RMSE is at or below the paper's 0.0047 / 0.0032 under the \
+             paper's stated gains, plant and initial state: pass."
+                .to_owned(),
+        );
+    } else {
+        for f in r.bound {
+            verdicts.push(format!("**Paper bound failed.** {f}"));
+        }
+    }
+    match r.regression {
+        Some((e, f)) if f.is_empty() => verdicts.push(format!(
+            "**Regression guard.** Matches `xtask/expected-results.json` within |Δ| ≤ {:.0e} + \
+             {:.0e}·|expected|: pass.",
+            e.abs_tol, e.rel_tol
+        )),
+        Some((_, f)) => {
+            for x in f {
+                verdicts.push(format!("**Regression guard failed.** {x}"));
+            }
+        }
+        None => verdicts.push("**Regression guard.** No expected-results file.".to_owned()),
+    }
+    b.push(Block::List(verdicts));
+
+    b.push(h(2, "Figures"));
+    for fig in r.figures {
+        let svg_text = setup::read(&fig.svg)?;
+        b.push(Block::Figure {
+            caption: fig.caption.clone(),
+            png: format!("figures/{}.png", fig.stem),
+            svg: format!("figures/{}.svg", fig.stem),
+            svg_text,
+        });
+    }
+
+    b.push(h(2, "Parameters"));
+    b.push(p(
+        "Every parameter of the run. `paper` marks values Section V states; `chosen` marks \
+         values the paper leaves unstated, with the reason for the choice.",
+    ));
+    b.push(Block::Table {
+        header: ["Parameter", "Value", "Source", "Why this value"]
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect(),
+        rows: r
+            .setup
+            .parameter_rows()
+            .into_iter()
+            .map(|row| vec![row.name, row.value, row.source.to_owned(), row.reason])
+            .collect(),
+    });
+    b.push(h(3, "The scenario file as run"));
+    b.push(Block::Code(r.setup.to_toml()?));
+
+    b.push(h(2, "Sensitivity"));
+    b.push(p(
+        "The RMSE table of the four schemes when one unstated setting changes, everything else \
+         as shipped. A conclusion is robust when the ranking column stays the same.",
+    ));
+    let mut rows = Vec::new();
+    for (v, table, failures) in r.sensitivity {
+        let rk = check::ranking(table);
+        let mut row = vec![format!("{} = {}", v.axis, v.value)];
+        for (name, _) in paper::SCHEMES.iter() {
+            row.push(match table.get(*name) {
+                Some(x) => format!("{} / {}", fmt_rmse(x[0]), fmt_rmse(x[1])),
+                None => "failed".to_owned(),
+            });
+        }
+        row.push(format!(
+            "j1 {}, j2 {}",
+            if rk.holds[0] { "holds" } else { "no" },
+            if rk.holds[1] { "holds" } else { "no" }
+        ));
+        rows.push(row);
+        if !failures.is_empty() {
+            rows.push(vec![format!("  failures: {}", failures.join("; "))]);
+        }
+    }
+    let mut header = vec!["Variation".to_owned()];
+    header.extend(paper::SCHEMES.iter().map(|(_, l)| format!("{l} (j1 / j2)")));
+    header.push("Paper's ranking".to_owned());
+    for row in &mut rows {
+        row.resize(header.len(), String::new());
+    }
+    b.push(Block::Table { header, rows });
+
+    b.push(h(2, "Tuning record"));
+    match r.tuning {
+        None => b.push(p(
+            "No tuning record (`xtask/tuning-record.json`): the shipped values are the initial \
+             choices explained in the parameter table.",
+        )),
+        Some(t) => {
+            b.push(p(&format!(
+                "`cargo xtask tune` gave every scheme the same budget of {} closed-loop runs and \
+                 the same objective ({}). Design: {}. The chosen values were written into \
+                 `crates/sim/scenarios/paper.toml`.",
+                t.budget, t.objective, t.design
+            )));
+            for s in &t.searches {
+                b.push(h(3, paper::label(&s.controller)));
+                let mut header: Vec<String> = vec!["#".to_owned()];
+                header.extend(s.axes.iter().map(|a| a.name.clone()));
+                header.push("RMSE j1 / j2".to_owned());
+                header.push("objective".to_owned());
+                let rows = s
+                    .candidates
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| {
+                        let mut row = vec![if i == s.best {
+                            format!("**{i} (chosen)**")
+                        } else if i == 0 {
+                            "0 (before tuning)".to_owned()
+                        } else {
+                            i.to_string()
+                        }];
+                        row.extend(c.values.iter().map(|v| format!("{v:.4e}")));
+                        match (c.rmse_q, &c.failure) {
+                            (Some(x), _) => {
+                                row.push(format!("{} / {}", fmt_rmse(x[0]), fmt_rmse(x[1])));
+                                row.push(format!("{:.5}", c.objective()));
+                            }
+                            (None, why) => {
+                                row.push(format!(
+                                    "failed: {}",
+                                    why.as_deref().unwrap_or("unknown")
+                                ));
+                                row.push("∞".to_owned());
+                            }
+                        }
+                        row
+                    })
+                    .collect();
+                b.push(Block::Table { header, rows });
+            }
+        }
+    }
+    b.push(h(2, "How to reproduce"));
+    b.push(Block::Code(
+        "cargo xtask reproduce-paper            # this report\ncargo xtask reproduce-paper --check    # exits non-zero on a regression or above the paper's bound\ncargo xtask tune                       # equal-effort search; rewrites the scenario and the record"
+            .to_owned(),
+    ));
+    Ok(b)
+}

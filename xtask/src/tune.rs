@@ -1,0 +1,267 @@
+//! Equal-effort tuning of the free parameters: the same deterministic
+//! search, budget and objective for every controller.
+//!
+//! Each free parameter is an [`Axis`], a positive range searched on a log
+//! scale. The candidates are the scenario's current point followed by the
+//! first `budget − 1` points of a Halton sequence (bases 2, 3, 5, 7, …)
+//! mapped into the box of axes: a space-filling, seed-free and therefore
+//! reproducible design whose size does not depend on how many parameters a
+//! controller has, so every controller gets exactly `budget` closed-loop runs.
+
+use serde::{Deserialize, Serialize};
+
+/// One free parameter and the range searched.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Axis {
+    /// Dotted name in the scenario (for example `rates.eta1`).
+    pub(crate) name: String,
+    /// Lower end of the range (> 0).
+    pub(crate) lo: f64,
+    /// Upper end of the range (≥ `lo`).
+    pub(crate) hi: f64,
+    /// Whether the parameter is an integer (layers, blocks): candidates are
+    /// rounded.
+    pub(crate) integer: bool,
+}
+
+impl Axis {
+    /// A continuous axis on `[lo, hi]`, searched on a log scale.
+    pub(crate) fn log(name: &str, lo: f64, hi: f64) -> Self {
+        Self {
+            name: name.to_owned(),
+            lo,
+            hi,
+            integer: false,
+        }
+    }
+
+    /// An integer axis on `[lo, hi]`.
+    pub(crate) fn int(name: &str, lo: usize, hi: usize) -> Self {
+        Self {
+            name: name.to_owned(),
+            lo: lo as f64,
+            hi: hi as f64,
+            integer: true,
+        }
+    }
+
+    /// The value at `u ∈ [0, 1)` of the axis.
+    fn at(&self, u: f64) -> f64 {
+        if self.integer {
+            // Equal share of [0, 1) for every integer in the range.
+            let n = (self.hi - self.lo).round() + 1.0;
+            (self.lo + (u * n).floor()).min(self.hi)
+        } else {
+            (self.lo.ln() + u * (self.hi.ln() - self.lo.ln())).exp()
+        }
+    }
+}
+
+/// One evaluated candidate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Candidate {
+    /// Parameter values, in the order of the axes.
+    pub(crate) values: Vec<f64>,
+    /// RMSE of joints 1 and 2 (rad); `None` when the run failed (diverged,
+    /// invalid scenario), with the reason.
+    pub(crate) rmse_q: Option<[f64; 2]>,
+    /// Why the run failed, if it did.
+    pub(crate) failure: Option<String>,
+}
+
+impl Candidate {
+    /// The objective: the sum of the two joints' position RMSE (rad);
+    /// infinite for a failed run.
+    pub(crate) fn objective(&self) -> f64 {
+        self.rmse_q.map_or(f64::INFINITY, |r| r[0] + r[1])
+    }
+}
+
+/// The search of one controller.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct Search {
+    /// Controller name in the scenario.
+    pub(crate) controller: String,
+    /// The free parameters searched.
+    pub(crate) axes: Vec<Axis>,
+    /// Every candidate, in evaluation order; the first is the scenario's
+    /// point before tuning.
+    pub(crate) candidates: Vec<Candidate>,
+    /// Index of the chosen candidate (lowest objective; the earliest wins a tie).
+    pub(crate) best: usize,
+}
+
+impl Search {
+    /// The chosen candidate.
+    pub(crate) fn chosen(&self) -> &Candidate {
+        &self.candidates[self.best]
+    }
+}
+
+/// The record of a whole `cargo xtask tune`, committed as
+/// `xtask/tuning-record.json` and shown in the report.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct TuningRecord {
+    /// Closed-loop runs per controller.
+    pub(crate) budget: usize,
+    /// What is minimised.
+    pub(crate) objective: String,
+    /// How the candidates were chosen.
+    pub(crate) design: String,
+    /// One search per controller.
+    pub(crate) searches: Vec<Search>,
+}
+
+/// The `k`-th prime, for the Halton bases.
+fn prime(k: usize) -> u64 {
+    const PRIMES: [u64; 16] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53];
+    PRIMES[k % PRIMES.len()]
+}
+
+/// The radical inverse of `i` in `base` (van der Corput), in `[0, 1)`.
+fn radical_inverse(mut i: u64, base: u64) -> f64 {
+    let mut f = 1.0;
+    let mut r = 0.0;
+    let b = base as f64;
+    while i > 0 {
+        f /= b;
+        r += f * (i % base) as f64;
+        i /= base;
+    }
+    r
+}
+
+/// The candidate points: `start` first, then Halton points `1, 2, …` (index
+/// 0 of the sequence is the box's corner and is skipped).
+pub(crate) fn design(axes: &[Axis], start: &[f64], budget: usize) -> Vec<Vec<f64>> {
+    assert_eq!(axes.len(), start.len(), "one start value per axis");
+    let mut points = Vec::with_capacity(budget);
+    if budget == 0 {
+        return points;
+    }
+    points.push(start.to_vec());
+    let mut i = 1u64;
+    while points.len() < budget {
+        let p = axes
+            .iter()
+            .enumerate()
+            .map(|(k, axis)| axis.at(radical_inverse(i, prime(k))))
+            .collect();
+        points.push(p);
+        i += 1;
+    }
+    points
+}
+
+/// Runs the search: evaluates every design point with `evaluate` (which
+/// returns the two joints' RMSE or why the run failed) and picks the lowest
+/// objective.
+pub(crate) fn search(
+    controller: &str,
+    axes: Vec<Axis>,
+    start: &[f64],
+    budget: usize,
+    mut evaluate: impl FnMut(&[f64]) -> Result<[f64; 2], String>,
+) -> Search {
+    let candidates: Vec<Candidate> = design(&axes, start, budget)
+        .into_iter()
+        .map(|values| match evaluate(&values) {
+            Ok(r) if r.iter().all(|v| v.is_finite()) => Candidate {
+                values,
+                rmse_q: Some(r),
+                failure: None,
+            },
+            Ok(_) => Candidate {
+                values,
+                rmse_q: None,
+                failure: Some("non-finite RMSE".to_owned()),
+            },
+            Err(why) => Candidate {
+                values,
+                rmse_q: None,
+                failure: Some(why),
+            },
+        })
+        .collect();
+    let best = candidates.iter().enumerate().fold(0, |best, (i, c)| {
+        if c.objective() < candidates[best].objective() {
+            i
+        } else {
+            best
+        }
+    });
+    Search {
+        controller: controller.to_owned(),
+        axes,
+        candidates,
+        best,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn radical_inverse_matches_hand_values() {
+        assert!((radical_inverse(1, 2) - 0.5).abs() < 1e-15);
+        assert!((radical_inverse(3, 2) - 0.75).abs() < 1e-15);
+        assert!((radical_inverse(5, 3) - (2.0 / 3.0 + 1.0 / 9.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn design_has_the_budget_starts_at_the_current_point_and_stays_in_range() {
+        let axes = vec![Axis::log("a", 1e-3, 1e1), Axis::int("n", 2, 5)];
+        let pts = design(&axes, &[0.5, 3.0], 20);
+        assert_eq!(pts.len(), 20);
+        assert_eq!(pts[0], vec![0.5, 3.0]);
+        for p in &pts[1..] {
+            assert!((1e-3..=1e1).contains(&p[0]), "{p:?}");
+            assert!([2.0, 3.0, 4.0, 5.0].contains(&p[1]), "{p:?}");
+        }
+        // Every integer is visited.
+        for n in 2..=5 {
+            assert!(
+                pts.iter().any(|p| (p[1] - n as f64).abs() < 1e-12),
+                "{n} missing"
+            );
+        }
+        // Deterministic.
+        assert_eq!(design(&axes, &[0.5, 3.0], 20), pts);
+        assert!(design(&axes, &[0.5, 3.0], 0).is_empty());
+    }
+
+    #[test]
+    fn search_finds_the_minimum_of_a_known_objective_and_skips_failures() {
+        // Minimum near a = 0.1; failures for a > 3.
+        let axes = vec![Axis::log("a", 1e-3, 1e1)];
+        let s = search("x", axes, &[5.0], 32, |v| {
+            if v[0] > 3.0 {
+                Err("diverged".to_owned())
+            } else {
+                let d = (v[0] / 0.1).ln();
+                Ok([d * d, 0.0])
+            }
+        });
+        assert_eq!(s.candidates.len(), 32);
+        assert_eq!(s.candidates[0].failure.as_deref(), Some("diverged"));
+        let a = s.chosen().values[0];
+        assert!((a / 0.1).ln().abs() < 0.3, "chose {a}");
+        assert!(
+            s.candidates
+                .iter()
+                .all(|c| c.objective() >= s.chosen().objective())
+        );
+    }
+
+    #[test]
+    fn a_start_that_is_already_best_is_kept() {
+        let axes = vec![Axis::log("a", 1.0, 2.0)];
+        let s = search("x", axes, &[1.5], 8, |v| Ok([(v[0] - 1.5).abs(), 0.0]));
+        assert_eq!(s.best, 0);
+        let none = search("x", vec![Axis::log("a", 1.0, 2.0)], &[1.5], 4, |_| {
+            Ok([f64::NAN, 0.0])
+        });
+        assert!(none.candidates.iter().all(|c| c.rmse_q.is_none()));
+    }
+}
