@@ -1,11 +1,14 @@
 #![doc = include_str!("../README.md")]
 
+mod chain;
 mod checks;
+mod dual;
 mod dynamics;
 mod error;
 mod friction;
 mod two_link;
 
+pub use chain::{ChainSpec, ChainWorkspace, JointKind, JointSpec, LinkSpec, Origin, SerialChain};
 pub use checks::{
     InertiaDerivative, check_positive_definite, check_symmetric, skew_residual, skew_residual_at,
     symmetry_residual,
@@ -95,6 +98,28 @@ pub trait Gravity: Model {
         let mut g = vec![0.0; self.dof()];
         self.gravity_into(&mut ws, q, &mut g)?;
         Ok(g)
+    }
+}
+
+/// The potential energy `U(q)` whose gradient is [`Gravity`]'s `G(q)`.
+///
+/// ```
+/// use robot_dynamics::{PotentialEnergy, TwoLinkArm};
+/// // Both point masses at height 0 when the arm is horizontal.
+/// assert_eq!(TwoLinkArm::paper().potential_energy(&[0.0, 0.0]).unwrap(), 0.0);
+/// ```
+pub trait PotentialEnergy: Model {
+    /// `U(q)`, using the workspace for scratch memory.
+    fn potential_energy_with(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+    ) -> Result<f64, DynamicsError>;
+
+    /// Allocating convenience wrapper around [`PotentialEnergy::potential_energy_with`].
+    fn potential_energy(&self, q: &[f64]) -> Result<f64, DynamicsError> {
+        let mut ws = self.workspace();
+        self.potential_energy_with(&mut ws, q)
     }
 }
 

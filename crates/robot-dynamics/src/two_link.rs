@@ -174,3 +174,13 @@ impl crate::InertiaDerivative for TwoLinkArm {
         Ok(())
     }
 }
+
+impl crate::PotentialEnergy for TwoLinkArm {
+    /// `U = g (m1 l1 sin q1 + m2 (l1 sin q1 + l2 sin(q1 + q2)))`.
+    fn potential_energy_with(&self, _: &mut (), q: &[f64]) -> Result<f64, DynamicsError> {
+        check_vector("q", q, 2)?;
+        let y1 = self.l1 * q[0].sin();
+        let y2 = y1 + self.l2 * (q[0] + q[1]).sin();
+        Ok(self.g * (self.m1 * y1 + self.m2 * y2))
+    }
+}
