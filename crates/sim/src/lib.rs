@@ -7,10 +7,14 @@ pub mod metrics;
 pub mod ode;
 pub mod plant;
 pub mod plot;
+mod runner;
+pub mod scenario;
 mod trace;
 
 pub use atomic::write_atomic;
 pub use closed_loop::{Integrator, LoopConfig, simulate};
 pub use error::SimError;
 pub use metrics::{Metrics, MetricsSpec};
+pub use runner::{RunOutput, Summary, compare, run, run_with_progress, write_json};
+pub use scenario::Scenario;
 pub use trace::Trace;

@@ -2,7 +2,8 @@
 //! disturbance, `M(q) q̈ + V(q, q̇) q̇ + G(q) + F(q̇) + τ_d(t) = τ` (Eq. (1)).
 
 use nalgebra::DMatrix;
-use robot_dynamics::{DynamicsError, Friction, RigidBody};
+use robot_dynamics::{DynamicsWorkspace, Friction, RigidBody, forward_dynamics_into};
+use serde::{Deserialize, Serialize};
 
 use crate::SimError;
 
@@ -32,16 +33,20 @@ impl Disturbance for NoDisturbance {
     }
 }
 
-/// `τ_d,j(t) = a_j sin(ω_j t + φ_j) + b_j` per joint.
-#[derive(Debug, Clone, PartialEq)]
+/// `τ_d,j(t) = a_j sin(ω_j t + φ_j) + b_j` per joint. In files, `phase` and
+/// `offset` may be left out (zeros).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SineDisturbance {
     /// Amplitudes `a_j` (N·m).
     pub amplitude: Vec<f64>,
     /// Angular frequencies `ω_j` (rad/s).
     pub frequency: Vec<f64>,
-    /// Phases `φ_j` (rad).
+    /// Phases `φ_j` (rad); empty means zeros.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub phase: Vec<f64>,
-    /// Constant offsets `b_j` (N·m).
+    /// Constant offsets `b_j` (N·m); empty means zeros.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub offset: Vec<f64>,
 }
 
@@ -51,9 +56,35 @@ impl SineDisturbance {
         Self {
             amplitude: vec![0.2, 0.2],
             frequency: vec![1.0, 1.0],
-            phase: vec![0.0, 0.0],
-            offset: vec![0.0, 0.0],
+            phase: Vec::new(),
+            offset: Vec::new(),
         }
+    }
+
+    /// Checks lengths (`amplitude` and `frequency` of length `dof`, `phase`
+    /// and `offset` empty or of length `dof`) and finiteness; the error names
+    /// the field (`amplitude[1]`) and the reason.
+    pub fn validate(&self, dof: usize) -> Result<(), (String, String)> {
+        for (name, v, optional) in [
+            ("amplitude", &self.amplitude, false),
+            ("frequency", &self.frequency, false),
+            ("phase", &self.phase, true),
+            ("offset", &self.offset, true),
+        ] {
+            if !(v.len() == dof || (optional && v.is_empty())) {
+                return Err((
+                    name.to_owned(),
+                    format!("needs {dof} entries (one per joint), got {}", v.len()),
+                ));
+            }
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err((
+                    format!("{name}[{i}]"),
+                    format!("must be finite, got {}", v[i]),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -62,8 +93,29 @@ impl Disturbance for SineDisturbance {
     fn torque_into(&self, t: f64, tau: &mut [f64]) {
         assert_eq!(tau.len(), self.amplitude.len(), "disturbance dimension");
         for (j, out) in tau.iter_mut().enumerate() {
-            *out =
-                self.amplitude[j] * (self.frequency[j] * t + self.phase[j]).sin() + self.offset[j];
+            let phase = self.phase.get(j).copied().unwrap_or(0.0);
+            let offset = self.offset.get(j).copied().unwrap_or(0.0);
+            *out = self.amplitude[j] * (self.frequency[j] * t + phase).sin() + offset;
+        }
+    }
+}
+
+/// A disturbance model as written in scenario files (externally tagged, snake
+/// case): `"none"` or `{ sine = { amplitude = [...], frequency = [...] } }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum DisturbanceModel {
+    /// `τ_d = 0`.
+    None,
+    /// [`SineDisturbance`].
+    Sine(SineDisturbance),
+}
+
+impl Disturbance for DisturbanceModel {
+    fn torque_into(&self, t: f64, tau: &mut [f64]) {
+        match self {
+            Self::None => tau.fill(0.0),
+            Self::Sine(s) => s.torque_into(t, tau),
         }
     }
 }
@@ -85,13 +137,14 @@ pub struct Plant<R, F, D> {
     pub disturbance: D,
 }
 
-/// Scratch memory for [`PlantWorkspace`]-based evaluations of a plant with
-/// `n` joints; allocate once, reuse for every evaluation.
+/// Scratch memory for the evaluations of a [`Plant`]; allocate once with
+/// [`Plant::workspace`], reuse for every evaluation.
 #[derive(Debug)]
 pub struct PlantWorkspace<W> {
-    /// The rigid-body model's own workspace.
-    pub model: W,
-    /// `M(q)`, then its Cholesky factor.
+    /// Workspace of `robot_dynamics::forward_dynamics_into` (holds the
+    /// model's own workspace).
+    pub dynamics: DynamicsWorkspace<W>,
+    /// `M(q)`.
     pub m: DMatrix<f64>,
     /// `V(q, q̇)`.
     pub v: DMatrix<f64>,
@@ -101,8 +154,6 @@ pub struct PlantWorkspace<W> {
     pub f: Vec<f64>,
     /// `τ_d(t)`.
     pub d: Vec<f64>,
-    /// Right-hand side / solution buffer.
-    pub rhs: Vec<f64>,
 }
 
 impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
@@ -115,18 +166,18 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
     pub fn workspace(&self) -> PlantWorkspace<R::Workspace> {
         let n = self.dof();
         PlantWorkspace {
-            model: self.body.workspace(),
+            dynamics: DynamicsWorkspace::new(&self.body),
             m: DMatrix::zeros(n, n),
             v: DMatrix::zeros(n, n),
             g: vec![0.0; n],
             f: vec![0.0; n],
             d: vec![0.0; n],
-            rhs: vec![0.0; n],
         }
     }
 
     /// Forward dynamics: writes `q̈ = M⁻¹ (τ − V q̇ − G − F − τ_d(t))` into
-    /// `qdd`. No heap allocation (Cholesky factorisation in place).
+    /// `qdd` (through `robot_dynamics::forward_dynamics_into`, no heap
+    /// allocation).
     pub fn forward_dynamics_into(
         &self,
         ws: &mut PlantWorkspace<R::Workspace>,
@@ -136,21 +187,17 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
         tau: &[f64],
         qdd: &mut [f64],
     ) -> Result<(), SimError> {
-        let n = self.dof();
-        self.body.inertia_into(&mut ws.model, q, &mut ws.m)?;
-        self.body.coriolis_into(&mut ws.model, q, qd, &mut ws.v)?;
-        self.body.gravity_into(&mut ws.model, q, &mut ws.g)?;
-        self.friction.friction_into(qd, &mut ws.f)?;
         self.disturbance.torque_into(t, &mut ws.d);
-        for i in 0..n {
-            let mut vq = 0.0;
-            for j in 0..n {
-                vq += ws.v[(i, j)] * qd[j];
-            }
-            qdd[i] = tau[i] - vq - ws.g[i] - ws.f[i] - ws.d[i];
-        }
-        cholesky_in_place(&mut ws.m)?;
-        cholesky_solve_in_place(&ws.m, qdd);
+        forward_dynamics_into(
+            &self.body,
+            &self.friction,
+            &mut ws.dynamics,
+            q,
+            qd,
+            tau,
+            Some(&ws.d),
+            qdd,
+        )?;
         Ok(())
     }
 
@@ -166,9 +213,12 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
         out: &mut [f64],
     ) -> Result<(), SimError> {
         let n = self.dof();
-        self.body.inertia_into(&mut ws.model, q, &mut ws.m)?;
-        self.body.coriolis_into(&mut ws.model, q, qd, &mut ws.v)?;
-        self.body.gravity_into(&mut ws.model, q, &mut ws.g)?;
+        self.body
+            .inertia_into(&mut ws.dynamics.model, q, &mut ws.m)?;
+        self.body
+            .coriolis_into(&mut ws.dynamics.model, q, qd, &mut ws.v)?;
+        self.body
+            .gravity_into(&mut ws.dynamics.model, q, &mut ws.g)?;
         self.friction.friction_into(qd, &mut ws.f)?;
         for i in 0..n {
             let mut acc = ws.g[i] + ws.f[i];
@@ -188,7 +238,8 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
         alpha: &[f64],
     ) -> Result<f64, SimError> {
         let n = self.dof();
-        self.body.inertia_into(&mut ws.model, q, &mut ws.m)?;
+        self.body
+            .inertia_into(&mut ws.dynamics.model, q, &mut ws.m)?;
         let mut acc = 0.0;
         for i in 0..n {
             for j in 0..n {
@@ -199,69 +250,15 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
     }
 }
 
-/// Overwrites the lower triangle of the symmetric matrix `a` with its
-/// Cholesky factor `L` (`a = L Lᵀ`).
-fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), DynamicsError> {
-    let n = a.nrows();
-    for j in 0..n {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
-        }
-        if !(d > 0.0) || !d.is_finite() {
-            return Err(DynamicsError::SingularInertia);
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in (j + 1)..n {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / d;
-        }
-    }
-    Ok(())
-}
-
-/// Solves `L Lᵀ x = b` in place given the factor from [`cholesky_in_place`].
-fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut [f64]) {
-    let n = l.nrows();
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[(i, k)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in (i + 1)..n {
-            s -= l[(k, i)] * b[k];
-        }
-        b[i] = s / l[(i, i)];
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use robot_dynamics::{Coriolis, Gravity, Inertia, TwoLinkArm};
+    use robot_dynamics::{Coriolis, CoulombFriction, DynamicsError, Gravity, Inertia, TwoLinkArm};
 
-    struct Coulomb(f64);
-    impl Friction for Coulomb {
-        fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
-            for (o, v) in f.iter_mut().zip(qd) {
-                *o = self.0 * v.signum() * f64::from(u8::from(*v != 0.0));
-            }
-            Ok(())
-        }
-    }
-
-    fn plant() -> Plant<TwoLinkArm, Coulomb, SineDisturbance> {
+    fn plant() -> Plant<TwoLinkArm, CoulombFriction, SineDisturbance> {
         Plant {
             body: TwoLinkArm::paper(),
-            friction: Coulomb(0.02),
+            friction: CoulombFriction::paper(),
             disturbance: SineDisturbance::paper(),
         }
     }
@@ -291,32 +288,12 @@ mod tests {
     }
 
     #[test]
-    fn cholesky_solves_a_3x3_system_and_rejects_indefinite() {
-        let a = DMatrix::from_row_slice(3, 3, &[4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0]);
-        let x_true = [1.0, -2.0, 0.5];
-        let mut b: Vec<f64> = (0..3)
-            .map(|i| (0..3).map(|j| a[(i, j)] * x_true[j]).sum())
-            .collect();
-        let mut l = a.clone();
-        cholesky_in_place(&mut l).unwrap();
-        cholesky_solve_in_place(&l, &mut b);
-        for i in 0..3 {
-            approx::assert_abs_diff_eq!(b[i], x_true[i], epsilon = 1e-13);
-        }
-        let mut bad = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
-        assert_eq!(
-            cholesky_in_place(&mut bad),
-            Err(DynamicsError::SingularInertia)
-        );
-    }
-
-    #[test]
     fn f_star_equals_torque_that_produces_reference_acceleration() {
         // If q̇ = q̇_r and the plant is driven by τ = f* (no disturbance), then
         // q̈ = q̈_r: f* is exactly the inverse dynamics at (q, q̇_r, q̈_r).
         let p = Plant {
             body: TwoLinkArm::paper(),
-            friction: Coulomb(0.02),
+            friction: CoulombFriction::paper(),
             disturbance: NoDisturbance,
         };
         let mut ws = p.workspace();

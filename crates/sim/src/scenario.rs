@@ -1,0 +1,526 @@
+//! Scenario files (TOML): everything a closed-loop run needs.
+//!
+//! Unknown keys are errors, wrong types are errors, and every value is
+//! range-checked by [`Scenario::validate`]; each error names the dotted key
+//! path (`controllers[5].rates.consequents`) and the reason.
+//!
+//! # Schema and defaults
+//!
+//! This table is the one place where defaults are documented. A key without
+//! a default is required.
+//!
+//! | key | meaning | default |
+//! |---|---|---|
+//! | `description` | free text | `""` |
+//! | `duration` | simulated time `t_end` (s), a multiple of `sample_time` | `10.0` |
+//! | `sample_time` | controller period `T_s` (s) | `0.001` |
+//! | `integrator.method` | `"rk4"` or `"dormand-prince"` | `"rk4"` |
+//! | `integrator.substeps` | RK4 steps per `T_s` | `1` |
+//! | `integrator.rtol`, `.atol`, `.max_steps` | Dormand–Prince tolerances and step cap | required with that method |
+//! | `plant.model` | `{ two_link = { l1, l2, m1, m2, g } }` | required |
+//! | `plant.friction` | `robot_dynamics::FrictionModel`: `"none"`, `{ coulomb = { c = [...] } }`, `{ viscous = { b = [...] } }`, `{ smooth_coulomb = {...} }`, `{ sum = [...] }` | `"none"` |
+//! | `plant.disturbance` | `"none"` or `{ sine = { amplitude, frequency, phase?, offset? } }` | `"none"` |
+//! | `reference` | `{ sine = { amplitude, frequency, phase, offset } }` (`adaptive_control::SineReference`) | required |
+//! | `initial_state.q`, `.qd` | plant's `q(0)`, `q̇(0)` | required |
+//! | `metrics.settling_time` | start of the max-error window (s) | `1.0` |
+//! | `metrics.band` | convergence band on `max_j |e_j|` (rad) | `0.005` |
+//! | `controllers[i].name` | unique name, `[a-z0-9_-]+` | required |
+//! | `controllers[i].kind` | `"pd"`, `"computed-torque"`, `"neural"` | required |
+//! | `controllers[i].gains` | `adaptive_control::Gains`: `kv`, `lambda`, `mu` | required |
+//! | `controllers[i].options` | `adaptive_control::AdaptOptions` (robust term, projection, leakage, torque limit); `computed-torque` uses only `robust` | all off, robust `"sign"` |
+//! | `controllers[i].input` | NN input `"lewis"` (`[e, ė, q_d, q̇_d, q̈_d]`) or `"state"` (`[q, q̇]`); `neural` only | `"lewis"` |
+//! | `controllers[i].rates` | `adaptive_control::LearningRates`; `neural` only | required for `neural` |
+//! | `controllers[i].approximator` | `{ tfcmac = {...} }`, `{ cmac = {...} }`, `{ rcmac = {...} }`, `{ rbf = {...} }` (the `fcmac` specs); `neural` only | required for `neural` |
+//!
+//! The `computed-torque` controller uses the exact plant model (rigid body
+//! and friction, not the disturbance): it is the upper bracket of the
+//! comparison.
+
+use std::path::Path;
+
+use adaptive_control::{
+    AdaptOptions, ControlError, Gains, InputVector, LearningRates, SineReference,
+};
+use fcmac::{CmacSpec, FcmacError, RbfSpec, RecurrentCmacSpec, TfcmacSpec};
+use robot_dynamics::{DynamicsError, FrictionModel, Model, TwoLinkArm};
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+use crate::closed_loop::Integrator;
+use crate::metrics::MetricsSpec;
+use crate::plant::DisturbanceModel;
+
+/// A complete closed-loop scenario. Fields are public so that tools can vary
+/// them programmatically; call [`Scenario::validate`] after changing them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Free text.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// Simulated time (s).
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// Controller sample time `T_s` (s).
+    #[serde(default = "default_sample_time")]
+    pub sample_time: f64,
+    /// Plant integrator between samples.
+    #[serde(default)]
+    pub integrator: Integrator,
+    /// The plant.
+    pub plant: PlantSpec,
+    /// The desired trajectory.
+    pub reference: ReferenceSpec,
+    /// The plant's initial state.
+    pub initial_state: InitialState,
+    /// Thresholds of the metrics.
+    #[serde(default)]
+    pub metrics: MetricsSpec,
+    /// The controllers to run, each on the same plant and reference.
+    pub controllers: Vec<ControllerSpec>,
+}
+
+fn default_duration() -> f64 {
+    10.0
+}
+fn default_sample_time() -> f64 {
+    1e-3
+}
+
+/// The plant: rigid-body model, friction and disturbance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    /// Rigid-body model.
+    pub model: ModelSpec,
+    /// Joint friction `F(q̇)`.
+    #[serde(default = "no_friction")]
+    pub friction: FrictionModel,
+    /// External disturbance `τ_d(t)`.
+    #[serde(default = "no_disturbance")]
+    pub disturbance: DisturbanceModel,
+}
+
+fn no_friction() -> FrictionModel {
+    FrictionModel::None
+}
+fn no_disturbance() -> DisturbanceModel {
+    DisturbanceModel::None
+}
+
+/// Rigid-body models (externally tagged, snake case).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
+pub enum ModelSpec {
+    /// The closed-form two-link arm of Eq. (29).
+    TwoLink(TwoLinkArm),
+}
+
+impl ModelSpec {
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        match self {
+            Self::TwoLink(a) => a.dof(),
+        }
+    }
+}
+
+/// Reference trajectories (externally tagged, snake case).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
+pub enum ReferenceSpec {
+    /// Sinusoid per joint, Eqs. (32)–(33).
+    Sine(SineReference),
+}
+
+/// The plant's initial state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialState {
+    /// `q(0)` (rad).
+    pub q: Vec<f64>,
+    /// `q̇(0)` (rad/s).
+    pub qd: Vec<f64>,
+}
+
+/// Which control law a [`ControllerSpec`] builds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// `τ = K_v α` (`adaptive_control::Pd`).
+    Pd,
+    /// `τ = f* + K_v α − u_R` with the exact plant model
+    /// (`adaptive_control::ComputedTorque`).
+    ComputedTorque,
+    /// `τ = f̂(X) + K_v α − u_R` with an adaptive approximator
+    /// (`adaptive_control::NeuralController`).
+    Neural,
+}
+
+/// Approximators of a `neural` controller (externally tagged, snake case).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ApproximatorSpec {
+    /// TSK fuzzy CMAC (the paper's TFCMAC).
+    Tfcmac(TfcmacSpec),
+    /// Singleton-weight CMAC.
+    Cmac(CmacSpec),
+    /// Recurrent CMAC.
+    Rcmac(RecurrentCmacSpec),
+    /// Gaussian RBF network.
+    Rbf(RbfSpec),
+}
+
+/// One controller of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// Unique name (`[a-z0-9_-]+`), used by `sim run --controller`.
+    pub name: String,
+    /// Control law.
+    pub kind: ControllerKind,
+    /// `K_v`, `Λ`, `μ`.
+    pub gains: Gains,
+    /// Robust term, projection, leakage, torque limit.
+    #[serde(default)]
+    pub options: AdaptOptions,
+    /// NN input vector (`neural` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input: Option<InputVector>,
+    /// Learning rates (`neural` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rates: Option<LearningRates>,
+    /// The approximator (`neural` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approximator: Option<ApproximatorSpec>,
+}
+
+impl Scenario {
+    /// Parses and validates a scenario from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| parse_error(text, &e))?;
+        scenario.validate()?;
+        Ok(scenario)
+    }
+
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        Self::from_toml_str(&text)
+    }
+
+    /// Serialises the scenario back to TOML (comments are not kept).
+    pub fn to_toml_string(&self) -> Result<String, SimError> {
+        Ok(toml::to_string(self)?)
+    }
+
+    /// The controller names, in file order.
+    pub fn controller_names(&self) -> Vec<String> {
+        self.controllers.iter().map(|c| c.name.clone()).collect()
+    }
+
+    /// The controller called `name`.
+    pub fn controller(&self, name: &str) -> Result<&ControllerSpec, SimError> {
+        self.controllers
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| SimError::UnknownController {
+                name: name.to_owned(),
+                available: self.controller_names(),
+            })
+    }
+
+    /// Number of joints (from the plant model).
+    pub fn dof(&self) -> usize {
+        self.plant.model.dof()
+    }
+
+    /// Checks every value and the consistency of the whole scenario (dof of
+    /// every part, timing, unique controller names); every controller is
+    /// built once to run its own checks. Errors name the key path.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let n = self.dof();
+        positive_finite("duration", self.duration)?;
+        positive_finite("sample_time", self.sample_time)?;
+        let ratio = self.duration / self.sample_time;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) {
+            return Err(SimError::invalid(
+                "duration",
+                format!(
+                    "must be a whole multiple of sample_time = {}",
+                    self.sample_time
+                ),
+            ));
+        }
+        if ratio.round() > 1e8 {
+            return Err(SimError::invalid(
+                "duration",
+                "more than 10⁸ controller samples; shorten the run or raise sample_time",
+            ));
+        }
+        match self.integrator {
+            Integrator::Rk4 { substeps } => {
+                if substeps == 0 {
+                    return Err(SimError::invalid(
+                        "integrator.substeps",
+                        "must be at least 1",
+                    ));
+                }
+            }
+            Integrator::DormandPrince {
+                rtol,
+                atol,
+                max_steps,
+            } => {
+                positive_finite("integrator.rtol", rtol)?;
+                positive_finite("integrator.atol", atol)?;
+                if max_steps == 0 {
+                    return Err(SimError::invalid(
+                        "integrator.max_steps",
+                        "must be at least 1",
+                    ));
+                }
+            }
+        }
+        match &self.plant.model {
+            ModelSpec::TwoLink(arm) => arm
+                .validate()
+                .map_err(|e| dynamics_key("plant.model.two_link", e))?,
+        }
+        let fr = vec![0.0; n];
+        let mut out = vec![0.0; n];
+        {
+            use robot_dynamics::Friction;
+            self.plant
+                .friction
+                .friction_into(&fr, &mut out)
+                .map_err(|e| dynamics_key("plant.friction", e))?;
+        }
+        match &self.plant.disturbance {
+            DisturbanceModel::None => {}
+            DisturbanceModel::Sine(s) => s
+                .validate(n)
+                .map_err(|(k, r)| SimError::invalid(format!("plant.disturbance.sine.{k}"), r))?,
+        }
+        match &self.reference {
+            ReferenceSpec::Sine(r) => {
+                r.validate().map_err(|e| control_key("reference.sine", e))?;
+                if r.amplitude.len() != n {
+                    return Err(SimError::invalid(
+                        "reference.sine.amplitude",
+                        format!(
+                            "needs {n} entries (one per joint), got {}",
+                            r.amplitude.len()
+                        ),
+                    ));
+                }
+            }
+        }
+        for (name, v) in [
+            ("initial_state.q", &self.initial_state.q),
+            ("initial_state.qd", &self.initial_state.qd),
+        ] {
+            if v.len() != n {
+                return Err(SimError::invalid(
+                    name,
+                    format!("needs {n} entries (one per joint), got {}", v.len()),
+                ));
+            }
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(SimError::invalid(
+                    format!("{name}[{i}]"),
+                    format!("must be finite, got {}", v[i]),
+                ));
+            }
+        }
+        if !(self.metrics.settling_time.is_finite() && self.metrics.settling_time >= 0.0) {
+            return Err(SimError::invalid(
+                "metrics.settling_time",
+                "must be finite and non-negative",
+            ));
+        }
+        positive_finite("metrics.band", self.metrics.band)?;
+        if self.controllers.is_empty() {
+            return Err(SimError::invalid(
+                "controllers",
+                "at least one controller is required",
+            ));
+        }
+        for (i, c) in self.controllers.iter().enumerate() {
+            let key = format!("controllers[{i}]");
+            if c.name.is_empty()
+                || !c
+                    .name
+                    .bytes()
+                    .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-' || b == b'_')
+            {
+                return Err(SimError::invalid(
+                    format!("{key}.name"),
+                    format!(
+                        "`{}` must be non-empty and use only a-z, 0-9, `-`, `_`",
+                        c.name
+                    ),
+                ));
+            }
+            if let Some(j) = self.controllers[..i].iter().position(|o| o.name == c.name) {
+                return Err(SimError::invalid(
+                    format!("{key}.name"),
+                    format!("`{}` is already used by controllers[{j}]", c.name),
+                ));
+            }
+            crate::runner::check_controller(self, i)?;
+        }
+        Ok(())
+    }
+}
+
+fn positive_finite(key: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::invalid(
+            key,
+            format!("must be finite and positive, got {v}"),
+        ))
+    }
+}
+
+/// Maps a plant-construction error onto a key under `prefix`.
+pub(crate) fn dynamics_key(prefix: &str, e: DynamicsError) -> SimError {
+    match &e {
+        DynamicsError::InvalidParameter {
+            name,
+            reason,
+            value,
+        } => SimError::invalid(
+            format!("{prefix}.{name}"),
+            format!("{reason} (got {value})"),
+        ),
+        _ => SimError::invalid(prefix, e.to_string()),
+    }
+}
+
+/// Maps a controller-construction error onto a key under `prefix`.
+pub(crate) fn control_key(prefix: &str, e: ControlError) -> SimError {
+    match &e {
+        ControlError::InvalidParameter {
+            name,
+            reason,
+            value,
+        } => SimError::invalid(
+            format!("{prefix}.{name}"),
+            format!("{reason} (got {value})"),
+        ),
+        ControlError::DimensionMismatch {
+            what,
+            expected,
+            got,
+        } => SimError::invalid(
+            format!("{prefix}.{what}"),
+            format!("needs {expected} entries, got {got}"),
+        ),
+        ControlError::NonFinite { what, index, value } => SimError::invalid(
+            format!("{prefix}.{what}[{index}]"),
+            format!("must be finite, got {value}"),
+        ),
+        ControlError::Approximator(f) => approximator_key(prefix, f.clone()),
+        _ => SimError::invalid(prefix, e.to_string()),
+    }
+}
+
+/// Maps an approximator-construction error onto a key under `prefix`.
+pub(crate) fn approximator_key(prefix: &str, e: FcmacError) -> SimError {
+    match &e {
+        FcmacError::InvalidSpec {
+            field,
+            value,
+            reason,
+        } => SimError::invalid(
+            format!("{prefix}.{field}"),
+            format!("{reason} (got {value})"),
+        ),
+        _ => SimError::invalid(prefix, e.to_string()),
+    }
+}
+
+/// Turns a TOML error into [`SimError::ScenarioParse`] with the key path at
+/// the error's position.
+fn parse_error(text: &str, e: &toml::de::Error) -> SimError {
+    let (line, column, key) = match e.span() {
+        Some(span) => {
+            let (l, c) = line_column(text, span.start);
+            (l, c, key_path_at(text, span.start))
+        }
+        None => (0, 0, None),
+    };
+    SimError::ScenarioParse {
+        key,
+        line,
+        column,
+        message: e.message().trim().to_owned(),
+    }
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before
+        .rfind('\n')
+        .map_or(before.len(), |p| before.len() - p - 1)
+        + 1;
+    (line, column)
+}
+
+/// The dotted key path of the innermost key or value whose source span
+/// contains `offset` (or, failing that, the last one that starts before it).
+fn key_path_at(text: &str, offset: usize) -> Option<String> {
+    let doc = toml::de::DeTable::parse(text).ok()?;
+    let mut spans: Vec<(std::ops::Range<usize>, String)> = Vec::new();
+    collect_table(doc.get_ref(), "", &mut spans);
+    let containing = spans
+        .iter()
+        .filter(|(s, _)| s.start <= offset && offset < s.end.max(s.start + 1))
+        .min_by_key(|(s, _)| s.end - s.start);
+    let chosen = containing.or_else(|| {
+        spans
+            .iter()
+            .filter(|(s, _)| s.start <= offset)
+            .max_by_key(|(s, _)| (s.start, std::cmp::Reverse(s.end)))
+    })?;
+    Some(chosen.1.clone())
+}
+
+fn collect_table(
+    table: &toml::de::DeTable<'_>,
+    prefix: &str,
+    out: &mut Vec<(std::ops::Range<usize>, String)>,
+) {
+    for (k, v) in table.iter() {
+        let path = if prefix.is_empty() {
+            k.get_ref().to_string()
+        } else {
+            format!("{prefix}.{}", k.get_ref())
+        };
+        out.push((k.span(), path.clone()));
+        collect_value(v, &path, out);
+    }
+}
+
+fn collect_value(
+    v: &toml::Spanned<toml::de::DeValue<'_>>,
+    path: &str,
+    out: &mut Vec<(std::ops::Range<usize>, String)>,
+) {
+    out.push((v.span(), path.to_owned()));
+    match v.get_ref() {
+        toml::de::DeValue::Table(t) => collect_table(t, path, out),
+        toml::de::DeValue::Array(a) => {
+            for (i, item) in a.iter().enumerate() {
+                collect_value(item, &format!("{path}[{i}]"), out);
+            }
+        }
+        _ => {}
+    }
+}
