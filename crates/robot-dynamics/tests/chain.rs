@@ -441,7 +441,12 @@ fn simple_spec() -> ChainSpec {
 #[test]
 fn spec_round_trips_and_denies_unknown_fields() {
     let spec = simple_spec();
-    assert!(spec.gravity.iter().zip([0.0, 0.0, -9.81]).all(|(a, b)| (a - b).abs() < 1e-15));
+    assert!(
+        spec.gravity
+            .iter()
+            .zip([0.0, 0.0, -9.81])
+            .all(|(a, b)| (a - b).abs() < 1e-15)
+    );
     let chain: SerialChain = serde_json::from_value(serde_json::to_value(&spec).unwrap()).unwrap();
     assert_eq!(chain.spec(), &spec);
     let json = serde_json::to_string(&chain).unwrap();
