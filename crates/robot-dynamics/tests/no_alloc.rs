@@ -1,0 +1,106 @@
+//! Model evaluations with a workspace do not touch the heap: counted with the
+//! global allocator of `allocation-counter` (which replaces the allocator of
+//! this test binary only).
+
+use nalgebra::DMatrix;
+use robot_dynamics::{
+    ChainSpec, CoulombFriction, DynamicsWorkspace, Friction, FrictionModel, FrictionSum, Inertia,
+    InertiaDerivative, PotentialEnergy, RigidBody, SerialChain, SmoothCoulomb, TwoLinkArm,
+    ViscousFriction, forward_dynamics_into, inverse_dynamics_into,
+};
+
+fn seven_link() -> SerialChain {
+    #[derive(serde::Deserialize)]
+    struct Robot {
+        name: String,
+        spec: ChainSpec,
+    }
+    #[derive(serde::Deserialize)]
+    struct Fixtures {
+        robots: Vec<Robot>,
+    }
+    let f: Fixtures = serde_json::from_str(include_str!("../fixtures/pinocchio.json")).unwrap();
+    let spec = f
+        .robots
+        .into_iter()
+        .find(|r| r.name == "seven_link")
+        .unwrap()
+        .spec;
+    SerialChain::new(spec).unwrap()
+}
+
+fn assert_no_alloc<R, F>(model: &R, friction: &F)
+where
+    R: RigidBody + InertiaDerivative + PotentialEnergy,
+    F: Friction,
+{
+    let n = model.dof();
+    let mut ws = model.workspace();
+    let mut dws = DynamicsWorkspace::new(model);
+    let mut m = DMatrix::zeros(n, n);
+    let mut v = DMatrix::zeros(n, n);
+    let mut md = DMatrix::zeros(n, n);
+    let mut g = vec![0.0; n];
+    let mut f = vec![0.0; n];
+    let mut qdd = vec![0.0; n];
+    let mut tau = vec![0.0; n];
+    let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
+    let qd: Vec<f64> = (0..n).map(|i| 0.7 - 0.2 * i as f64).collect();
+    let t: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+    let mut bad = q.clone();
+    bad[0] = f64::NAN;
+    let mut errors = 0;
+    let info = allocation_counter::measure(|| {
+        for _ in 0..3 {
+            model.inertia_into(&mut ws, &q, &mut m).unwrap();
+            model.coriolis_into(&mut ws, &q, &qd, &mut v).unwrap();
+            model.gravity_into(&mut ws, &q, &mut g).unwrap();
+            model
+                .inertia_derivative_into(&mut ws, &q, &qd, &mut md)
+                .unwrap();
+            let _ = model.potential_energy_with(&mut ws, &q).unwrap();
+            friction.friction_into(&qd, &mut f).unwrap();
+            forward_dynamics_into(model, friction, &mut dws, &q, &qd, &t, Some(&t), &mut qdd)
+                .unwrap();
+            inverse_dynamics_into(model, friction, &mut dws, &q, &qd, &qdd, &mut tau).unwrap();
+            // Rejecting bad input does not allocate either.
+            errors += usize::from(
+                forward_dynamics_into(model, friction, &mut dws, &bad, &qd, &t, None, &mut qdd)
+                    .is_err(),
+            );
+        }
+    });
+    assert_eq!(errors, 3);
+    assert_eq!(info.count_total, 0, "{n}-dof model allocated: {info:?}");
+    assert!(qdd.iter().chain(&tau).all(|x| x.is_finite()));
+}
+
+#[test]
+fn evaluations_with_a_workspace_do_not_allocate() {
+    let arm = TwoLinkArm::paper();
+    let coulomb = CoulombFriction::paper();
+    assert_no_alloc(&arm, &coulomb);
+    let sum = FrictionSum(
+        coulomb.clone(),
+        ViscousFriction::new(vec![0.1, 0.2]).unwrap(),
+    );
+    assert_no_alloc(&SerialChain::from_two_link_arm(&arm), &sum);
+    let seven = seven_link();
+    let model = FrictionModel::Sum(vec![
+        FrictionModel::Coulomb(CoulombFriction::uniform(7, 0.05).unwrap()),
+        FrictionModel::SmoothCoulomb(SmoothCoulomb::new(vec![0.02; 7], 1e-3).unwrap()),
+        FrictionModel::Viscous(ViscousFriction::new(vec![0.1; 7]).unwrap()),
+    ]);
+    assert_no_alloc(&seven, &model);
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    // The check can fail: an allocating wrapper is counted.
+    let arm = TwoLinkArm::paper();
+    let info = allocation_counter::measure(|| {
+        let m = arm.inertia(&[0.1, 0.2]).unwrap();
+        assert!(m[(0, 0)] > 0.0);
+    });
+    assert!(info.count_total >= 1);
+}
