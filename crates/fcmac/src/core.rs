@@ -74,8 +74,12 @@ pub(crate) struct Core {
     rec: Option<Range<usize>>,
     /// μ_il(t−T): membership values of the previous evaluation (recurrent only).
     prev: Vec<f64>,
-    /// μ_il of the last evaluation, moved into `prev` by `advance`.
-    last: Vec<f64>,
+    /// Whether `s.f` holds the F_il of an evaluation since construction or
+    /// the last `reset_state` (what `advance` moves into `prev`).
+    has_last: bool,
+    /// 1 / v_il, refreshed whenever the widths change (no division in the
+    /// hot paths).
+    inv_w: Vec<f64>,
     s: Scratch,
 }
 
@@ -192,7 +196,7 @@ impl Core {
         let n_mem = n_l * p.n_i;
         let mem = if rec.is_some() { n_mem } else { 0 };
         let n_theta = theta.len();
-        Ok(Core {
+        let mut core = Core {
             n_i: p.n_i,
             n_o: p.n_o,
             n_l,
@@ -205,14 +209,28 @@ impl Core {
             widths,
             rec,
             prev: vec![0.0; mem],
-            last: vec![0.0; mem],
+            has_last: false,
+            inv_w: vec![0.0; n_mem],
             s: Scratch {
                 f: vec![0.0; n_mem],
                 r: vec![0.0; n_l],
                 phi: vec![0.0; n_t],
                 cand: vec![0.0; n_theta],
             },
-        })
+        };
+        core.refresh_inv();
+        Ok(core)
+    }
+
+    /// Recomputes `inv_w` from the widths.
+    fn refresh_inv(&mut self) {
+        let widths: &[f64] = match &self.widths {
+            Store::Theta(r) => &self.theta[r.clone()],
+            Store::Fixed(v) => v,
+        };
+        for (q, w) in self.inv_w.iter_mut().zip(widths) {
+            *q = 1.0 / w;
+        }
     }
 
     pub(crate) fn n_inputs(&self) -> usize {
@@ -264,42 +282,51 @@ impl Core {
         check_finite("x", x)
     }
 
-    /// Computes F_il, r_l (and the memberships into `last` when recurrent).
+    /// Computes F_il and r_l into the scratch buffers, and φ(X).
     fn forward(&mut self, x: &[f64]) {
         let n_i = self.n_i;
-        let (means, widths): (&[f64], &[f64]) = (
-            match &self.means {
-                Store::Theta(r) => &self.theta[r.clone()],
-                Store::Fixed(v) => v,
-            },
-            match &self.widths {
-                Store::Theta(r) => &self.theta[r.clone()],
-                Store::Fixed(v) => v,
-            },
-        );
+        let means: &[f64] = match &self.means {
+            Store::Theta(r) => &self.theta[r.clone()],
+            Store::Fixed(v) => v,
+        };
         let wr: &[f64] = match &self.rec {
             Some(r) => &self.theta[r.clone()],
             None => &[],
         };
-        let recurrent = !wr.is_empty();
-        for l in 0..self.n_l {
-            let mut s = 0.0;
-            for i in 0..n_i {
-                let idx = l * n_i + i;
-                let z = if recurrent {
-                    x[i] + self.prev[idx] * wr[idx]
-                } else {
-                    x[i]
-                };
-                let f = (z - means[idx]) / widths[idx];
-                self.s.f[idx] = f;
-                s += f * f;
-                if recurrent {
-                    self.last[idx] = (-f * f).exp();
+        let f_all = &mut self.s.f[..self.n_l * n_i];
+        let means = &means[..f_all.len()];
+        let inv = &self.inv_w[..f_all.len()];
+        if wr.is_empty() {
+            for (l, r) in self.s.r.iter_mut().enumerate() {
+                let span = l * n_i..(l + 1) * n_i;
+                let mut s = 0.0;
+                for (((f, m), q), xi) in f_all[span.clone()]
+                    .iter_mut()
+                    .zip(&means[span.clone()])
+                    .zip(&inv[span])
+                    .zip(x)
+                {
+                    *f = (xi - m) * q;
+                    s += *f * *f;
                 }
+                *r = (-s).exp();
             }
-            self.s.r[l] = (-s).exp();
+        } else {
+            let wr = &wr[..f_all.len()];
+            let prev = &self.prev[..f_all.len()];
+            for (l, r) in self.s.r.iter_mut().enumerate() {
+                let mut s = 0.0;
+                for i in 0..n_i {
+                    let idx = l * n_i + i;
+                    let z = x[i] + prev[idx] * wr[idx];
+                    let f = (z - means[idx]) * inv[idx];
+                    f_all[idx] = f;
+                    s += f * f;
+                }
+                *r = (-s).exp();
+            }
         }
+        self.has_last = true;
         match self.terms {
             Terms::Constant => self.s.phi[0] = 1.0,
             Terms::Linear => self.s.phi.copy_from_slice(x),
@@ -366,10 +393,6 @@ impl Core {
         };
         let rec_at = self.rec.as_ref().map(|r| r.start);
         if m_at.is_some() || v_at.is_some() || rec_at.is_some() {
-            let widths: &[f64] = match &self.widths {
-                Store::Theta(r) => &self.theta[r.clone()],
-                Store::Fixed(v) => v,
-            };
             let p = &self.theta[cons.clone()];
             for l in 0..n_l {
                 let mut g = 0.0;
@@ -387,7 +410,7 @@ impl Core {
                     let idx = l * n_i + i;
                     let f = self.s.f[idx];
                     // ∂r_l/∂m_il = 2 r_l F_il / v_il
-                    let dm = 2.0 * gr * f / widths[idx];
+                    let dm = 2.0 * gr * f * self.inv_w[idx];
                     if let Some(a) = m_at {
                         grad[a + idx] = dm;
                     }
@@ -431,16 +454,12 @@ impl Core {
         check_len("r_m", self.n_l * self.n_i, r_m.len())?;
         check_len("r_v", self.n_l * self.n_i, r_v.len())?;
         self.forward(x);
-        let widths: &[f64] = match &self.widths {
-            Store::Theta(rg) => &self.theta[rg.clone()],
-            Store::Fixed(v) => v,
-        };
         for l in 0..self.n_l {
             r[l] = self.s.r[l];
             for i in 0..self.n_i {
                 let idx = l * self.n_i + i;
                 let f = self.s.f[idx];
-                let dm = 2.0 * self.s.r[l] * f / widths[idx];
+                let dm = 2.0 * self.s.r[l] * f * self.inv_w[idx];
                 r_m[idx] = dm;
                 r_v[idx] = dm * f;
             }
@@ -461,6 +480,7 @@ impl Core {
         check_len("theta", self.theta.len(), theta.len())?;
         self.validate(theta)?;
         self.theta.copy_from_slice(theta);
+        self.refresh_inv();
         Ok(())
     }
 
@@ -476,16 +496,31 @@ impl Core {
             std::mem::swap(&mut self.theta, &mut cand);
         }
         self.s.cand = cand;
+        if res.is_ok() {
+            self.refresh_inv();
+        }
         res
     }
 
+    /// μ(t−T) ← exp(−F²) of the last evaluation (zeros if none since the
+    /// last reset). The memberships are computed here, once per time step,
+    /// rather than in every evaluation.
     pub(crate) fn advance(&mut self) {
-        self.prev.copy_from_slice(&self.last);
+        if self.prev.is_empty() {
+            return;
+        }
+        if self.has_last {
+            for (p, f) in self.prev.iter_mut().zip(&self.s.f) {
+                *p = (-(f * f)).exp();
+            }
+        } else {
+            self.prev.fill(0.0);
+        }
     }
 
     pub(crate) fn reset_state(&mut self) {
         self.prev.fill(0.0);
-        self.last.fill(0.0);
+        self.has_last = false;
     }
 
     /// Replaces the recurrent memory (validated: finite, right length).
