@@ -219,7 +219,7 @@ pub(crate) fn paper_bound(actual: &RmseTable) -> Vec<Failure> {
         }];
     };
     (0..2)
-        .filter(|&j| !(act[j] <= paper[j]))
+        .filter(|&j| act[j].is_nan() || act[j] > paper[j])
         .map(|j| Failure::AbovePaper {
             joint: j + 1,
             actual: act[j],

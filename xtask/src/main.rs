@@ -15,6 +15,7 @@ mod check;
 mod doc;
 mod paper;
 mod parallel;
+mod params;
 mod reproduce;
 mod setup;
 mod tune;

@@ -231,6 +231,13 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
     Ok(true)
 }
 
+/// A figure to draw: file stem, caption, and the drawing routine.
+type FigureJob<'a> = (
+    String,
+    String,
+    Box<dyn Fn(&Path) -> Result<(), sim::SimError> + Sync + 'a>,
+);
+
 /// A figure written in both formats.
 struct Figure {
     caption: String,
@@ -240,11 +247,7 @@ struct Figure {
 
 fn draw_figures(outcomes: &[Outcome], dir: &Path) -> Result<Vec<Figure>, Error> {
     let find = |n: &str| outcomes.iter().find(|o| o.controller == n);
-    let mut jobs: Vec<(
-        String,
-        String,
-        Box<dyn Fn(&Path) -> Result<(), sim::SimError> + Sync + '_>,
-    )> = Vec::new();
+    let mut jobs: Vec<FigureJob<'_>> = Vec::new();
     for (k, (name, label)) in paper::SCHEMES.iter().enumerate() {
         let Some(o) = find(name) else { continue };
         let title = format!(

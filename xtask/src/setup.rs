@@ -4,7 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
-use sim::{SimError, Trace};
+use fcmac::RbfCentres;
+use sim::plant::DisturbanceModel;
+use sim::scenario::{ApproximatorSpec, ControllerKind, ControllerSpec, ModelSpec};
+use sim::{Scenario, SimError, Trace};
 
 use crate::check::Failure;
 use crate::tune::Axis;
@@ -35,8 +38,6 @@ pub(crate) enum Error {
         /// Why.
         reason: String,
     },
-    /// A part of the `sim` library API this command needs has not landed.
-    ApiMissing(&'static str),
 }
 
 impl std::fmt::Display for Error {
@@ -48,10 +49,6 @@ impl std::fmt::Display for Error {
             Error::RunFailed { controller, reason } => {
                 write!(f, "the run of `{controller}` failed: {reason}")
             }
-            Error::ApiMissing(what) => write!(
-                f,
-                "the `sim` library does not provide {what} yet; no result is produced"
-            ),
         }
     }
 }
@@ -118,63 +115,193 @@ pub(crate) fn scenario_path(root: &Path) -> PathBuf {
 /// A loaded scenario, with the variations the report and the tuner need.
 #[derive(Debug, Clone)]
 pub(crate) struct Setup {
-    _private: (),
+    scenario: Scenario,
 }
 
-const MISSING: &str = "`sim::Scenario` (load, run, to_toml_string) and `sim::run`";
+/// The schemes' free parameters: where each lives in a [`ControllerSpec`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Free {
+    /// `rates.consequents` (η₁).
+    Eta1,
+    /// `rates.means` (η₂).
+    Eta2,
+    /// `rates.widths` (η₃).
+    Eta3,
+    /// `rates.recurrent`.
+    Recurrent,
+    /// `approximator.*.width_scale`.
+    WidthScale,
+    /// `approximator.*.layers` (CMAC family).
+    Layers,
+    /// `approximator.*.blocks` (CMAC family).
+    Blocks,
+    /// Number of RBF centres (`centres.count` or `centres.points`).
+    Centres,
+}
+
+impl Free {
+    fn name(self) -> &'static str {
+        match self {
+            Free::Eta1 => "rates.consequents (η₁)",
+            Free::Eta2 => "rates.means (η₂)",
+            Free::Eta3 => "rates.widths (η₃)",
+            Free::Recurrent => "rates.recurrent",
+            Free::WidthScale => "approximator.width_scale",
+            Free::Layers => "approximator.layers",
+            Free::Blocks => "approximator.blocks",
+            Free::Centres => "approximator.centres",
+        }
+    }
+}
+
+/// Relative half-range (on a log scale) of a tuned rate or width: the search
+/// spans `[v / RATE_SPAN, v · RATE_SPAN]` around the shipped value `v`.
+const RATE_SPAN: f64 = 10.0;
+/// Relative half-range of `width_scale`.
+const WIDTH_SPAN: f64 = 3.0;
 
 impl Setup {
     /// Loads the shipped paper scenario.
     pub(crate) fn load(root: &Path) -> Result<Self, Error> {
-        let _ = scenario_path(root);
-        Err(Error::ApiMissing(MISSING))
+        let scenario = Scenario::load(&scenario_path(root))?;
+        Ok(Self { scenario })
     }
 
     /// Controller names, in the scenario's order.
     pub(crate) fn controllers(&self) -> Vec<String> {
-        Vec::new()
+        self.scenario.controller_names()
     }
 
     /// Runs `controller`.
     pub(crate) fn run(&self, controller: &str) -> Result<Outcome, Error> {
-        let _ = controller;
-        Err(Error::ApiMissing(MISSING))
-    }
-
-    /// The simulated duration (s).
-    pub(crate) fn duration(&self) -> f64 {
-        f64::NAN
+        let out = sim::run(&self.scenario, controller)?;
+        let two = |v: &[f64]| {
+            [
+                v.first().copied().unwrap_or(f64::NAN),
+                v.get(1).copied().unwrap_or(f64::NAN),
+            ]
+        };
+        Ok(Outcome {
+            controller: out.controller,
+            rmse_q: two(&out.metrics.rmse_q),
+            rmse_qd: two(&out.metrics.rmse_qd),
+            trace: out.trace,
+        })
     }
 
     /// The controller sample time (s).
     pub(crate) fn sample_time(&self) -> f64 {
-        f64::NAN
+        self.scenario.sample_time
     }
 
     /// The same scenario with another duration (s).
     pub(crate) fn with_duration(&self, duration: f64) -> Self {
-        let _ = duration;
-        self.clone()
+        let mut s = self.clone();
+        s.scenario.duration = duration;
+        s
     }
 
     /// The same scenario with another sample time (s).
     pub(crate) fn with_sample_time(&self, sample_time: f64) -> Self {
-        let _ = sample_time;
-        self.clone()
+        let mut s = self.clone();
+        s.scenario.sample_time = sample_time;
+        s
     }
 
     /// The same scenario with every learning rate of every scheme scaled by
     /// `factor`.
     pub(crate) fn with_rates_scaled(&self, factor: f64) -> Self {
-        let _ = factor;
-        self.clone()
+        let mut s = self.clone();
+        for c in &mut s.scenario.controllers {
+            if let Some(r) = &mut c.rates {
+                r.consequents *= factor;
+                r.means *= factor;
+                r.widths *= factor;
+                r.recurrent *= factor;
+            }
+        }
+        s
+    }
+
+    fn spec(&self, controller: &str) -> Option<&ControllerSpec> {
+        self.scenario
+            .controllers
+            .iter()
+            .find(|c| c.name == controller)
+    }
+
+    /// Which free parameters `spec` has, and their current values. Rates
+    /// that are zero (held fixed by design: e.g. RBF centres) are not
+    /// searched.
+    fn free_of(spec: &ControllerSpec) -> Vec<(Free, f64)> {
+        let mut out = Vec::new();
+        if let Some(r) = &spec.rates {
+            for (f, v) in [
+                (Free::Eta1, r.consequents),
+                (Free::Eta2, r.means),
+                (Free::Eta3, r.widths),
+                (Free::Recurrent, r.recurrent),
+            ] {
+                if v > 0.0 {
+                    out.push((f, v));
+                }
+            }
+        }
+        match &spec.approximator {
+            Some(ApproximatorSpec::Tfcmac(a)) => out.extend([
+                (Free::WidthScale, a.width_scale),
+                (Free::Layers, a.layers as f64),
+                (Free::Blocks, a.blocks as f64),
+            ]),
+            Some(ApproximatorSpec::Cmac(a)) => out.extend([
+                (Free::WidthScale, a.width_scale),
+                (Free::Layers, a.layers as f64),
+                (Free::Blocks, a.blocks as f64),
+            ]),
+            Some(ApproximatorSpec::Rcmac(a)) => out.extend([
+                (Free::WidthScale, a.width_scale),
+                (Free::Layers, a.layers as f64),
+                (Free::Blocks, a.blocks as f64),
+            ]),
+            Some(ApproximatorSpec::Rbf(a)) => {
+                out.push((Free::WidthScale, a.width_scale));
+                match &a.centres {
+                    RbfCentres::Diagonal { count } => out.push((Free::Centres, *count as f64)),
+                    RbfCentres::Grid { points } => out.push((Free::Centres, *points as f64)),
+                    _ => {}
+                }
+            }
+            None => {}
+        }
+        out
     }
 
     /// The free parameters of `controller` (those the paper leaves
     /// unstated) and their current values.
     pub(crate) fn free_parameters(&self, controller: &str) -> (Vec<Axis>, Vec<f64>) {
-        let _ = controller;
-        (Vec::new(), Vec::new())
+        let Some(spec) = self.spec(controller) else {
+            return (Vec::new(), Vec::new());
+        };
+        let grid = matches!(
+            &spec.approximator,
+            Some(ApproximatorSpec::Rbf(a)) if matches!(a.centres, RbfCentres::Grid { .. })
+        );
+        Self::free_of(spec)
+            .into_iter()
+            .map(|(f, v)| {
+                let axis = match f {
+                    Free::Eta1 | Free::Eta2 | Free::Eta3 | Free::Recurrent => {
+                        Axis::log(f.name(), v / RATE_SPAN, v * RATE_SPAN)
+                    }
+                    Free::WidthScale => Axis::log(f.name(), v / WIDTH_SPAN, v * WIDTH_SPAN),
+                    Free::Layers | Free::Blocks => Axis::int(f.name(), 2, 8),
+                    // A grid has points^n_i centres: keep it small.
+                    Free::Centres if grid => Axis::int(f.name(), 2, 3),
+                    Free::Centres => Axis::int(f.name(), 4, 40),
+                };
+                (axis, v)
+            })
+            .unzip()
     }
 
     /// The same scenario with `controller`'s free parameters set to `values`
@@ -184,23 +311,206 @@ impl Setup {
         controller: &str,
         values: &[f64],
     ) -> Result<Self, Error> {
-        let _ = (controller, values);
-        Err(Error::ApiMissing(MISSING))
+        let mut s = self.clone();
+        let Some(spec) = s
+            .scenario
+            .controllers
+            .iter_mut()
+            .find(|c| c.name == controller)
+        else {
+            return Err(Error::Sim(SimError::UnknownController {
+                name: controller.to_owned(),
+                available: self.controllers(),
+            }));
+        };
+        let free = Self::free_of(spec);
+        assert_eq!(free.len(), values.len(), "one value per free parameter");
+        for ((f, _), &v) in free.iter().zip(values) {
+            let n = v.round().max(1.0) as usize;
+            if let Some(r) = &mut spec.rates {
+                match f {
+                    Free::Eta1 => r.consequents = v,
+                    Free::Eta2 => r.means = v,
+                    Free::Eta3 => r.widths = v,
+                    Free::Recurrent => r.recurrent = v,
+                    _ => {}
+                }
+            }
+            match &mut spec.approximator {
+                Some(ApproximatorSpec::Tfcmac(a)) => {
+                    set_cmac_like(*f, v, n, &mut a.width_scale, &mut a.layers, &mut a.blocks)
+                }
+                Some(ApproximatorSpec::Cmac(a)) => {
+                    set_cmac_like(*f, v, n, &mut a.width_scale, &mut a.layers, &mut a.blocks)
+                }
+                Some(ApproximatorSpec::Rcmac(a)) => {
+                    set_cmac_like(*f, v, n, &mut a.width_scale, &mut a.layers, &mut a.blocks)
+                }
+                Some(ApproximatorSpec::Rbf(a)) => match f {
+                    Free::WidthScale => a.width_scale = v,
+                    Free::Centres => match &mut a.centres {
+                        RbfCentres::Diagonal { count } => *count = n,
+                        RbfCentres::Grid { points } => *points = n,
+                        _ => {}
+                    },
+                    _ => {}
+                },
+                None => {}
+            }
+        }
+        s.scenario.validate()?;
+        Ok(s)
     }
 
     /// Where the scenario departs from the gains, plant and initial state
     /// the paper states.
     pub(crate) fn stated_mismatches(&self) -> Vec<Failure> {
-        Vec::new()
+        use crate::paper::stated;
+        let mut out = Vec::new();
+        let mut expect = |parameter: &'static str, found: String, wanted: String| {
+            if found != wanted {
+                out.push(Failure::NotPaperSetting {
+                    parameter,
+                    found,
+                    stated: wanted,
+                });
+            }
+        };
+        let sc = &self.scenario;
+        let ModelSpec::TwoLink(arm) = &sc.plant.model else {
+            expect(
+                "plant model",
+                "not the two-link arm".into(),
+                "two-link arm".into(),
+            );
+            return out;
+        };
+        expect(
+            "l1, l2 (m)",
+            format!("{:?}", [arm.l1, arm.l2]),
+            format!("{:?}", stated::LENGTHS),
+        );
+        expect(
+            "m1, m2 (kg)",
+            format!("{:?}", [arm.m1, arm.m2]),
+            format!("{:?}", stated::MASSES),
+        );
+        expect(
+            "g (m/s²)",
+            format!("{:?}", arm.g),
+            format!("{:?}", stated::G),
+        );
+        expect(
+            "friction F(q̇)",
+            serde_json::to_string(&sc.plant.friction).unwrap_or_default(),
+            format!("{{\"coulomb\":{{\"c\":[{0:?},{0:?}]}}}}", stated::COULOMB),
+        );
+        match &sc.plant.disturbance {
+            DisturbanceModel::Sine(d) => {
+                let zero = |v: &[f64]| v.iter().all(|x| *x == 0.0);
+                expect(
+                    "disturbance τ_d",
+                    format!(
+                        "{:?} sin({:?} t), phase zero {}, offset zero {}",
+                        d.amplitude,
+                        d.frequency,
+                        zero(&d.phase),
+                        zero(&d.offset)
+                    ),
+                    format!(
+                        "{:?} sin({:?} t), phase zero true, offset zero true",
+                        [stated::DISTURBANCE_AMPLITUDE; 2],
+                        [1.0, 1.0]
+                    ),
+                );
+            }
+            other => expect("disturbance τ_d", format!("{other:?}"), "0.2 sin t".into()),
+        }
+        let sim::scenario::ReferenceSpec::Sine(r) = &sc.reference else {
+            expect("reference", "not a sine".into(), "0.1 sin t".into());
+            return out;
+        };
+        expect(
+            "reference q_d(t)",
+            format!(
+                "{:?} sin({:?} t + {:?}) + {:?}",
+                r.amplitude, r.frequency, r.phase, r.offset
+            ),
+            format!(
+                "{:?} sin({:?} t + {:?}) + {:?}",
+                [stated::REFERENCE_AMPLITUDE; 2],
+                [1.0, 1.0],
+                [0.0, 0.0],
+                [0.0, 0.0]
+            ),
+        );
+        expect(
+            "initial q(0) (rad)",
+            format!("{:?}", sc.initial_state.q),
+            format!("{:?}", stated::Q0),
+        );
+        expect(
+            "initial q̇(0) (rad/s)",
+            format!("{:?}", sc.initial_state.qd),
+            format!("{:?}", stated::QD0),
+        );
+        for c in &sc.controllers {
+            if c.kind == ControllerKind::Pd {
+                // PD has no μ; its K_v and Λ are still the paper's.
+                expect(
+                    "PD K_v",
+                    format!("{:?}", c.gains.kv),
+                    format!("{:?}", stated::KV),
+                );
+                expect(
+                    "PD Λ",
+                    format!("{:?}", c.gains.lambda),
+                    format!("{:?}", stated::LAMBDA),
+                );
+                continue;
+            }
+            expect(
+                "K_v",
+                format!("{} {:?}", c.name, c.gains.kv),
+                format!("{} {:?}", c.name, stated::KV),
+            );
+            expect(
+                "Λ",
+                format!("{} {:?}", c.name, c.gains.lambda),
+                format!("{} {:?}", c.name, stated::LAMBDA),
+            );
+            expect(
+                "μ",
+                format!("{} {:?}", c.name, c.gains.mu),
+                format!("{} {:?}", c.name, stated::MU),
+            );
+        }
+        out
     }
 
     /// Every parameter used, with its source and, when chosen, the reason.
     pub(crate) fn parameter_rows(&self) -> Vec<ParamRow> {
-        Vec::new()
+        crate::params::rows(&self.scenario)
     }
 
     /// The scenario as TOML.
     pub(crate) fn to_toml(&self) -> Result<String, Error> {
-        Err(Error::ApiMissing(MISSING))
+        Ok(self.scenario.to_toml_string()?)
+    }
+}
+
+fn set_cmac_like(
+    f: Free,
+    v: f64,
+    n: usize,
+    width: &mut f64,
+    layers: &mut usize,
+    blocks: &mut usize,
+) {
+    match f {
+        Free::WidthScale => *width = v,
+        Free::Layers => *layers = n,
+        Free::Blocks => *blocks = n,
+        _ => {}
     }
 }

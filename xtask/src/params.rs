@@ -1,0 +1,202 @@
+//! The parameter table of the report: every value the run uses, whether the
+//! paper states it, and — where it does not — why this value.
+
+use sim::Scenario;
+use sim::scenario::{ApproximatorSpec, ControllerKind};
+
+use crate::paper;
+use crate::setup::ParamRow;
+
+fn json<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_string(v).unwrap_or_else(|e| format!("<{e}>"))
+}
+
+fn stated(name: &str, value: String) -> ParamRow {
+    ParamRow {
+        name: name.to_owned(),
+        value,
+        source: "paper",
+        reason: String::new(),
+    }
+}
+
+fn chosen(name: &str, value: String, reason: &str) -> ParamRow {
+    ParamRow {
+        name: name.to_owned(),
+        value,
+        source: "chosen",
+        reason: reason.to_owned(),
+    }
+}
+
+/// The rows for `scenario`.
+pub(crate) fn rows(sc: &Scenario) -> Vec<ParamRow> {
+    let mut rows = vec![
+        stated("plant model (Eqs. 29–30)", json(&sc.plant.model)),
+        stated("friction F(q̇) (Eq. 31)", json(&sc.plant.friction)),
+        stated("disturbance τ_d (Eq. 31)", json(&sc.plant.disturbance)),
+        stated("reference q_d(t) (Eqs. 32–33)", json(&sc.reference)),
+        ParamRow {
+            name: "initial state q(0), q̇(0)".to_owned(),
+            value: format!(
+                "q = {:?}, q̇ = {:?}",
+                sc.initial_state.q, sc.initial_state.qd
+            ),
+            source: "paper",
+            reason: "The paper prints it as [q₁d, q̇₁d, q₂d, q̇₂d] = [0.09, 0, −0.09, 0], but \
+                     q_d(0) = 0.1 sin 0 = 0, so it can only be the plant's initial state."
+                .to_owned(),
+        },
+        chosen(
+            "duration",
+            format!("{} s", sc.duration),
+            "Not stated. Long enough for several periods (2π s) of the reference after the \
+             initial transient; the sensitivity section gives 10, 20 and 40 s.",
+        ),
+        chosen(
+            "sample time T_s",
+            format!("{} s", sc.sample_time),
+            "Not stated. 1 kHz is a usual rate for manipulator torque control and small against \
+             the closed-loop time constants (1/Λ = 25 ms, M/K_v); the sensitivity section halves \
+             and doubles it.",
+        ),
+        chosen(
+            "integrator",
+            json(&sc.integrator),
+            "Not stated. The controller holds τ over each sample (zero-order hold) and the plant \
+             is integrated between samples; RK4 with fixed steps is deterministic and accurate \
+             far below the RMSE values compared (the sim crate cross-checks it against \
+             Dormand–Prince).",
+        ),
+        chosen(
+            "RMSE window",
+            "all controller samples t_k = k·T_s, k = 0…N (t = 0 included)".to_owned(),
+            "Not stated. Table 1's values are of the order of the initial error 0.09 rad spread \
+             over the run, so the initial transient is included; the duration sensitivity shows \
+             how much the window matters.",
+        ),
+    ];
+    for c in &sc.controllers {
+        let label = paper::label(&c.name);
+        rows.push(stated(
+            &format!("{label}: K_v, Λ, μ"),
+            format!(
+                "K_v = {:?}, Λ = {:?}, μ = {}",
+                c.gains.kv, c.gains.lambda, c.gains.mu
+            ),
+        ));
+        rows.push(chosen(
+            &format!("{label}: robust term, projection, leakage, torque limit"),
+            json(&c.options),
+            if c.kind == ControllerKind::Pd {
+                "PD has no robust term."
+            } else {
+                "The paper's u_R = −μ sgn(α), Eq. (25), with nothing added: no projection, \
+                 leakage or torque limit, so the schemes are compared as published."
+            },
+        ));
+        if let Some(x) = &c.input {
+            rows.push(chosen(
+                &format!("{label}: NN input vector X"),
+                json(x),
+                "Not stated. `lewis` is X = [e, ė, q_d, q̇_d, q̈_d], the input of Lewis et al. \
+                 (the reference [22] the paper cites for the control law (6)); f*(x) = M q̈_r + V \
+                 q̇_r + G + F depends on exactly these signals.",
+            ));
+        }
+        if let Some(r) = &c.rates {
+            rows.push(chosen(
+                &format!(
+                    "{label}: learning rates η₁ (consequents), η₂ (means), η₃ (widths), recurrent"
+                ),
+                format!(
+                    "η₁ = {}, η₂ = {}, η₃ = {}, recurrent = {}",
+                    r.consequents, r.means, r.widths, r.recurrent
+                ),
+                "Not stated. Chosen by `cargo xtask tune` with the same budget and objective as \
+                 every other scheme (see the tuning record); a zero rate holds that group fixed.",
+            ));
+            rows.push(chosen(
+                &format!("{label}: adaptive gain Γ"),
+                match &r.gamma {
+                    Some(g) => format!("diag {g:?}"),
+                    None => "I (identity)".to_owned(),
+                },
+                "Not stated beyond Γ = Γᵀ > 0. The identity, since η₁ already scales the \
+                 consequent law and a non-uniform Γ would be a further free choice per rule.",
+            ));
+        }
+        if let Some(a) = &c.approximator {
+            let (structure, reason) = match a {
+                ApproximatorSpec::Tfcmac(s) => (
+                    format!(
+                        "n_j = {} layers, n_k = {} blocks, width_scale = {}, consequent {:?}, init {}",
+                        s.layers,
+                        s.blocks,
+                        s.width_scale,
+                        s.consequent,
+                        json(&s.init)
+                    ),
+                    "Not stated (Fig. 3 only illustrates 4 layers × 2 blocks). Layers, blocks and \
+                     width chosen by the equal-budget tuner; the consequents start at zero so \
+                     that f̂ = 0 at t = 0 and all knowledge is learnt online; means are placed \
+                     CMAC-style (each layer's blocks shifted) over the input ranges and widths \
+                     are width_scale × one block.",
+                ),
+                ApproximatorSpec::Cmac(s) => (
+                    format!(
+                        "n_j = {} layers, n_k = {} blocks, width_scale = {}, init {}",
+                        s.layers,
+                        s.blocks,
+                        s.width_scale,
+                        json(&s.init)
+                    ),
+                    "Not stated (the paper only cites [29]). Same placement rule and the same \
+                     tuner as TFCMAC; singleton weights start at zero.",
+                ),
+                ApproximatorSpec::Rcmac(s) => (
+                    format!(
+                        "n_j = {} layers, n_k = {} blocks, width_scale = {}, init {}, recurrent init {}",
+                        s.layers,
+                        s.blocks,
+                        s.width_scale,
+                        json(&s.init),
+                        json(&s.recurrent_init)
+                    ),
+                    "Not stated (the paper only cites [30]). Same placement rule and tuner as \
+                     CMAC, plus recurrent weights.",
+                ),
+                ApproximatorSpec::Rbf(s) => (
+                    format!(
+                        "centres {}, width_scale = {}, adaptive centres {}, init {}",
+                        json(&s.centres),
+                        s.width_scale,
+                        s.adaptive_centres,
+                        json(&s.init)
+                    ),
+                    "Not stated (the paper cites [18]). Fixed Gaussian centres with adaptive \
+                     output weights, as in Lewis-style RBF robot control; number of centres and \
+                     width chosen by the same tuner.",
+                ),
+            };
+            rows.push(chosen(
+                &format!("{label}: structure and initial values"),
+                structure,
+                reason,
+            ));
+            let ranges = match a {
+                ApproximatorSpec::Tfcmac(s) => &s.ranges,
+                ApproximatorSpec::Cmac(s) => &s.ranges,
+                ApproximatorSpec::Rcmac(s) => &s.ranges,
+                ApproximatorSpec::Rbf(s) => &s.ranges,
+            };
+            rows.push(chosen(
+                &format!("{label}: input ranges (quantisation of X)"),
+                format!("{ranges:?}"),
+                "Not stated. Cover the signals of this scenario: |e| ≤ 0.09 rad from the \
+                 initial state, ė from the initial transient, |q_d|, |q̇_d|, |q̈_d| ≤ 0.1.",
+            ));
+        }
+    }
+    rows
+}
