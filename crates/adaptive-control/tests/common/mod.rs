@@ -56,14 +56,21 @@ pub fn rk4(y: &mut [f64], t: f64, h: f64, f: &mut Rhs<'_>) {
     }
 }
 
-/// The largest one-step increase of a sampled Lyapunov function, relative
-/// to its initial value: the checker of the decrease properties. The series
-/// is non-increasing up to `tol` iff the result is `≤ tol`.
+/// The checker of the decrease properties: the largest rise of a sampled
+/// Lyapunov function above its running minimum, `max_j (L_j − min_{i≤j} L_i)`,
+/// relative to `L_0`. The series is non-increasing up to `tol` iff the
+/// result is `≤ tol`. (Rises are measured against the running minimum, not
+/// step by step, so that a slow increase cannot hide below a per-step
+/// tolerance.)
 pub fn max_relative_increase(l: &[f64]) -> f64 {
     let scale = l[0].abs().max(1e-300);
-    l.windows(2)
-        .map(|w| (w[1] - w[0]) / scale)
-        .fold(f64::NEG_INFINITY, f64::max)
+    let mut min = l[0];
+    let mut worst = f64::NEG_INFINITY;
+    for &v in &l[1..] {
+        worst = worst.max(v - min);
+        min = min.min(v);
+    }
+    worst / scale
 }
 
 /// A paper-literal TFCMAC on `n_inputs` inputs in `[−range, range]`.
