@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 mod atomic;
+pub mod cli;
 pub mod closed_loop;
 mod error;
 pub mod metrics;

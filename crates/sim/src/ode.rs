@@ -211,7 +211,9 @@ impl DormandPrince {
             if steps > self.max_steps {
                 return Err(SimError::Integrator {
                     t,
-                    reason: "too many steps in one sample interval",
+                    reason: "too many steps in one sample interval (a discontinuous right-hand side, \
+                             e.g. Coulomb friction in stiction, defeats error control: use rk4 or \
+                             smooth_coulomb friction)",
                 });
             }
             let last = t + h >= t1 - 1e-12 * span;

@@ -524,3 +524,336 @@ fn collect_value(
         _ => {}
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER: &str = include_str!("../scenarios/paper.toml");
+
+    fn parse_err(text: &str) -> SimError {
+        Scenario::from_toml_str(text).expect_err("must be rejected")
+    }
+
+    /// Asserts that `text` is rejected with an error naming `key` (a prefix
+    /// match on the reported key path) and whose message contains `reason`.
+    #[track_caller]
+    fn assert_rejected(text: &str, key: &str, reason: &str) {
+        let err = parse_err(text);
+        let (k, msg) = match &err {
+            SimError::ScenarioParse { key, message, .. } => {
+                (key.clone().unwrap_or_default(), message.clone())
+            }
+            SimError::InvalidScenario { key, reason } => (key.clone(), reason.clone()),
+            other => panic!("unexpected error kind: {other:?}"),
+        };
+        assert!(
+            k.starts_with(key),
+            "key `{k}` does not start with `{key}` ({err})"
+        );
+        assert!(msg.contains(reason), "message `{msg}` lacks `{reason}`");
+        assert_eq!(err.exit_code(), 2);
+    }
+
+    #[test]
+    fn paper_scenario_parses_with_the_papers_values() {
+        let s = Scenario::from_toml_str(PAPER).unwrap();
+        assert_eq!(
+            s.controller_names(),
+            ["pd", "computed-torque", "rbf", "cmac", "rcmac", "tfcmac"]
+        );
+        assert_eq!(s.dof(), 2);
+        assert_eq!(s.plant.model, ModelSpec::TwoLink(TwoLinkArm::paper()));
+        assert_eq!(s.initial_state.q, [0.09, -0.09]);
+        for c in &s.controllers {
+            assert_eq!(c.gains, Gains::paper(), "{}", c.name);
+        }
+        assert_eq!(s.duration, 10.0);
+        assert_eq!(s.sample_time, 1e-3);
+    }
+
+    #[test]
+    fn toml_round_trip() {
+        let s = Scenario::from_toml_str(PAPER).unwrap();
+        let text = s.to_toml_string().unwrap();
+        let back = Scenario::from_toml_str(&text).unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn defaults_apply() {
+        let minimal = r#"
+[plant.model.two_link]
+l1 = 1.0
+l2 = 1.0
+m1 = 0.8
+m2 = 2.3
+g = 9.8
+[reference.sine]
+amplitude = [0.1, 0.1]
+frequency = [1.0, 1.0]
+phase = [0.0, 0.0]
+offset = [0.0, 0.0]
+[initial_state]
+q = [0.0, 0.0]
+qd = [0.0, 0.0]
+[[controllers]]
+name = "pd"
+kind = "pd"
+gains = { kv = [20.0, 20.0], lambda = [40.0, 40.0], mu = 0.3 }
+"#;
+        let s = Scenario::from_toml_str(minimal).unwrap();
+        assert_eq!(s.duration, 10.0);
+        assert_eq!(s.sample_time, 1e-3);
+        assert_eq!(s.integrator, Integrator::Rk4 { substeps: 1 });
+        assert_eq!(s.plant.friction, FrictionModel::None);
+        assert_eq!(s.plant.disturbance, DisturbanceModel::None);
+        assert_eq!(s.metrics, MetricsSpec::default());
+    }
+
+    #[test]
+    fn unknown_keys_name_their_path() {
+        assert_rejected(
+            &PAPER.replace("duration = 10.0", "durashun = 10.0"),
+            "durashun",
+            "unknown field",
+        );
+        assert_rejected(
+            &PAPER.replace("m2 = 2.3", "m2 = 2.3\nm3 = 1.0"),
+            "plant.model.two_link",
+            "unknown field",
+        );
+        assert_rejected(
+            &PAPER.replace(
+                "consequents = 20.0\n[controllers.approximator.rbf]",
+                "consequents = 20.0\netaa = 1.0\n[controllers.approximator.rbf]",
+            ),
+            "controllers[2].rates",
+            "unknown field",
+        );
+        assert_rejected(
+            &PAPER.replace(
+                "layers = 4\nblocks = 5\nn_outputs = 2\nwidth_scale = 2.0\nconsequent",
+                "layers = 4\nblocks = 5\nn_outputs = 2\nwidth_scale = 2.0\nlayerz = 3\nconsequent",
+            ),
+            "controllers[5].approximator",
+            "unknown field",
+        );
+        assert_rejected(
+            &PAPER.replace("[plant.friction.coulomb]", "[plant.friction.coulombe]"),
+            "plant.friction",
+            "unknown variant",
+        );
+    }
+
+    #[test]
+    fn wrong_types_and_syntax_name_their_path() {
+        assert_rejected(
+            &PAPER.replace("substeps = 1", "substeps = \"one\""),
+            "integrator",
+            "",
+        );
+        assert_rejected(
+            &PAPER.replace("q = [0.09, -0.09]", "q = 0.09"),
+            "initial_state.q",
+            "",
+        );
+        assert_rejected(
+            &PAPER.replace("kind = \"pd\"", "kind = \"pid\""),
+            "controllers[0].kind",
+            "unknown variant",
+        );
+        // Broken TOML syntax: reported with its line.
+        match parse_err(&PAPER.replace("l1 = 1.0", "l1 = = 1.0")) {
+            SimError::ScenarioParse { line, .. } => {
+                let want = PAPER
+                    .lines()
+                    .position(|l| l.starts_with("l1 = 1.0"))
+                    .unwrap()
+                    + 1;
+                assert_eq!(line, want);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_values_name_key_and_reason() {
+        let cases: &[(&str, &str, &str, &str)] = &[
+            (
+                "m1 = 0.8",
+                "m1 = -0.8",
+                "plant.model.two_link.m1",
+                "positive",
+            ),
+            (
+                "m1 = 0.8",
+                "m1 = nan",
+                "plant.model.two_link.m1",
+                "positive",
+            ),
+            ("c = [0.02, 0.02]", "c = [0.02, -1.0]", "plant.friction", ""),
+            (
+                "amplitude = [0.2, 0.2]",
+                "amplitude = [0.2]",
+                "plant.disturbance.sine.amplitude",
+                "2 entries",
+            ),
+            (
+                "sample_time = 0.001",
+                "sample_time = 0.0",
+                "sample_time",
+                "positive",
+            ),
+            (
+                "duration = 10.0",
+                "duration = 10.0005",
+                "duration",
+                "multiple",
+            ),
+            ("duration = 10.0", "duration = -1.0", "duration", "positive"),
+            (
+                "substeps = 1",
+                "substeps = 0",
+                "integrator.substeps",
+                "at least 1",
+            ),
+            (
+                "q = [0.09, -0.09]",
+                "q = [0.09]",
+                "initial_state.q",
+                "2 entries",
+            ),
+            (
+                "qd = [0.0, 0.0]",
+                "qd = [0.0, inf]",
+                "initial_state.qd[1]",
+                "finite",
+            ),
+            ("band = 0.005", "band = 0.0", "metrics.band", "positive"),
+            (
+                "amplitude = [0.1, 0.1]",
+                "amplitude = [0.1, 0.1, 0.1]",
+                "reference.sine",
+                "",
+            ),
+        ];
+        for (from, to, key, reason) in cases {
+            assert!(PAPER.contains(from), "{from}");
+            assert_rejected(&PAPER.replacen(from, to, 1), key, reason);
+        }
+    }
+
+    #[test]
+    fn bad_controller_values_name_key_and_reason() {
+        let s = Scenario::from_toml_str(PAPER).unwrap();
+        let check = |edit: &dyn Fn(&mut Scenario), key: &str, reason: &str| {
+            let mut t = s.clone();
+            edit(&mut t);
+            match t.validate() {
+                Err(SimError::InvalidScenario { key: k, reason: r }) => {
+                    assert!(k.starts_with(key), "key `{k}` vs `{key}`");
+                    assert!(r.contains(reason), "reason `{r}` lacks `{reason}`");
+                }
+                other => panic!("expected InvalidScenario at {key}, got {other:?}"),
+            }
+        };
+        check(
+            &|t| t.controllers[0].gains.kv = vec![20.0, -1.0],
+            "controllers[0].gains.kv[1]",
+            "",
+        );
+        check(
+            &|t| t.controllers[1].gains.kv = vec![20.0],
+            "controllers[1].gains",
+            "",
+        );
+        check(
+            &|t| t.controllers[5].rates.as_mut().unwrap().consequents = -1.0,
+            "controllers[5].rates.consequents",
+            "",
+        );
+        check(
+            &|t| t.controllers[5].rates = None,
+            "controllers[5].rates",
+            "required",
+        );
+        check(
+            &|t| t.controllers[5].approximator = None,
+            "controllers[5].approximator",
+            "required",
+        );
+        check(
+            &|t| t.controllers[0].rates = s.controllers[5].rates.clone(),
+            "controllers[0].rates",
+            "only allowed",
+        );
+        check(
+            &|t| t.controllers[3].name = "pd".into(),
+            "controllers[3].name",
+            "already used",
+        );
+        check(
+            &|t| t.controllers[3].name = "Bad Name".into(),
+            "controllers[3].name",
+            "a-z",
+        );
+        check(&|t| t.controllers.clear(), "controllers", "at least one");
+        check(
+            &|t| {
+                if let Some(ApproximatorSpec::Tfcmac(a)) = &mut t.controllers[5].approximator {
+                    a.ranges.pop();
+                }
+            },
+            "controllers[5].approximator.tfcmac.ranges",
+            "ranges",
+        );
+        check(
+            &|t| {
+                if let Some(ApproximatorSpec::Tfcmac(a)) = &mut t.controllers[5].approximator {
+                    a.layers = 0;
+                }
+            },
+            "controllers[5].approximator.tfcmac.layers",
+            "",
+        );
+        check(
+            &|t| {
+                if let Some(ApproximatorSpec::Cmac(a)) = &mut t.controllers[3].approximator {
+                    a.n_outputs = 3;
+                }
+            },
+            "controllers[3].approximator.cmac.n_outputs",
+            "joints",
+        );
+        check(
+            &|t| t.controllers[4].options.width_floor = Some(-1.0),
+            "controllers[4].options.width_floor",
+            "",
+        );
+    }
+
+    #[test]
+    fn unknown_controller_lists_the_available_ones() {
+        let s = Scenario::from_toml_str(PAPER).unwrap();
+        match s.controller("lqr") {
+            Err(SimError::UnknownController { name, available }) => {
+                assert_eq!(name, "lqr");
+                assert_eq!(available.len(), 6);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn key_path_lookup_is_exact_on_known_offsets() {
+        let text = "a = 1\n[b]\nc = [1, 2]\n[[d]]\ne = 3\n[[d]]\nf = { g = 4 }\n";
+        let at = |needle: &str| key_path_at(text, text.find(needle).unwrap()).unwrap();
+        assert_eq!(at("a ="), "a");
+        assert_eq!(at("c ="), "b.c");
+        assert_eq!(at("2]"), "b.c[1]");
+        assert_eq!(at("e ="), "d[0].e");
+        assert_eq!(at("g ="), "d[1].f.g");
+        assert_eq!(at("4 }"), "d[1].f.g");
+    }
+}
