@@ -76,7 +76,7 @@ fn bench_model<R: RigidBody>(c: &mut Criterion, name: &str, model: &R) {
 fn benches(c: &mut Criterion) {
     let arm = TwoLinkArm::paper();
     bench_model(c, "two_link_closed_form", &arm);
-    bench_model(c, "two_link_chain", &SerialChain::from_two_link_arm(&arm));
+    bench_model(c, "two_link_chain", &SerialChain::paper_arm());
     bench_model(c, "seven_link_chain", &seven_link());
 }
 

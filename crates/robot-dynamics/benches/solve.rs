@@ -17,7 +17,7 @@ fn spd(n: usize) -> DMatrix<f64> {
 
 fn benches(c: &mut Criterion) {
     let mut group = c.benchmark_group("spd_solve");
-    for n in [2usize, 4, 7, 12, 20, 50, 100, 200] {
+    for n in [2usize, 4, 7, 12, 20, 30, 40, 50, 100, 200] {
         let a = spd(n);
         let rhs: DVector<f64> = DVector::from_fn(n, |i, _| (i as f64).cos());
 

@@ -114,31 +114,22 @@ struct Link {
 /// ```
 /// use robot_dynamics::{Inertia, SerialChain, TwoLinkArm};
 ///
-/// let chain = SerialChain::from_two_link_arm(&TwoLinkArm::paper());
+/// let chain = SerialChain::paper_arm();
 /// let (a, b) = (chain.inertia(&[0.3, 0.4]).unwrap(), TwoLinkArm::paper().inertia(&[0.3, 0.4]).unwrap());
 /// assert!((a - b).amax() < 1e-12);
 /// ```
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "ChainSpec", into = "ChainSpec")]
 pub struct SerialChain {
     spec: ChainSpec,
-    joints: Vec<JointData>,
-    links: Vec<LinkData>,
+    joints: Vec<Joint>,
+    links: Vec<Link>,
 }
 
-// Wrappers so that `SerialChain` can derive `PartialEq` on the spec alone.
-#[derive(Debug, Clone, Copy)]
-struct JointData(Joint);
-#[derive(Debug, Clone, Copy)]
-struct LinkData(Link);
-impl PartialEq for JointData {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-impl PartialEq for LinkData {
-    fn eq(&self, _: &Self) -> bool {
-        true
+/// Two chains are equal when built from equal specs (the rest is derived).
+impl PartialEq for SerialChain {
+    fn eq(&self, other: &Self) -> bool {
+        self.spec == other.spec
     }
 }
 
@@ -250,12 +241,12 @@ impl SerialChain {
                     "must be non-zero",
                 ));
             }
-            joints.push(JointData(Joint {
+            joints.push(Joint {
                 kind: j.kind,
                 rot: rpy_matrix(j.origin.rpy),
                 pos: j.origin.xyz,
                 axis: j.axis.map(|a| a / norm),
-            }));
+            });
         }
         let mut links = Vec::with_capacity(n);
         for (k, l) in spec.links.iter().enumerate() {
@@ -268,11 +259,11 @@ impl SerialChain {
             }
             check_finite(&format!("links[{k}].com"), &l.com)?;
             validate_inertia(&format!("links[{k}].inertia"), &l.inertia)?;
-            links.push(LinkData(Link {
+            links.push(Link {
                 mass: l.mass,
                 com: l.com,
                 inertia: l.inertia,
-            }));
+            });
         }
         Ok(Self {
             spec,
@@ -285,7 +276,8 @@ impl SerialChain {
     /// `z`, joint 2 at `(l1, 0, 0)` in link 1's frame, point masses at
     /// `(l_i, 0, 0)`, gravity `(0, −g, 0)`, so that angles are measured from
     /// the horizontal `x` axis.
-    pub fn from_two_link_arm(arm: &TwoLinkArm) -> Self {
+    pub fn from_two_link_arm(arm: &TwoLinkArm) -> Result<Self, DynamicsError> {
+        arm.validate()?;
         let joint = |x: f64| JointSpec {
             kind: JointKind::Revolute,
             origin: Origin {
@@ -304,9 +296,12 @@ impl SerialChain {
             links: vec![link(arm.m1, arm.l1), link(arm.m2, arm.l2)],
             gravity: [0.0, -arm.g, 0.0],
         };
-        // `TwoLinkArm::new` already validated the parameters; re-validate in
-        // case the public fields were edited.
-        Self::new(spec).unwrap_or_else(|e| panic!("invalid TwoLinkArm {arm:?}: {e}"))
+        Self::new(spec)
+    }
+
+    /// The paper's arm ([`TwoLinkArm::paper`]) as a chain.
+    pub fn paper_arm() -> Self {
+        Self::from_two_link_arm(&TwoLinkArm::paper()).expect("the paper's parameters are valid")
     }
 
     /// The description this chain was built from.
@@ -404,7 +399,7 @@ impl SerialChain {
         let zero = S::cst(0.0);
         let mut rot: M3<S> = [[one, zero, zero], [zero, one, zero], [zero, zero, one]];
         let mut pos: V3<S> = [zero; 3];
-        for (i, (JointData(j), LinkData(l))) in self.joints.iter().zip(&self.links).enumerate() {
+        for (i, (j, l)) in self.joints.iter().zip(&self.links).enumerate() {
             let rj = mm_c(&rot, &j.rot);
             let pj = add(&pos, &mv_c(&rot, &j.pos));
             let z = mv_c(&rj, &j.axis);
@@ -435,7 +430,7 @@ impl SerialChain {
         let zero = [S::cst(0.0); 3];
         for j in 0..=i {
             let k = &kin[j];
-            jac[j] = match self.joints[j].0.kind {
+            jac[j] = match self.joints[j].kind {
                 JointKind::Revolute => (cross(&k.z, &sub(&kin[i].c, &k.p)), k.z),
                 JointKind::Prismatic => (k.z, zero),
             };
@@ -448,7 +443,7 @@ impl SerialChain {
         out.fill(S::cst(0.0));
         for i in 0..n {
             self.link_jacobian(kin, i, jac);
-            let m = self.links[i].0.mass;
+            let m = self.links[i].mass;
             let iw = &kin[i].iw;
             for k in 0..=i {
                 let iwk = mv(iw, &jac[k].1);
@@ -631,7 +626,7 @@ impl Gravity for SerialChain {
         let grav = &self.spec.gravity;
         for i in 0..n {
             self.link_jacobian(&ws.kin_f, i, &mut ws.jac_f);
-            let m = self.links[i].0.mass;
+            let m = self.links[i].mass;
             for j in 0..=i {
                 g[j] -= m * dot(grav, &ws.jac_f[j].0);
             }
@@ -653,7 +648,7 @@ impl PotentialEnergy for SerialChain {
         self.kinematics(q, &mut ws.kin_f);
         let grav = &self.spec.gravity;
         Ok(-(0..n)
-            .map(|i| self.links[i].0.mass * dot(grav, &ws.kin_f[i].c))
+            .map(|i| self.links[i].mass * dot(grav, &ws.kin_f[i].c))
             .sum::<f64>())
     }
 }

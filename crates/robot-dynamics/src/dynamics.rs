@@ -2,6 +2,9 @@
 //! reusable [`DynamicsWorkspace`] so that an evaluation does no heap
 //! allocation.
 
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt;
+use faer::{Conj, MatMut, MatRef, Par};
 use nalgebra::{Cholesky, DMatrix, DVector};
 
 use crate::{DynamicsError, Friction, Model, RigidBody, check_vector};
@@ -10,10 +13,68 @@ use crate::{DynamicsError, Friction, Model, RigidBody, check_vector};
 /// entry of `M`; below it `M` is treated as singular.
 pub const SINGULAR_PIVOT_RATIO: f64 = 1e-12;
 
+/// Degrees of freedom from which [`DynamicsWorkspace::new`] picks faer's
+/// Cholesky over nalgebra's (the crossover measured by `benches/solve.rs`,
+/// see `docs/perf-robot-dynamics.md`).
+pub const FAER_MIN_DOF: usize = 32;
+
+/// Which dense Cholesky factorisation forward dynamics uses. Both are
+/// allocation-free with a workspace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CholeskyBackend {
+    /// `nalgebra::Cholesky` (faster below [`FAER_MIN_DOF`] joints).
+    Nalgebra,
+    /// `faer`'s in-place `LLᵀ` with a preallocated `MemBuffer` (faster from
+    /// [`FAER_MIN_DOF`] joints).
+    Faer,
+}
+
+/// faer's scratch memory; `Clone` allocates a fresh buffer of the same size.
+struct FaerScratch {
+    req: StackReq,
+    buf: MemBuffer,
+}
+
+impl FaerScratch {
+    fn new(n: usize) -> Self {
+        let req = llt::factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default())
+            .or(llt::solve::solve_in_place_scratch::<f64>(n, 1, Par::Seq));
+        Self {
+            req,
+            buf: MemBuffer::new(req),
+        }
+    }
+}
+
+impl Clone for FaerScratch {
+    fn clone(&self) -> Self {
+        Self {
+            req: self.req,
+            buf: MemBuffer::new(self.req),
+        }
+    }
+}
+
+impl std::fmt::Debug for FaerScratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FaerScratch")
+            .field("req", &self.req)
+            .finish()
+    }
+}
+
 /// Scratch memory for [`forward_dynamics_into`] and [`inverse_dynamics_into`]:
 /// the model's own workspace plus `M`, `V`, `G`, `F` and the right-hand side.
 ///
 /// Allocate it once per model (`DynamicsWorkspace::new(&model)`), then reuse it.
+///
+/// ```
+/// use robot_dynamics::{CholeskyBackend, DynamicsWorkspace, TwoLinkArm};
+/// let ws = DynamicsWorkspace::new(&TwoLinkArm::paper());
+/// assert_eq!(ws.backend(), CholeskyBackend::Nalgebra);
+/// let ws = DynamicsWorkspace::with_backend(&TwoLinkArm::paper(), CholeskyBackend::Faer);
+/// assert_eq!((ws.dof(), ws.backend()), (2, CholeskyBackend::Faer));
+/// ```
 #[derive(Debug, Clone)]
 pub struct DynamicsWorkspace<W> {
     /// The model's own scratch memory.
@@ -23,11 +84,26 @@ pub struct DynamicsWorkspace<W> {
     g: Vec<f64>,
     f: Vec<f64>,
     rhs: DVector<f64>,
+    faer: Option<FaerScratch>,
 }
 
 impl<W> DynamicsWorkspace<W> {
-    /// Allocates a workspace for `model`.
+    /// Allocates a workspace for `model`, with the faster Cholesky backend for
+    /// its size (faer from [`FAER_MIN_DOF`] joints, nalgebra below).
     pub fn new<R: Model<Workspace = W> + ?Sized>(model: &R) -> Self {
+        let backend = if model.dof() >= FAER_MIN_DOF {
+            CholeskyBackend::Faer
+        } else {
+            CholeskyBackend::Nalgebra
+        };
+        Self::with_backend(model, backend)
+    }
+
+    /// Allocates a workspace for `model` with the given Cholesky backend.
+    pub fn with_backend<R: Model<Workspace = W> + ?Sized>(
+        model: &R,
+        backend: CholeskyBackend,
+    ) -> Self {
         let n = model.dof();
         Self {
             model: model.workspace(),
@@ -36,6 +112,16 @@ impl<W> DynamicsWorkspace<W> {
             g: vec![0.0; n],
             f: vec![0.0; n],
             rhs: DVector::zeros(n),
+            faer: (backend == CholeskyBackend::Faer).then(|| FaerScratch::new(n)),
+        }
+    }
+
+    /// The Cholesky backend in use.
+    pub fn backend(&self) -> CholeskyBackend {
+        if self.faer.is_some() {
+            CholeskyBackend::Faer
+        } else {
+            CholeskyBackend::Nalgebra
         }
     }
 
@@ -126,26 +212,50 @@ where
     }
 
     let scale = (0..n).map(|i| ws.m[(i, i)]).fold(0.0_f64, f64::max);
-    // `Cholesky::new` consumes its matrix and factorises in place; `unpack_dirty`
-    // hands the buffer back, so that the workspace keeps its allocation.
-    let m = std::mem::replace(&mut ws.m, DMatrix::zeros(0, 0));
-    let Some(chol) = Cholesky::new(m) else {
-        // Error path only: the consumed buffer is re-allocated.
-        ws.m = DMatrix::zeros(n, n);
-        return Err(DynamicsError::SingularInertia);
+    let is_singular = |l: &DMatrix<f64>| {
+        !(scale.is_finite() && scale > 0.0)
+            || (0..n).any(|j| {
+                let pivot = l[(j, j)] * l[(j, j)];
+                pivot.is_nan() || pivot < SINGULAR_PIVOT_RATIO * scale
+            })
     };
-    let singular = !(scale.is_finite() && scale > 0.0)
-        || (0..n).any(|j| {
-            let l = chol.l_dirty()[(j, j)];
-            let pivot = l * l;
-            pivot.is_nan() || pivot < SINGULAR_PIVOT_RATIO * scale
-        });
-    if !singular {
-        chol.solve_mut(&mut ws.rhs);
-    }
-    ws.m = chol.unpack_dirty();
-    if singular {
-        return Err(DynamicsError::SingularInertia);
+    if let Some(scratch) = &mut ws.faer {
+        let stack = MemStack::new(&mut scratch.buf);
+        let factor = llt::factor::cholesky_in_place(
+            MatMut::from_column_major_slice_mut(ws.m.as_mut_slice(), n, n),
+            Default::default(),
+            Par::Seq,
+            stack,
+            Default::default(),
+        );
+        if factor.is_err() || is_singular(&ws.m) {
+            return Err(DynamicsError::SingularInertia);
+        }
+        llt::solve::solve_in_place_with_conj(
+            MatRef::from_column_major_slice(ws.m.as_slice(), n, n),
+            Conj::No,
+            MatMut::from_column_major_slice_mut(ws.rhs.as_mut_slice(), n, 1),
+            Par::Seq,
+            stack,
+        );
+    } else {
+        // `Cholesky::new` consumes its matrix and factorises in place;
+        // `unpack_dirty` hands the buffer back, so that the workspace keeps its
+        // allocation.
+        let m = std::mem::replace(&mut ws.m, DMatrix::zeros(0, 0));
+        let Some(chol) = Cholesky::new(m) else {
+            // Error path only: the consumed buffer is re-allocated.
+            ws.m = DMatrix::zeros(n, n);
+            return Err(DynamicsError::SingularInertia);
+        };
+        let singular = is_singular(chol.l_dirty());
+        if !singular {
+            chol.solve_mut(&mut ws.rhs);
+        }
+        ws.m = chol.unpack_dirty();
+        if singular {
+            return Err(DynamicsError::SingularInertia);
+        }
     }
     for (a, r) in qdd.iter_mut().zip(ws.rhs.iter()) {
         *a = *r;

@@ -14,8 +14,8 @@ pub use checks::{
     symmetry_residual,
 };
 pub use dynamics::{
-    DynamicsWorkspace, SINGULAR_PIVOT_RATIO, forward_dynamics, forward_dynamics_into,
-    inverse_dynamics, inverse_dynamics_into,
+    CholeskyBackend, DynamicsWorkspace, FAER_MIN_DOF, SINGULAR_PIVOT_RATIO, forward_dynamics,
+    forward_dynamics_into, inverse_dynamics, inverse_dynamics_into,
 };
 pub use error::DynamicsError;
 pub use friction::{
@@ -30,6 +30,14 @@ use nalgebra::DMatrix;
 /// The model/workspace split (as in Pinocchio's `Model`/`Data`) keeps every
 /// evaluation free of heap allocation: allocate a [`Model::Workspace`] once,
 /// then pass it to the `_into` methods.
+///
+/// ```
+/// use robot_dynamics::{Model, SerialChain, TwoLinkArm};
+/// assert_eq!(TwoLinkArm::paper().dof(), 2);
+/// let chain = SerialChain::paper_arm();
+/// let _ws = chain.workspace(); // allocate once, reuse for every evaluation
+/// assert_eq!(chain.dof(), 2);
+/// ```
 pub trait Model {
     /// Scratch memory reused across evaluations.
     type Workspace;
@@ -40,6 +48,17 @@ pub trait Model {
 }
 
 /// The inertia matrix `M(q)` of Eq. (1).
+///
+/// ```
+/// use nalgebra::DMatrix;
+/// use robot_dynamics::{Inertia, Model, TwoLinkArm};
+/// let arm = TwoLinkArm::paper();
+/// let mut ws = arm.workspace();
+/// let mut m = DMatrix::zeros(2, 2);
+/// arm.inertia_into(&mut ws, &[0.0, 0.0], &mut m).unwrap();
+/// // M22 = m2 l2² (the paper prints l2 m2, see docs/paper-errata.md).
+/// assert!((m[(1, 1)] - 2.3).abs() < 1e-15);
+/// ```
 pub trait Inertia: Model {
     /// Writes `M(q)` into `m` (`n x n`).
     fn inertia_into(
@@ -62,6 +81,14 @@ pub trait Inertia: Model {
 /// The Coriolis/centripetal matrix `V(q, q̇)` of Eq. (1) in the
 /// Christoffel-symbol convention: `V q̇` is the Coriolis/centripetal torque and
 /// `Ṁ − 2V` is skew-symmetric.
+///
+/// ```
+/// use robot_dynamics::{Coriolis, TwoLinkArm};
+/// let arm = TwoLinkArm::paper();
+/// let v = arm.coriolis(&[0.0, std::f64::consts::FRAC_PI_2], &[1.0, 0.0]).unwrap();
+/// // V21 = m2 l1 l2 q̇1 sin q2.
+/// assert!((v[(1, 0)] - 2.3).abs() < 1e-15);
+/// ```
 pub trait Coriolis: Model {
     /// Writes `V(q, q̇)` into `v` (`n x n`).
     fn coriolis_into(
@@ -83,6 +110,13 @@ pub trait Coriolis: Model {
 }
 
 /// The gravity torque `G(q) = ∂U/∂q` of Eq. (1).
+///
+/// ```
+/// use robot_dynamics::{Gravity, TwoLinkArm};
+/// let g = TwoLinkArm::paper().gravity(&[0.0, 0.0]).unwrap();
+/// // Horizontal arm: G1 = (m1 + m2) l1 g + m2 l2 g, G2 = m2 l2 g.
+/// assert!((g[0] - (3.1 + 2.3) * 9.8).abs() < 1e-12 && (g[1] - 2.3 * 9.8).abs() < 1e-12);
+/// ```
 pub trait Gravity: Model {
     /// Writes `G(q)` into `g` (length `n`).
     fn gravity_into(
@@ -125,11 +159,36 @@ pub trait PotentialEnergy: Model {
 
 /// Everything needed for forward and inverse dynamics; implemented for every
 /// type that has an inertia matrix, a Coriolis matrix and gravity.
+///
+/// ```
+/// use robot_dynamics::{NoFriction, RigidBody, SerialChain, TwoLinkArm, forward_dynamics};
+/// fn accel<R: RigidBody>(r: &R) -> Vec<f64> {
+///     forward_dynamics(r, &NoFriction, &[0.1, 0.2], &[0.0, 0.0], &[0.0, 0.0], None).unwrap()
+/// }
+/// let (a, b) = (accel(&TwoLinkArm::paper()), accel(&SerialChain::paper_arm()));
+/// assert!((a[0] - b[0]).abs() < 1e-10 && (a[1] - b[1]).abs() < 1e-10);
+/// ```
 pub trait RigidBody: Inertia + Coriolis + Gravity {}
 impl<T: Inertia + Coriolis + Gravity> RigidBody for T {}
 
 /// Joint friction `F(q̇)` of Eq. (1), a term of its own so that it can be
 /// swapped independently of the rigid-body model.
+///
+/// ```
+/// use robot_dynamics::{DynamicsError, Friction, check_vector};
+/// /// A custom model: quadratic drag.
+/// struct Drag(f64);
+/// impl Friction for Drag {
+///     fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
+///         check_vector("qd", qd, f.len())?;
+///         for (fi, v) in f.iter_mut().zip(qd) {
+///             *fi = self.0 * v * v.abs();
+///         }
+///         Ok(())
+///     }
+/// }
+/// assert_eq!(Drag(0.5).friction(&[2.0, -1.0]).unwrap(), vec![2.0, -0.5]);
+/// ```
 pub trait Friction {
     /// Writes `F(q̇)` into `f` (same length as `qd`).
     fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError>;
@@ -176,6 +235,12 @@ pub trait Friction {
 pub const STACK_DOF: usize = 16;
 
 /// Checks that `x` has length `expected` and only finite entries.
+///
+/// ```
+/// use robot_dynamics::{DynamicsError, check_vector};
+/// assert!(check_vector("q", &[0.0, 1.0], 2).is_ok());
+/// assert!(matches!(check_vector("q", &[0.0, f64::NAN], 2), Err(DynamicsError::NonFinite { index: 1, .. })));
+/// ```
 pub fn check_vector(what: &'static str, x: &[f64], expected: usize) -> Result<(), DynamicsError> {
     if x.len() != expected {
         return Err(DynamicsError::DimensionMismatch {

@@ -6,10 +6,10 @@ use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use robot_dynamics::{
-    ChainSpec, Coriolis, DynamicsError, DynamicsWorkspace, Friction, Gravity, Inertia,
-    InertiaDerivative, JointKind, JointSpec, LinkSpec, Model, NoFriction, Origin, PotentialEnergy,
-    SerialChain, TwoLinkArm, ViscousFriction, check_positive_definite, forward_dynamics_into,
-    inverse_dynamics_into, skew_residual, symmetry_residual,
+    ChainSpec, CholeskyBackend, Coriolis, DynamicsError, DynamicsWorkspace, Friction, Gravity,
+    Inertia, InertiaDerivative, JointKind, JointSpec, LinkSpec, Model, NoFriction, Origin,
+    PotentialEnergy, SerialChain, TwoLinkArm, ViscousFriction, check_positive_definite,
+    forward_dynamics_into, inverse_dynamics_into, skew_residual, symmetry_residual,
 };
 
 fn quad(m: &DMatrix<f64>, x: &[f64]) -> f64 {
@@ -22,7 +22,7 @@ fn paper_arm_as_chain_matches_closed_form() {
         TwoLinkArm::paper(),
         TwoLinkArm::new(0.9, 0.7, 1.3, 0.6, 9.81).unwrap(),
     ] {
-        let chain = SerialChain::from_two_link_arm(&arm);
+        let chain = SerialChain::from_two_link_arm(&arm).unwrap();
         assert_eq!(chain.dof(), 2);
         let mut ws = chain.workspace();
         let mut m = DMatrix::zeros(2, 2);
@@ -239,6 +239,14 @@ proptest! {
         forward_dynamics_into(&chain, &friction, &mut ws, &q, &qd, tau, None, &mut qdd).unwrap();
         let mut back = vec![0.0; n];
         inverse_dynamics_into(&chain, &friction, &mut ws, &q, &qd, &qdd, &mut back).unwrap();
+        // The faer backend gives the same accelerations.
+        let mut ws_faer = DynamicsWorkspace::with_backend(&chain, CholeskyBackend::Faer);
+        let mut qdd_faer = vec![0.0; n];
+        forward_dynamics_into(&chain, &friction, &mut ws_faer, &q, &qd, tau, None, &mut qdd_faer).unwrap();
+        let amax = qdd.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        for i in 0..n {
+            prop_assert!((qdd[i] - qdd_faer[i]).abs() <= 1e-9 * amax, "faer {} vs nalgebra {}", qdd_faer[i], qdd[i]);
+        }
         // Backward stability of the Cholesky solve: |τ' − τ| ≲ n ε |M| |q̈| + |rhs|.
         let m = chain.inertia(&q).unwrap();
         let size = m.amax() * qdd.iter().fold(0.0f64, |a, v| a.max(v.abs()))
@@ -398,7 +406,7 @@ fn energy_check_detects_a_wrong_coriolis_term() {
             self.0.gravity_into(ws, q, g)
         }
     }
-    let chain = SerialChain::from_two_link_arm(&TwoLinkArm::paper());
+    let chain = SerialChain::paper_arm();
     let bad = Doubled(chain.clone());
     let mut ws = DynamicsWorkspace::new(&bad);
     let mut x = [0.3, 0.5, 1.0, -1.0];
@@ -528,6 +536,10 @@ fn construction_rejects_bad_parameters_by_name() {
         gravity: [0.0; 3],
     };
     assert_eq!(name_of(SerialChain::new(s)), "joints");
+    // An edited (invalid) closed-form arm is rejected too.
+    let mut arm = TwoLinkArm::paper();
+    arm.m2 = -1.0;
+    assert_eq!(name_of(SerialChain::from_two_link_arm(&arm)), "m2");
     // The valid spec itself is accepted.
     SerialChain::new(base).unwrap();
 }
@@ -568,7 +580,7 @@ fn evaluation_rejects_bad_input() {
             .is_err()
     );
     // A workspace of another chain is rejected, not indexed out of bounds.
-    let other = SerialChain::from_two_link_arm(&TwoLinkArm::paper());
+    let other = SerialChain::paper_arm();
     let three = {
         let mut s = simple_spec();
         s.joints.push(s.joints[0]);
@@ -583,4 +595,63 @@ fn evaluation_rejects_bad_input() {
             ..
         })
     ));
+}
+
+/// A long chain (`FAER_MIN_DOF` joints or more), where the default backend is faer.
+fn long_chain(n: usize) -> SerialChain {
+    let joints = (0..n)
+        .map(|k| JointSpec {
+            kind: if k % 5 == 4 {
+                JointKind::Prismatic
+            } else {
+                JointKind::Revolute
+            },
+            origin: Origin {
+                xyz: [0.05, 0.01 * (k % 3) as f64, 0.1],
+                rpy: [0.3 * (k as f64).sin(), 0.2, -0.1 * k as f64],
+            },
+            axis: [(k as f64).cos(), (1.7 * k as f64).sin(), 1.0],
+        })
+        .collect();
+    let links = (0..n)
+        .map(|k| LinkSpec {
+            mass: 1.0 + 0.1 * k as f64,
+            com: [0.02, 0.0, 0.05],
+            inertia: [[0.01, 0.001, 0.0], [0.001, 0.012, 0.0], [0.0, 0.0, 0.008]],
+        })
+        .collect();
+    SerialChain::new(ChainSpec {
+        joints,
+        links,
+        gravity: [0.0, 0.0, -9.81],
+    })
+    .unwrap()
+}
+
+#[test]
+fn long_chain_uses_faer_and_agrees_with_nalgebra() {
+    let n = robot_dynamics::FAER_MIN_DOF + 4;
+    let chain = long_chain(n);
+    let q: Vec<f64> = (0..n).map(|i| (0.7 * i as f64).sin()).collect();
+    let qd: Vec<f64> = (0..n).map(|i| 0.3 * (1.3 * i as f64).cos()).collect();
+    let tau: Vec<f64> = (0..n).map(|i| (0.4 * i as f64).cos()).collect();
+    let mut ws = DynamicsWorkspace::new(&chain);
+    assert_eq!(ws.backend(), CholeskyBackend::Faer);
+    let mut ws_na = DynamicsWorkspace::with_backend(&chain, CholeskyBackend::Nalgebra);
+    let (mut a, mut b, mut back) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    forward_dynamics_into(&chain, &NoFriction, &mut ws, &q, &qd, &tau, None, &mut a).unwrap();
+    forward_dynamics_into(&chain, &NoFriction, &mut ws_na, &q, &qd, &tau, None, &mut b).unwrap();
+    let amax = a.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    for i in 0..n {
+        assert!(
+            (a[i] - b[i]).abs() <= 1e-8 * amax,
+            "joint {i}: {} vs {}",
+            a[i],
+            b[i]
+        );
+    }
+    inverse_dynamics_into(&chain, &NoFriction, &mut ws, &q, &qd, &a, &mut back).unwrap();
+    for i in 0..n {
+        assert!((back[i] - tau[i]).abs() <= 1e-8 * (1.0 + amax), "joint {i}");
+    }
 }

@@ -4,9 +4,9 @@
 
 use nalgebra::DMatrix;
 use robot_dynamics::{
-    ChainSpec, CoulombFriction, DynamicsWorkspace, Friction, FrictionModel, FrictionSum, Inertia,
-    InertiaDerivative, PotentialEnergy, RigidBody, SerialChain, SmoothCoulomb, TwoLinkArm,
-    ViscousFriction, forward_dynamics_into, inverse_dynamics_into,
+    ChainSpec, CholeskyBackend, CoulombFriction, DynamicsWorkspace, Friction, FrictionModel,
+    FrictionSum, Inertia, InertiaDerivative, PotentialEnergy, RigidBody, SerialChain,
+    SmoothCoulomb, TwoLinkArm, ViscousFriction, forward_dynamics_into, inverse_dynamics_into,
 };
 
 fn seven_link() -> SerialChain {
@@ -29,14 +29,14 @@ fn seven_link() -> SerialChain {
     SerialChain::new(spec).unwrap()
 }
 
-fn assert_no_alloc<R, F>(model: &R, friction: &F)
+fn assert_no_alloc<R, F>(model: &R, friction: &F, backend: CholeskyBackend)
 where
     R: RigidBody + InertiaDerivative + PotentialEnergy,
     F: Friction,
 {
     let n = model.dof();
     let mut ws = model.workspace();
-    let mut dws = DynamicsWorkspace::new(model);
+    let mut dws = DynamicsWorkspace::with_backend(model, backend);
     let mut m = DMatrix::zeros(n, n);
     let mut v = DMatrix::zeros(n, n);
     let mut md = DMatrix::zeros(n, n);
@@ -71,7 +71,10 @@ where
         }
     });
     assert_eq!(errors, 3);
-    assert_eq!(info.count_total, 0, "{n}-dof model allocated: {info:?}");
+    assert_eq!(
+        info.count_total, 0,
+        "{n}-dof model, {backend:?}, allocated: {info:?}"
+    );
     assert!(qdd.iter().chain(&tau).all(|x| x.is_finite()));
 }
 
@@ -79,19 +82,26 @@ where
 fn evaluations_with_a_workspace_do_not_allocate() {
     let arm = TwoLinkArm::paper();
     let coulomb = CoulombFriction::paper();
-    assert_no_alloc(&arm, &coulomb);
+    for backend in [CholeskyBackend::Nalgebra, CholeskyBackend::Faer] {
+        assert_no_alloc(&arm, &coulomb, backend);
+    }
     let sum = FrictionSum(
         coulomb.clone(),
         ViscousFriction::new(vec![0.1, 0.2]).unwrap(),
     );
-    assert_no_alloc(&SerialChain::from_two_link_arm(&arm), &sum);
+    assert_no_alloc(
+        &SerialChain::from_two_link_arm(&arm).unwrap(),
+        &sum,
+        CholeskyBackend::Nalgebra,
+    );
     let seven = seven_link();
     let model = FrictionModel::Sum(vec![
         FrictionModel::Coulomb(CoulombFriction::uniform(7, 0.05).unwrap()),
         FrictionModel::SmoothCoulomb(SmoothCoulomb::new(vec![0.02; 7], 1e-3).unwrap()),
         FrictionModel::Viscous(ViscousFriction::new(vec![0.1; 7]).unwrap()),
     ]);
-    assert_no_alloc(&seven, &model);
+    assert_no_alloc(&seven, &model, CholeskyBackend::Nalgebra);
+    assert_no_alloc(&seven, &model, CholeskyBackend::Faer);
 }
 
 #[test]

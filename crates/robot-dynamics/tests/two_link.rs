@@ -7,10 +7,11 @@
 use approx::assert_relative_eq;
 use nalgebra::DMatrix;
 use robot_dynamics::{
-    Coriolis, CoulombFriction, DynamicsError, DynamicsWorkspace, Friction, FrictionModel,
-    FrictionSum, Gravity, Inertia, InertiaDerivative, Model, NoFriction, SmoothCoulomb, TwoLinkArm,
-    ViscousFriction, check_positive_definite, check_symmetric, forward_dynamics,
-    forward_dynamics_into, inverse_dynamics, skew_residual, skew_residual_at, symmetry_residual,
+    CholeskyBackend, Coriolis, CoulombFriction, DynamicsError, DynamicsWorkspace, Friction,
+    FrictionModel, FrictionSum, Gravity, Inertia, InertiaDerivative, Model, NoFriction,
+    SmoothCoulomb, TwoLinkArm, ViscousFriction, check_positive_definite, check_symmetric,
+    forward_dynamics, forward_dynamics_into, inverse_dynamics, skew_residual, skew_residual_at,
+    symmetry_residual,
 };
 
 /// Positions of the two point masses (independent forward kinematics).
@@ -606,9 +607,12 @@ impl Gravity for Degenerate {
 #[test]
 fn singular_inertia_is_an_error() {
     let z = [0.0, 0.0];
-    for m22 in [1.0, 1.0 + 1e-15, 0.5] {
+    for (m22, backend) in [1.0, 1.0 + 1e-15, 0.5]
+        .into_iter()
+        .flat_map(|m| [(m, CholeskyBackend::Nalgebra), (m, CholeskyBackend::Faer)])
+    {
         let model = Degenerate(m22);
-        let mut ws = DynamicsWorkspace::new(&model);
+        let mut ws = DynamicsWorkspace::with_backend(&model, backend);
         let mut qdd = [0.0; 2];
         let r = forward_dynamics_into(
             &model,
@@ -620,7 +624,11 @@ fn singular_inertia_is_an_error() {
             None,
             &mut qdd,
         );
-        assert_eq!(r, Err(DynamicsError::SingularInertia), "m22 = {m22}");
+        assert_eq!(
+            r,
+            Err(DynamicsError::SingularInertia),
+            "m22 = {m22}, {backend:?}"
+        );
         // The workspace stays usable after the error.
         let good = Degenerate(2.0);
         forward_dynamics_into(
