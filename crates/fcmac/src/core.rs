@@ -97,6 +97,28 @@ pub(crate) struct CoreParts {
     pub(crate) recurrent: Option<Vec<f64>>,
 }
 
+/// `Σ a_k b_k` with four independent accumulators (the single-chain sum is
+/// latency-bound; this is what makes the consequent contraction fast).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 4];
+    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ar, br) = (ac.remainder(), bc.remainder());
+    for (x, y) in ac.zip(bc) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut tail = 0.0;
+    for (x, y) in ar.iter().zip(br) {
+        tail += x * y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 fn check_finite(what: &'static str, v: &[f64]) -> Result<(), FcmacError> {
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(FcmacError::NonFinite {
@@ -347,12 +369,7 @@ impl Core {
             let mut acc = 0.0;
             for l in 0..n_l {
                 let base = (o * n_l + l) * n_t;
-                let w: f64 = p[base..base + n_t]
-                    .iter()
-                    .zip(&self.s.phi)
-                    .map(|(a, b)| a * b)
-                    .sum();
-                acc += w * self.s.r[l];
+                acc += dot(&p[base..base + n_t], &self.s.phi) * self.s.r[l];
             }
             *yo = acc;
         }
@@ -377,8 +394,8 @@ impl Core {
             for l in 0..n_l {
                 let base = cons.start + (o * n_l + l) * n_t;
                 let cr = c[o] * self.s.r[l];
-                for t in 0..n_t {
-                    grad[base + t] = cr * self.s.phi[t];
+                for (gt, ph) in grad[base..base + n_t].iter_mut().zip(&self.s.phi) {
+                    *gt = cr * ph;
                 }
             }
         }
@@ -398,12 +415,7 @@ impl Core {
                 let mut g = 0.0;
                 for o in 0..self.n_o {
                     let base = (o * n_l + l) * n_t;
-                    let w: f64 = p[base..base + n_t]
-                        .iter()
-                        .zip(&self.s.phi)
-                        .map(|(a, b)| a * b)
-                        .sum();
-                    g += c[o] * w;
+                    g += c[o] * dot(&p[base..base + n_t], &self.s.phi);
                 }
                 let gr = g * self.s.r[l];
                 for i in 0..n_i {
