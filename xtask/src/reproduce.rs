@@ -31,23 +31,19 @@ fn all_controllers() -> Vec<&'static str> {
         .collect()
 }
 
+/// The durations of the sensitivity study (s).
+const DURATIONS: [f64; 3] = [10.0, 20.0, 40.0];
+
 /// One variation of the sensitivity study.
 struct Variation {
+    /// `Some((v, t))`: derived from variation `v`'s runs by keeping `t ≤ t`.
+    prefix: Option<(usize, f64)>,
     /// What is varied (`duration`, `sample time`, `learning rates`).
     axis: &'static str,
     /// The value, as shown.
     value: String,
     /// The scenario.
     setup: Setup,
-}
-
-/// The RMSE table of the successful runs.
-fn table_of(outcomes: &[Result<Outcome, Error>]) -> RmseTable {
-    outcomes
-        .iter()
-        .filter_map(|o| o.as_ref().ok())
-        .map(|o| (o.controller.clone(), o.rmse_q))
-        .collect()
 }
 
 /// Runs everything, writes the report into `out`, prints the table and the
@@ -65,12 +61,18 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
     }
 
     // The main runs and the sensitivity variations, all in one parallel batch.
+    // The 10 s and 20 s rows are prefixes of the 40 s runs: the loop is
+    // causal and fixed-step, so the first 10 s of a 40 s run are the 10 s
+    // run (checked in the report against the main runs).
     let mut variations = Vec::new();
-    for d in [10.0, 20.0, 40.0] {
+    let longest = *DURATIONS.last().expect("durations");
+    let long_index = DURATIONS.len() - 1;
+    for d in DURATIONS {
         variations.push(Variation {
             axis: "duration",
             value: format!("{d} s"),
-            setup: setup.with_duration(d),
+            setup: setup.with_duration(longest),
+            prefix: (d < longest).then_some((long_index, d)),
         });
     }
     let ts = setup.sample_time();
@@ -79,6 +81,7 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
             axis: "sample time",
             value: format!("{} ms", ts * f * 1e3),
             setup: setup.with_sample_time(ts * f),
+            prefix: None,
         });
     }
     for f in [0.5, 2.0] {
@@ -86,12 +89,15 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
             axis: "learning rates",
             value: format!("× {f}"),
             setup: setup.with_rates_scaled(f),
+            prefix: None,
         });
     }
     let schemes: Vec<&str> = paper::SCHEMES.iter().map(|(n, _)| *n).collect();
     let mut jobs: Vec<(usize, &str)> = names.iter().map(|n| (usize::MAX, *n)).collect();
-    for (i, _) in variations.iter().enumerate() {
-        jobs.extend(schemes.iter().map(|n| (i, *n)));
+    for (i, v) in variations.iter().enumerate() {
+        if v.prefix.is_none() {
+            jobs.extend(schemes.iter().map(|n| (i, *n)));
+        }
     }
     let results = parallel::map(&jobs, |&(v, name)| {
         if v == usize::MAX {
@@ -100,9 +106,9 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
             variations[v].setup.run(name)
         }
     });
-    let (main, rest) = results.split_at(names.len());
+    eprintln!("runs: {:.2} s", start.elapsed().as_secs_f64());
     let mut outcomes = Vec::new();
-    for (r, name) in main.iter().zip(&names) {
+    for (r, name) in results[..names.len()].iter().zip(&names) {
         match r {
             Ok(o) => outcomes.push(o.clone()),
             Err(e) => {
@@ -113,16 +119,54 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
             }
         }
     }
+    let mut per_variation: Vec<Vec<Result<Outcome, String>>> = vec![Vec::new(); variations.len()];
+    for (&(v, _), r) in jobs.iter().zip(&results).skip(names.len()) {
+        per_variation[v].push(match r {
+            Ok(o) => Ok(o.clone()),
+            Err(e) => Err(e.to_string()),
+        });
+    }
+    for (i, v) in variations.iter().enumerate() {
+        if let Some((source, t_end)) = v.prefix {
+            per_variation[i] = per_variation[source]
+                .iter()
+                .map(|r| {
+                    r.as_ref()
+                        .map(|o| setup.prefix(o, t_end))
+                        .map_err(Clone::clone)
+                })
+                .collect();
+        }
+    }
+    // The prefix of the long runs at the shipped duration must reproduce the
+    // main runs.
+    let prefix_check: Vec<String> = per_variation[long_index]
+        .iter()
+        .filter_map(|r| r.as_ref().ok())
+        .filter_map(|long| {
+            let main = outcomes.iter().find(|o| o.controller == long.controller)?;
+            let p = setup.prefix(long, setup.duration());
+            let d = (0..2)
+                .map(|j| (p.rmse_q[j] - main.rmse_q[j]).abs())
+                .fold(0.0, f64::max);
+            Some(format!("{} |Δ| = {d:.1e}", paper::label(&long.controller)))
+        })
+        .collect();
     let sensitivity: Vec<(&Variation, RmseTable, Vec<String>)> = variations
         .iter()
-        .zip(rest.chunks(schemes.len()))
+        .zip(&per_variation)
         .map(|(v, runs)| {
             let failures = runs
                 .iter()
                 .zip(&schemes)
                 .filter_map(|(r, n)| r.as_ref().err().map(|e| format!("{n}: {e}")))
                 .collect();
-            (v, table_of(runs), failures)
+            let table = runs
+                .iter()
+                .filter_map(|r| r.as_ref().ok())
+                .map(|o| (o.controller.clone(), o.rmse_q))
+                .collect();
+            (v, table, failures)
         })
         .collect();
 
@@ -163,6 +207,7 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
     // Figures.
     let fig_dir = out.join("figures");
     let figures = draw_figures(&outcomes, &fig_dir)?;
+    eprintln!("figures: {:.2} s", start.elapsed().as_secs_f64());
 
     // Report.
     let blocks = report_blocks(&ReportInput {
@@ -173,6 +218,7 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
         bound: &bound,
         regression: regression.as_ref(),
         sensitivity: &sensitivity,
+        prefix_check: &prefix_check,
         tuning: tuning.as_ref(),
         figures: &figures,
     })?;
@@ -420,6 +466,7 @@ struct ReportInput<'a> {
     bound: &'a [Failure],
     regression: Option<&'a (ExpectedResults, Vec<Failure>)>,
     sensitivity: &'a [(&'a Variation, RmseTable, Vec<String>)],
+    prefix_check: &'a [String],
     tuning: Option<&'a TuningRecord>,
     figures: &'a [Figure],
 }
@@ -560,6 +607,12 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
         row.resize(header.len(), String::new());
     }
     b.push(Block::Table { header, rows });
+    b.push(p(&format!(
+        "The 10 s and 20 s rows are the first 10 s and 20 s of the 40 s runs (the loop is \
+         causal and fixed-step). Check: the first {} s of each 40 s run against the main run: {}.",
+        r.setup.duration(),
+        r.prefix_check.join(", ")
+    )));
 
     b.push(h(2, "Tuning record"));
     match r.tuning {

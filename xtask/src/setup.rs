@@ -154,11 +154,19 @@ impl Free {
     }
 }
 
-/// Relative half-range (on a log scale) of a tuned rate or width: the search
-/// spans `[v / RATE_SPAN, v · RATE_SPAN]` around the shipped value `v`.
-const RATE_SPAN: f64 = 10.0;
-/// Relative half-range of `width_scale`.
-const WIDTH_SPAN: f64 = 3.0;
+/// The search box, the same for every scheme and fixed (so that re-running
+/// the tuner searches the same box; the scenario's current value is always
+/// candidate 0). Output-weight / consequent rate `η₁` (log scale): two
+/// decades below and three above the common initial value 20.
+const ETA1_RANGE: (f64, f64) = (0.2, 20000.0);
+/// Rates of means, widths and recurrent weights (log scale).
+const ETA_OTHER_RANGE: (f64, f64) = (1e-4, 1.0);
+/// `width_scale` (log scale).
+const WIDTH_RANGE: (f64, f64) = (0.5, 6.0);
+/// Layers and blocks of the CMAC family (integer).
+const LAYERS_BLOCKS_RANGE: (usize, usize) = (2, 8);
+/// Number of RBF centres along the diagonal (integer).
+const CENTRES_RANGE: (usize, usize) = (4, 64);
 
 impl Setup {
     /// Loads the shipped paper scenario.
@@ -187,6 +195,45 @@ impl Setup {
             rmse_qd: two(&out.metrics.rmse_qd),
             trace: out.trace,
         })
+    }
+
+    /// The simulated duration (s).
+    pub(crate) fn duration(&self) -> f64 {
+        self.scenario.duration
+    }
+
+    /// `outcome` restricted to the samples with `t ≤ t_end`, with its RMSE
+    /// recomputed by `sim::Metrics` over that window.
+    pub(crate) fn prefix(&self, outcome: &Outcome, t_end: f64) -> Outcome {
+        let tr = &outcome.trace;
+        let k =
+            tr.t.iter()
+                .take_while(|&&t| t <= t_end + 1e-9 * t_end.abs().max(1.0))
+                .count();
+        let n = tr.dof;
+        let cut = |v: &Vec<f64>, per: usize| -> Vec<f64> { v[..(k * per).min(v.len())].to_vec() };
+        let trace = Trace {
+            dof: n,
+            t: cut(&tr.t, 1),
+            q: cut(&tr.q, n),
+            qd: cut(&tr.qd, n),
+            q_des: cut(&tr.q_des, n),
+            qd_des: cut(&tr.qd_des, n),
+            e: cut(&tr.e, n),
+            alpha: cut(&tr.alpha, n),
+            tau: cut(&tr.tau, n),
+            f_hat: cut(&tr.f_hat, n),
+            f_star: cut(&tr.f_star, n),
+            l1: cut(&tr.l1, 1),
+            param_norm: cut(&tr.param_norm, 1),
+        };
+        let m = sim::Metrics::from_trace(&trace, &self.scenario.metrics);
+        Outcome {
+            controller: outcome.controller.clone(),
+            rmse_q: two(&m.rmse_q),
+            rmse_qd: two(&m.rmse_qd),
+            trace,
+        }
     }
 
     /// The controller sample time (s).
@@ -290,14 +337,17 @@ impl Setup {
             .into_iter()
             .map(|(f, v)| {
                 let axis = match f {
-                    Free::Eta1 | Free::Eta2 | Free::Eta3 | Free::Recurrent => {
-                        Axis::log(f.name(), v / RATE_SPAN, v * RATE_SPAN)
+                    Free::Eta1 => Axis::log(f.name(), ETA1_RANGE.0, ETA1_RANGE.1),
+                    Free::Eta2 | Free::Eta3 | Free::Recurrent => {
+                        Axis::log(f.name(), ETA_OTHER_RANGE.0, ETA_OTHER_RANGE.1)
                     }
-                    Free::WidthScale => Axis::log(f.name(), v / WIDTH_SPAN, v * WIDTH_SPAN),
-                    Free::Layers | Free::Blocks => Axis::int(f.name(), 2, 8),
+                    Free::WidthScale => Axis::log(f.name(), WIDTH_RANGE.0, WIDTH_RANGE.1),
+                    Free::Layers | Free::Blocks => {
+                        Axis::int(f.name(), LAYERS_BLOCKS_RANGE.0, LAYERS_BLOCKS_RANGE.1)
+                    }
                     // A grid has points^n_i centres: keep it small.
                     Free::Centres if grid => Axis::int(f.name(), 2, 3),
-                    Free::Centres => Axis::int(f.name(), 4, 40),
+                    Free::Centres => Axis::int(f.name(), CENTRES_RANGE.0, CENTRES_RANGE.1),
                 };
                 (axis, v)
             })
@@ -493,10 +543,23 @@ impl Setup {
         crate::params::rows(&self.scenario)
     }
 
+    /// Whether `text` parses (and validates) to exactly this scenario.
+    pub(crate) fn same_as_toml(&self, text: &str) -> bool {
+        Scenario::from_toml_str(text).is_ok_and(|s| s == self.scenario)
+    }
+
     /// The scenario as TOML.
     pub(crate) fn to_toml(&self) -> Result<String, Error> {
         Ok(self.scenario.to_toml_string()?)
     }
+}
+
+/// The first two entries of a per-joint vector (NaN where missing).
+fn two(v: &[f64]) -> [f64; 2] {
+    [
+        v.first().copied().unwrap_or(f64::NAN),
+        v.get(1).copied().unwrap_or(f64::NAN),
+    ]
 }
 
 fn set_cmac_like(

@@ -10,7 +10,7 @@ use crate::setup::{self, Error, Setup};
 use crate::tune::{self, Search, TuningRecord};
 
 /// Closed-loop runs per controller unless `--budget` says otherwise.
-pub(crate) const DEFAULT_BUDGET: usize = 24;
+pub(crate) const DEFAULT_BUDGET: usize = 48;
 
 /// Runs the search for every scheme, writes the chosen values into the
 /// scenario file and the record into `xtask/tuning-record.json` (unless
@@ -67,7 +67,21 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         println!("--dry-run: nothing written");
         return Ok(true);
     }
-    setup::write(&setup::scenario_path(root), &tuned.to_toml()?)?;
+    let path = setup::scenario_path(root);
+    let original = setup::read(&path)?;
+    let text = match patch_scenario(&original, &tuned, &record.searches) {
+        Some(text) => text,
+        None => {
+            // The comments cannot be kept: write the whole scenario.
+            eprintln!("could not patch the values in place; rewriting the whole file");
+            format!(
+                "# Written by `cargo xtask tune` (the reasons for every value are in\n\
+                 # target/reproduce-paper/report.md and docs/reproduction.md).\n{}",
+                tuned.to_toml()?
+            )
+        }
+    };
+    setup::write(&path, &text)?;
     let json = serde_json::to_string_pretty(&record).expect("the record serialises");
     setup::write(&tuning_record_path(root), &(json + "\n"))?;
     println!(
@@ -76,4 +90,150 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         tuning_record_path(root).display()
     );
     Ok(true)
+}
+
+/// The scenario text `original` with every searched value of `searches`
+/// replaced in place (comments and layout kept), or `None` when the result
+/// does not parse back to exactly `tuned`.
+fn patch_scenario(original: &str, tuned: &Setup, searches: &[Search]) -> Option<String> {
+    let mut text = original.to_owned();
+    for s in searches {
+        for (axis, value) in s.axes.iter().zip(&s.chosen().values) {
+            let key = toml_key(&axis.name)?;
+            let value = if axis.integer {
+                format!("{}", value.round() as i64)
+            } else {
+                format!("{value:?}")
+            };
+            text = set_in_controller(&text, &s.controller, key, &value)?;
+        }
+    }
+    tuned.same_as_toml(&text).then_some(text)
+}
+
+/// The TOML key of a free parameter's axis name (`rates.means (η₂)` → `means`).
+fn toml_key(axis: &str) -> Option<&'static str> {
+    const KEYS: [(&str, &str); 8] = [
+        ("rates.consequents", "consequents"),
+        ("rates.means", "means"),
+        ("rates.widths", "widths"),
+        ("rates.recurrent", "recurrent"),
+        ("approximator.width_scale", "width_scale"),
+        ("approximator.layers", "layers"),
+        ("approximator.blocks", "blocks"),
+        ("approximator.centres", "count"),
+    ];
+    KEYS.iter()
+        .find(|(prefix, _)| axis.starts_with(prefix))
+        .map(|(_, k)| *k)
+}
+
+/// Sets `key = value` inside the `[[controllers]]` block named
+/// `controller`: on a line `key = …` (keeping a trailing comment) or inside
+/// an inline table `{ …, key = …, … }`. `None` when the key occurs not
+/// exactly once in the block.
+fn set_in_controller(text: &str, controller: &str, key: &str, value: &str) -> Option<String> {
+    let lines: Vec<&str> = text.split_inclusive('\n').collect();
+    let starts: Vec<usize> = lines
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.trim_start().starts_with("[[controllers]]"))
+        .map(|(i, _)| i)
+        .collect();
+    let named = format!("\"{controller}\"");
+    let (begin, end) = starts.iter().enumerate().find_map(|(k, &b)| {
+        let e = starts.get(k + 1).copied().unwrap_or(lines.len());
+        lines[b..e]
+            .iter()
+            .any(|l| {
+                let t = l.trim_start();
+                t.starts_with("name") && t.split('#').next().is_some_and(|c| c.contains(&named))
+            })
+            .then_some((b, e))
+    })?;
+    let mut hits = 0;
+    let mut out: Vec<String> = lines.iter().map(|l| (*l).to_owned()).collect();
+    for line in &mut out[begin..end] {
+        let (code, comment) = match line.find('#') {
+            Some(i) => (line[..i].to_owned(), line[i..].to_owned()),
+            None => (line.clone(), String::new()),
+        };
+        let trimmed = code.trim_start();
+        let indent = &code[..code.len() - trimmed.len()];
+        let is_key_line = trimmed
+            .strip_prefix(key)
+            .is_some_and(|rest| rest.trim_start().starts_with('='));
+        if is_key_line {
+            let newline = if code.ends_with('\n') || comment.ends_with('\n') {
+                "\n"
+            } else {
+                ""
+            };
+            let comment = comment.trim_end_matches('\n');
+            let pad = if comment.is_empty() { "" } else { "   " };
+            *line = format!("{indent}{key} = {value}{pad}{comment}{newline}");
+            hits += 1;
+        } else if let Some(pos) = find_inline_key(&code, key) {
+            // `{ kind = "diagonal", count = 20 }`: replace the value up to `,` or `}`.
+            let after = &code[pos..];
+            let eq = after.find('=')?;
+            let tail = &after[eq + 1..];
+            let stop = tail.find([',', '}']).unwrap_or(tail.len());
+            let rest = &tail[stop..];
+            let space = if rest.starts_with('}') { " " } else { "" };
+            *line = format!("{}{key} = {value}{space}{rest}{comment}", &code[..pos]);
+            hits += 1;
+        }
+    }
+    (hits == 1).then(|| out.concat())
+}
+
+/// Byte offset of `key` as a key inside an inline table on `code`.
+fn find_inline_key(code: &str, key: &str) -> Option<usize> {
+    let open = code.find('{')?;
+    let mut from = open;
+    while let Some(i) = code[from..].find(key) {
+        let pos = from + i;
+        let before = code[..pos].trim_end();
+        let after = code[pos + key.len()..].trim_start();
+        if (before.ends_with('{') || before.ends_with(',')) && after.starts_with('=') {
+            return Some(pos);
+        }
+        from = pos + key.len();
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = "top = 1\n\n[[controllers]]\nname = \"a\"\n[controllers.rates]  # c\nmeans = 0.01     # not in paper\n\n[[controllers]]\nname = \"b\"  # x\n[controllers.rates]\nmeans = 0.02\ncentres = { kind = \"diagonal\", count = 20 }\nlayers = 4\n";
+
+    #[test]
+    fn values_are_replaced_in_their_own_block_only_and_comments_kept() {
+        let t = set_in_controller(TEXT, "b", "means", "0.5").unwrap();
+        assert!(t.contains("means = 0.01     # not in paper\n"), "{t}");
+        assert!(
+            t.contains("name = \"b\"  # x\n[controllers.rates]\nmeans = 0.5\n"),
+            "{t}"
+        );
+        let t = set_in_controller(&t, "a", "means", "0.25").unwrap();
+        assert!(t.contains("means = 0.25   # not in paper\n"), "{t}");
+        let t = set_in_controller(&t, "b", "count", "12").unwrap();
+        assert!(
+            t.contains("centres = { kind = \"diagonal\", count = 12 }\n"),
+            "{t}"
+        );
+        let t = set_in_controller(&t, "b", "layers", "6").unwrap();
+        assert!(t.ends_with("layers = 6\n"), "{t}");
+    }
+
+    #[test]
+    fn a_missing_key_or_controller_is_refused() {
+        assert_eq!(set_in_controller(TEXT, "a", "layers", "6"), None);
+        assert_eq!(set_in_controller(TEXT, "zz", "means", "6"), None);
+        assert_eq!(toml_key("rates.means (η₂)"), Some("means"));
+        assert_eq!(toml_key("gains.kv"), None, "stated gains are never tuned");
+    }
 }
