@@ -47,7 +47,7 @@ pub struct CmacParts {
 /// Singleton-weight CMAC with Gaussian receptive fields (Lin and Peng, 2004):
 /// `y_o = Σ_l w_ol r_l(X)`; weights, means and widths adaptive.
 ///
-/// θ = [weights | means | widths]; `n_terms = 1`.
+/// θ = `[weights | means | widths]`; `n_terms = 1`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "CmacParts", into = "CmacParts")]
 pub struct Cmac {

@@ -80,7 +80,7 @@ pub struct RbfParts {
 /// Gaussian RBF network `y_o = Σ_l w_ol exp(−Σ_i ((X_i − c_il)/σ_il)²)`
 /// (with equal σ this is `exp(−‖X − c_l‖²/σ²)`).
 ///
-/// θ = [weights] or [weights | centres] (`adaptive_centres`); widths are fixed
+/// θ = `[weights]` or `[weights | centres]` (`adaptive_centres`); widths are fixed
 /// and are not in θ.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "RbfParts", into = "RbfParts")]

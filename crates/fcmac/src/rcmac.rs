@@ -55,7 +55,7 @@ pub struct RecurrentCmacParts {
 /// `X_i + μ_il(t−T) · wʳ_il`, where `μ_il(t−T)` is that Gaussian's own value at
 /// the previous step; output `y_o = Σ_l w_ol r_l`.
 ///
-/// θ = [weights | means | widths | recurrent weights]. The memory `μ(t−T)`
+/// θ = `[weights | means | widths | recurrent weights]`. The memory `μ(t−T)`
 /// starts at zero, is read (not written) by [`crate::Approximator::evaluate_into`]
 /// and [`crate::Approximator::vjp_into`], and is replaced by the memberships of
 /// the last evaluation on [`crate::Approximator::advance`]. The derivatives hold

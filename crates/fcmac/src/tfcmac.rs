@@ -82,7 +82,7 @@ pub struct TfcmacParts {
 /// per output and shared receptive fields:
 /// `y_o = Σ_l r_l(X) · Σ_t p_olt φ_t(X)`.
 ///
-/// θ = [consequents | means | widths], all adaptive.
+/// θ = `[consequents | means | widths]`, all adaptive.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "TfcmacParts", into = "TfcmacParts")]
 pub struct Tfcmac {
