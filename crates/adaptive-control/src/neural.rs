@@ -362,17 +362,34 @@ impl AdaptationLaw {
         let theta = approx.params();
         for g in &self.groups {
             let leaky = matches!(g.kind, ParamKind::Consequents | ParamKind::RecurrentWeights);
-            for i in g.start..g.end {
-                let mut d = self.grad[i];
-                if leaky {
-                    d -= c * theta[i];
+            let range = g.start..g.end;
+            let (grad, th, out) = (
+                &self.grad[range.clone()],
+                &theta[range.clone()],
+                &mut theta_dot[range],
+            );
+            if g.kind == ParamKind::Consequents {
+                // Blocks of `n_terms` entries share one rule `l` and one Γ_l
+                // (layout `(o · n_rules + l) · n_terms + t`).
+                for (b, ((out, grad), th)) in out
+                    .chunks_exact_mut(self.n_terms)
+                    .zip(grad.chunks_exact(self.n_terms))
+                    .zip(th.chunks_exact(self.n_terms))
+                    .enumerate()
+                {
+                    let gain = g.rate * self.gamma[b % self.n_rules];
+                    for ((o, d), t) in out.iter_mut().zip(grad).zip(th) {
+                        *o = gain * (d - c * t);
+                    }
                 }
-                let gain = if g.kind == ParamKind::Consequents {
-                    g.rate * self.gamma_at(i)
-                } else {
-                    g.rate
-                };
-                theta_dot[i] = gain * d;
+            } else if leaky {
+                for ((o, d), t) in out.iter_mut().zip(grad).zip(th) {
+                    *o = g.rate * (d - c * t);
+                }
+            } else {
+                for (o, d) in out.iter_mut().zip(grad) {
+                    *o = g.rate * d;
+                }
             }
         }
         Ok(())
