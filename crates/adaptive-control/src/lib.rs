@@ -16,6 +16,19 @@ pub use neural::{
     AdaptOptions, AdaptationLaw, InputVector, Leakage, LearningRates, NeuralController,
 };
 pub use pd::Pd;
+
+/// The RATFC of the paper, Eq. (19): a [`NeuralController`] with the TSK
+/// fuzzy CMAC; use [`LearningRates::ratfc`] for the laws (22)–(24).
+pub type Ratfc = NeuralController<fcmac::Tfcmac>;
+/// The CMAC baseline (Lin and Peng 2004): singleton weights, adaptive
+/// weights, means and widths ([`LearningRates::cmac`]).
+pub type CmacController = NeuralController<fcmac::Cmac>;
+/// The recurrent CMAC baseline (Lin, Chen and Chen 2007): as
+/// [`CmacController`] plus adaptive recurrent weights ([`LearningRates::rcmac`]).
+pub type RcmacController = NeuralController<fcmac::RecurrentCmac>;
+/// The RBF baseline (Lewis et al. 1995): build with
+/// [`NeuralController::rbf_lewis`] (`Ŵ̇ = F φ αᵀ − κ‖α‖ F Ŵ`, fixed centres).
+pub type RbfController = NeuralController<fcmac::Rbf>;
 pub use reference::{SineReference, Sliding};
 /// Re-exported from `robot-dynamics`: `F(q̇) = 0`, the default friction of [`ComputedTorque`].
 pub use robot_dynamics::NoFriction;
