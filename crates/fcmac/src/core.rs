@@ -56,6 +56,8 @@ struct Scratch {
     phi: Vec<f64>,
     /// Candidate θ for validated steps.
     cand: Vec<f64>,
+    /// Per-rule VJP scale 2 g_l r_l.
+    gs: Vec<f64>,
 }
 
 /// Numeric core: the generic Gaussian receptive-field network.
@@ -238,6 +240,7 @@ impl Core {
                 r: vec![0.0; n_l],
                 phi: vec![0.0; n_t],
                 cand: vec![0.0; n_theta],
+                gs: vec![0.0; n_l],
             },
         };
         core.refresh_inv();
@@ -399,40 +402,54 @@ impl Core {
                 }
             }
         }
-        // Antecedent groups: g_l = Σ_o c_o w_ol = ∂(cᵀy)/∂r_l.
-        let m_at = match &self.means {
-            Store::Theta(r) => Some(r.start),
-            Store::Fixed(_) => None,
-        };
-        let v_at = match &self.widths {
-            Store::Theta(r) => Some(r.start),
-            Store::Fixed(_) => None,
-        };
-        let rec_at = self.rec.as_ref().map(|r| r.start);
-        if m_at.is_some() || v_at.is_some() || rec_at.is_some() {
+        // Antecedent groups: g_l = Σ_o c_o w_ol = ∂(cᵀy)/∂r_l. θ holds the
+        // groups in the order consequents, means, widths, recurrent weights,
+        // each present or not; split the rest of `grad` accordingly.
+        let n_mem = n_l * n_i;
+        let has_m = matches!(self.means, Store::Theta(_));
+        let has_v = matches!(self.widths, Store::Theta(_));
+        let has_r = self.rec.is_some();
+        if has_m || has_v || has_r {
             let p = &self.theta[cons.clone()];
+            // s_l = 2 g_l r_l, so that ∂(cᵀy)/∂m_il = s_l F_il / v_il.
             for l in 0..n_l {
                 let mut g = 0.0;
                 for o in 0..self.n_o {
                     let base = (o * n_l + l) * n_t;
                     g += c[o] * dot(&p[base..base + n_t], &self.s.phi);
                 }
-                let gr = g * self.s.r[l];
-                for i in 0..n_i {
-                    let idx = l * n_i + i;
-                    let f = self.s.f[idx];
-                    // ∂r_l/∂m_il = 2 r_l F_il / v_il
-                    let dm = 2.0 * gr * f * self.inv_w[idx];
-                    if let Some(a) = m_at {
-                        grad[a + idx] = dm;
+                self.s.gs[l] = 2.0 * g * self.s.r[l];
+            }
+            let rest = &mut grad[cons.end..];
+            let (gm, rest) = rest.split_at_mut(if has_m { n_mem } else { 0 });
+            let (gv, rest) = rest.split_at_mut(if has_v { n_mem } else { 0 });
+            let gw = &mut rest[..if has_r { n_mem } else { 0 }];
+            let rows = self
+                .s
+                .f
+                .chunks_exact(n_i)
+                .zip(self.inv_w.chunks_exact(n_i))
+                .zip(&self.s.gs)
+                .enumerate();
+            for (l, ((f, q), &sl)) in rows {
+                let span = l * n_i..(l + 1) * n_i;
+                // ∂r_l/∂m_il = 2 r_l F_il / v_il
+                if has_m {
+                    for ((g, f), q) in gm[span.clone()].iter_mut().zip(f).zip(q) {
+                        *g = sl * f * q;
                     }
-                    // ∂r_l/∂v_il = 2 r_l F_il² / v_il
-                    if let Some(a) = v_at {
-                        grad[a + idx] = dm * f;
+                }
+                // ∂r_l/∂v_il = 2 r_l F_il² / v_il
+                if has_v {
+                    for ((g, f), q) in gv[span.clone()].iter_mut().zip(f).zip(q) {
+                        *g = sl * f * f * q;
                     }
-                    // ∂r_l/∂wʳ_il = −2 r_l F_il μ_il(t−T) / v_il
-                    if let Some(a) = rec_at {
-                        grad[a + idx] = -dm * self.prev[idx];
+                }
+                // ∂r_l/∂wʳ_il = −2 r_l F_il μ_il(t−T) / v_il
+                if has_r {
+                    let prev = &self.prev[span.clone()];
+                    for (((g, f), q), m) in gw[span].iter_mut().zip(f).zip(q).zip(prev) {
+                        *g = -sl * f * q * m;
                     }
                 }
             }
