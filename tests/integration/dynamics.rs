@@ -42,19 +42,36 @@ fn simulate<R: RigidBody, F: robot_dynamics::Friction>(model: &R, friction: &F) 
     let mut x = [0.09, -0.09, 0.0, 0.0]; // the paper's initial state
     let dt = 1e-3;
     let mut out = vec![x];
-    let mut rhs = |ws: &mut DynamicsWorkspace<R::Workspace>, t: f64, x: &[f64; 4]| -> [f64; 4] {
+    let rhs = |ws: &mut DynamicsWorkspace<R::Workspace>, t: f64, x: &[f64; 4]| -> [f64; 4] {
         let tau = [20.0 * t.sin() + 25.0, 8.0 * (2.0 * t).cos() + 10.0];
         let tau_d = [0.2 * t.sin(), 0.2 * t.sin()];
         let mut a = [0.0; 2];
-        forward_dynamics_into(model, friction, ws, &x[..2], &x[2..], &tau, Some(&tau_d), &mut a)
-            .expect("finite state");
+        forward_dynamics_into(
+            model,
+            friction,
+            ws,
+            &x[..2],
+            &x[2..],
+            &tau,
+            Some(&tau_d),
+            &mut a,
+        )
+        .expect("finite state");
         [x[2], x[3], a[0], a[1]]
     };
     for step in 0..1000 {
         let t = step as f64 * dt;
         let k1 = rhs(&mut ws, t, &x);
-        let k2 = rhs(&mut ws, t + dt / 2.0, &std::array::from_fn(|i| x[i] + dt / 2.0 * k1[i]));
-        let k3 = rhs(&mut ws, t + dt / 2.0, &std::array::from_fn(|i| x[i] + dt / 2.0 * k2[i]));
+        let k2 = rhs(
+            &mut ws,
+            t + dt / 2.0,
+            &std::array::from_fn(|i| x[i] + dt / 2.0 * k1[i]),
+        );
+        let k3 = rhs(
+            &mut ws,
+            t + dt / 2.0,
+            &std::array::from_fn(|i| x[i] + dt / 2.0 * k2[i]),
+        );
         let k4 = rhs(&mut ws, t + dt, &std::array::from_fn(|i| x[i] + dt * k3[i]));
         for i in 0..4 {
             x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
@@ -79,7 +96,10 @@ fn paper_plant_from_config_matches_closed_form_along_a_trajectory() {
         moved = moved.max((y[0] - 0.09).abs());
     }
     assert!(moved > 0.1, "the arm should move under the torque profile");
-    assert!(max_diff < 1e-9, "chain and closed form diverge by {max_diff}");
+    assert!(
+        max_diff < 1e-9,
+        "chain and closed form diverge by {max_diff}"
+    );
     assert!(b.iter().flatten().all(|v| v.is_finite()));
 }
 
@@ -107,5 +127,12 @@ fn invalid_config_is_rejected_with_the_parameter_named() {
         None,
         &mut qdd,
     );
-    assert!(matches!(r, Err(DynamicsError::NonFinite { what: "qd", index: 0, .. })));
+    assert!(matches!(
+        r,
+        Err(DynamicsError::NonFinite {
+            what: "qd",
+            index: 0,
+            ..
+        })
+    ));
 }

@@ -15,6 +15,35 @@ fn spd(n: usize) -> DMatrix<f64> {
     b.transpose() * &b + DMatrix::identity(n, n) * n as f64
 }
 
+/// Copies `a`, `rhs` into the buffers and solves in place with faer.
+fn faer_solve(
+    a: &DMatrix<f64>,
+    rhs: &DVector<f64>,
+    work: &mut [f64],
+    x: &mut [f64],
+    buf: &mut MemBuffer,
+) {
+    let n = a.nrows();
+    work.copy_from_slice(a.as_slice());
+    x.copy_from_slice(rhs.as_slice());
+    let stack = MemStack::new(buf);
+    llt::factor::cholesky_in_place(
+        MatMut::from_column_major_slice_mut(work, n, n),
+        Default::default(),
+        Par::Seq,
+        stack,
+        Default::default(),
+    )
+    .expect("SPD");
+    llt::solve::solve_in_place_with_conj(
+        MatRef::from_column_major_slice(work, n, n),
+        Conj::No,
+        MatMut::from_column_major_slice_mut(x, n, 1),
+        Par::Seq,
+        stack,
+    );
+}
+
 fn benches(c: &mut Criterion) {
     let mut group = c.benchmark_group("spd_solve");
     for n in [2usize, 4, 7, 12, 20, 30, 40, 50, 100, 200] {
@@ -40,36 +69,20 @@ fn benches(c: &mut Criterion) {
         let req = llt::factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default())
             .or(llt::solve::solve_in_place_scratch::<f64>(n, 1, Par::Seq));
         let mut buf = MemBuffer::new(req);
-        group.bench_with_input(BenchmarkId::new("faer", n), &n, |bch, _| {
-            bch.iter(|| {
-                fwork.copy_from_slice(a.as_slice());
-                fx.copy_from_slice(rhs.as_slice());
-                let stack = MemStack::new(&mut buf);
-                llt::factor::cholesky_in_place(
-                    MatMut::from_column_major_slice_mut(&mut fwork, n, n),
-                    Default::default(),
-                    Par::Seq,
-                    stack,
-                    Default::default(),
-                )
-                .expect("SPD");
-                llt::solve::solve_in_place_with_conj(
-                    MatRef::from_column_major_slice(&fwork, n, n),
-                    Conj::No,
-                    MatMut::from_column_major_slice_mut(&mut fx, n, 1),
-                    Par::Seq,
-                    stack,
-                );
-                black_box(&fx);
-            })
-        });
-        // Both give the same solution.
+        // Both give the same solution (checked before timing).
+        faer_solve(&a, &rhs, &mut fwork, &mut fx, &mut buf);
         let na = a.clone().cholesky().unwrap().solve(&rhs);
         let err = na
             .iter()
             .zip(&fx)
             .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
         assert!(err < 1e-10, "n = {n}: nalgebra and faer differ by {err}");
+        group.bench_with_input(BenchmarkId::new("faer", n), &n, |bch, _| {
+            bch.iter(|| {
+                faer_solve(&a, &rhs, &mut fwork, &mut fx, &mut buf);
+                black_box(&fx);
+            })
+        });
     }
     group.finish();
 }
