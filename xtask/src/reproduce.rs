@@ -458,6 +458,38 @@ fn ranking_sentence(r: &Ranking) -> String {
     )
 }
 
+/// Why the ranking can differ, with the facts of this run.
+fn why_not(table: &RmseTable) -> String {
+    let ct = table.get("computed-torque").copied();
+    let beating: Vec<&str> = paper::SCHEMES
+        .iter()
+        .filter(|(n, _)| match (table.get(*n), ct) {
+            (Some(x), Some(c)) => x[0] < c[0] && x[1] < c[1],
+            _ => false,
+        })
+        .map(|(_, l)| *l)
+        .collect();
+    let mut s = String::from("**Why.** ");
+    if !beating.is_empty() {
+        s.push_str(&format!(
+            "{} beat computed torque with the exact model on both joints, which no pure model \
+             approximation can do: at the rates the equal-budget tuner chose, the networks act \
+             as fast adaptive feedback on X = [e, ė, …], so the table ranks how much extra loop \
+             gain each approximator adds rather than how well it models f*. ",
+            beating.join(", ")
+        ));
+    }
+    s.push_str(
+        "The paper-literal TSK consequent w = Σ pᵢXᵢ has no constant term, while the dominant \
+         part of f* is gravity (near-constant, see the f̂ against f* figures); a singleton CMAC \
+         learns that offset with gradient r·α, the TFCMAC only through r·Xᵀα, smaller by the \
+         order of |X|. The RBF's centres lie on the diagonal of a 10-D input box the trajectory \
+         does not follow, so it learns little. The paper's own learning rates and structures are \
+         unknown. Details in `docs/reproduction.md`.",
+    );
+    s
+}
+
 struct ReportInput<'a> {
     setup: &'a Setup,
     outcomes: &'a [Outcome],
@@ -514,9 +546,10 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
     } else {
         verdicts.push(
             "**The paper's ranking is not reproduced under equal tuning** on the joint(s) marked \
-             above; see `docs/reproduction.md` for why."
+             above."
                 .to_owned(),
         );
+        verdicts.push(why_not(r.table));
     }
     if r.bound.is_empty() {
         verdicts.push(
@@ -526,7 +559,7 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
         );
     } else {
         for f in r.bound {
-            verdicts.push(format!("**Paper bound failed.** {f}"));
+            verdicts.push(format!("**Failed:** {f}."));
         }
     }
     match r.regression {

@@ -577,3 +577,110 @@ fn set_cmac_like(
         _ => {}
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped() -> Setup {
+        Setup::load(&crate::project_root()).expect("the shipped scenario loads")
+    }
+
+    #[test]
+    fn the_shipped_scenario_has_the_papers_stated_settings() {
+        assert_eq!(shipped().stated_mismatches(), vec![]);
+    }
+
+    #[test]
+    fn the_stated_settings_guard_fails_on_each_changed_setting() {
+        let base = shipped();
+        type Change = Box<dyn Fn(&mut Scenario)>;
+        let cases: Vec<(&str, Change)> = vec![
+            ("K_v", Box::new(|s| s.controllers[5].gains.kv[0] = 25.0)),
+            ("Λ", Box::new(|s| s.controllers[2].gains.lambda[1] = 30.0)),
+            ("μ", Box::new(|s| s.controllers[3].gains.mu = 0.5)),
+            (
+                "initial q(0) (rad)",
+                Box::new(|s| s.initial_state.q[0] = 0.0),
+            ),
+            (
+                "initial q̇(0) (rad/s)",
+                Box::new(|s| s.initial_state.qd[1] = 0.1),
+            ),
+            (
+                "friction F(q̇)",
+                Box::new(|s| s.plant.friction = robot_dynamics::FrictionModel::None),
+            ),
+            (
+                "disturbance τ_d",
+                Box::new(|s| s.plant.disturbance = DisturbanceModel::None),
+            ),
+            (
+                "m1, m2 (kg)",
+                Box::new(|s| {
+                    let ModelSpec::TwoLink(a) = &mut s.plant.model else {
+                        unreachable!()
+                    };
+                    a.m2 = 2.0;
+                }),
+            ),
+            (
+                "reference q_d(t)",
+                Box::new(|s| {
+                    let sim::scenario::ReferenceSpec::Sine(r) = &mut s.reference else {
+                        unreachable!()
+                    };
+                    r.amplitude[1] = 0.2;
+                }),
+            ),
+        ];
+        for (parameter, change) in cases {
+            let mut s = base.clone();
+            change(&mut s.scenario);
+            let m = s.stated_mismatches();
+            assert!(
+                m.iter().any(|f| matches!(f, Failure::NotPaperSetting { parameter: p, .. } if *p == parameter)),
+                "{parameter}: {m:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn free_parameters_round_trip_and_never_include_stated_gains() {
+        let base = shipped();
+        for (name, _) in crate::paper::SCHEMES {
+            let (axes, values) = base.free_parameters(name);
+            assert!(!axes.is_empty(), "{name} has free parameters");
+            assert!(
+                axes.iter()
+                    .all(|a| !a.name.contains("kv") && !a.name.contains("lambda"))
+            );
+            let same = base.with_free_parameters(name, &values).unwrap();
+            assert_eq!(same.scenario, base.scenario, "{name}");
+            let mut moved = values.clone();
+            moved[0] *= 2.0;
+            let other = base.with_free_parameters(name, &moved).unwrap();
+            assert_ne!(other.scenario, base.scenario, "{name}");
+            assert_eq!(
+                other.stated_mismatches(),
+                vec![],
+                "tuning keeps the stated settings"
+            );
+        }
+    }
+
+    #[test]
+    fn a_prefix_of_a_longer_run_is_the_shorter_run() {
+        let base = shipped().with_duration(0.5);
+        let long = base.with_duration(1.0).run("tfcmac").unwrap();
+        let short = base.run("tfcmac").unwrap();
+        let p = base.prefix(&long, 0.5);
+        assert_eq!(p.trace, short.trace);
+        // Bit-identical: the same samples through the same metric.
+        assert_eq!(p.rmse_q.map(f64::to_bits), short.rmse_q.map(f64::to_bits));
+        assert!(
+            (long.rmse_q[0] - short.rmse_q[0]).abs() > 1e-9,
+            "the windows differ"
+        );
+    }
+}

@@ -237,3 +237,46 @@ mod tests {
         assert_eq!(toml_key("gains.kv"), None, "stated gains are never tuned");
     }
 }
+
+#[cfg(test)]
+mod file_tests {
+    use super::*;
+    use crate::tune::{Axis, Candidate};
+
+    #[test]
+    fn the_shipped_file_is_patched_in_place_and_parses_to_the_tuned_scenario() {
+        let root = crate::project_root();
+        let original = setup::read(&setup::scenario_path(&root)).unwrap();
+        let base = Setup::load(&root).unwrap();
+        let mut searches = Vec::new();
+        let mut tuned = base.clone();
+        for (name, _) in paper::SCHEMES {
+            let (axes, mut values): (Vec<Axis>, Vec<f64>) = base.free_parameters(name);
+            values[0] *= 1.5;
+            if let Some(k) = axes.iter().position(|a| a.integer) {
+                values[k] += 1.0;
+            }
+            tuned = tuned.with_free_parameters(name, &values).unwrap();
+            searches.push(Search {
+                controller: name.to_owned(),
+                axes,
+                candidates: vec![Candidate {
+                    values,
+                    rmse_q: Some([0.0, 0.0]),
+                    failure: None,
+                }],
+                best: 0,
+            });
+        }
+        let text = patch_scenario(&original, &tuned, &searches).expect("patchable");
+        assert!(tuned.same_as_toml(&text));
+        assert!(!base.same_as_toml(&text));
+        // Comments survive.
+        assert_eq!(
+            text.lines().filter(|l| l.contains('#')).count(),
+            original.lines().filter(|l| l.contains('#')).count()
+        );
+        // A patch that does not reproduce the scenario is refused.
+        assert_eq!(patch_scenario(&original, &tuned, &[]), None);
+    }
+}
