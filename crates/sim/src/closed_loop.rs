@@ -172,8 +172,7 @@ where
             qd_r[j] = qd_des[j] + cfg.lambda[j] * e[j];
             qdd_r[j] = qdd_des[j] + cfg.lambda[j] * e_dot;
         }
-        plant.f_star_into(&mut ws, q, qd, &qd_r, &qdd_r, &mut f_star)?;
-        let l1 = plant.l1(&mut ws, q, &alpha)?;
+        let l1 = plant.f_star_and_l1_into(&mut ws, q, qd, &qd_r, &qdd_r, &alpha, &mut f_star)?;
         let tel = controller.telemetry();
         trace.t.push(t);
         trace.q.extend_from_slice(q);

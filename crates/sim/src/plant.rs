@@ -230,6 +230,29 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
         Ok(())
     }
 
+    /// [`Plant::f_star_into`] and [`Plant::l1`] in one pass (one evaluation
+    /// of `M(q)`); returns `L₁`.
+    pub fn f_star_and_l1_into(
+        &self,
+        ws: &mut PlantWorkspace<R::Workspace>,
+        q: &[f64],
+        qd: &[f64],
+        qd_r: &[f64],
+        qdd_r: &[f64],
+        alpha: &[f64],
+        out: &mut [f64],
+    ) -> Result<f64, SimError> {
+        self.f_star_into(ws, q, qd, qd_r, qdd_r, out)?;
+        let n = self.dof();
+        let mut acc = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                acc += alpha[i] * ws.m[(i, j)] * alpha[j];
+            }
+        }
+        Ok(0.5 * acc)
+    }
+
     /// The Lyapunov function `L₁ = ½ αᵀ M(q) α` of Eq. (8).
     pub fn l1(
         &self,
@@ -321,6 +344,29 @@ mod tests {
             * (a[0] * (m[(0, 0)] * a[0] + m[(0, 1)] * a[1])
                 + a[1] * (m[(1, 0)] * a[0] + m[(1, 1)] * a[1]));
         approx::assert_relative_eq!(p.l1(&mut ws, &q, &a).unwrap(), ex, max_relative = 1e-14);
+    }
+
+    #[test]
+    fn combined_f_star_and_l1_equal_the_separate_ones() {
+        let p = plant();
+        let mut ws = p.workspace();
+        let (q, qd, qdr, qddr, a) = (
+            [0.1, 0.9],
+            [0.2, -0.3],
+            [0.5, 0.1],
+            [-1.0, 2.0],
+            [0.5, -1.5],
+        );
+        let mut f1 = [0.0; 2];
+        let mut f2 = [0.0; 2];
+        p.f_star_into(&mut ws, &q, &qd, &qdr, &qddr, &mut f1)
+            .unwrap();
+        let l1 = p.l1(&mut ws, &q, &a).unwrap();
+        let l2 = p
+            .f_star_and_l1_into(&mut ws, &q, &qd, &qdr, &qddr, &a, &mut f2)
+            .unwrap();
+        assert_eq!(f1, f2);
+        assert_eq!(l1, l2);
     }
 
     #[test]

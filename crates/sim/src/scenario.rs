@@ -531,6 +531,23 @@ mod tests {
 
     const PAPER: &str = include_str!("../scenarios/paper.toml");
 
+    /// Inserts `line` after the first line of `text` that starts with `prefix`.
+    fn insert_after(text: &str, prefix: &str, line: &str) -> String {
+        let mut out = String::new();
+        let mut done = false;
+        for l in text.lines() {
+            out.push_str(l);
+            out.push('\n');
+            if !done && l.starts_with(prefix) {
+                out.push_str(line);
+                out.push('\n');
+                done = true;
+            }
+        }
+        assert!(done, "no line starts with {prefix}");
+        out
+    }
+
     fn parse_err(text: &str) -> SimError {
         Scenario::from_toml_str(text).expect_err("must be rejected")
     }
@@ -624,18 +641,12 @@ gains = { kv = [20.0, 20.0], lambda = [40.0, 40.0], mu = 0.3 }
             "unknown field",
         );
         assert_rejected(
-            &PAPER.replace(
-                "consequents = 20.0\n[controllers.approximator.rbf]",
-                "consequents = 20.0\netaa = 1.0\n[controllers.approximator.rbf]",
-            ),
+            &insert_after(PAPER, "[controllers.rates]", "etaa = 1.0"),
             "controllers[2].rates",
             "unknown field",
         );
         assert_rejected(
-            &PAPER.replace(
-                "layers = 4\nblocks = 5\nn_outputs = 2\nwidth_scale = 2.0\nconsequent",
-                "layers = 4\nblocks = 5\nn_outputs = 2\nwidth_scale = 2.0\nlayerz = 3\nconsequent",
-            ),
+            &insert_after(PAPER, "[controllers.approximator.tfcmac]", "layerz = 3"),
             "controllers[5].approximator",
             "unknown field",
         );
