@@ -437,11 +437,19 @@ impl SerialChain {
         }
     }
 
-    /// `M` into the column-major `n×n` slice `out`, from kinematics `kin`.
-    fn mass_matrix<S: Real>(&self, kin: &[Kin<S>], jac: &mut [(V3<S>, V3<S>)], out: &mut [S]) {
+    /// `M` into the column-major `n×n` slice `out`, from kinematics `kin`,
+    /// summing the contributions of links `first..n` only (links before
+    /// `first` do not depend on a dual seed placed at joint `first` or later).
+    fn mass_matrix<S: Real>(
+        &self,
+        kin: &[Kin<S>],
+        jac: &mut [(V3<S>, V3<S>)],
+        out: &mut [S],
+        first: usize,
+    ) {
         let n = self.joints.len();
         out.fill(S::cst(0.0));
-        for i in 0..n {
+        for i in first..n {
             self.link_jacobian(kin, i, jac);
             let m = self.links[i].mass;
             let iw = &kin[i].iw;
@@ -482,12 +490,14 @@ impl SerialChain {
         Ok(())
     }
 
-    /// Exact `∂M/∂q · d` (dual-number pass seeded with direction `d`) into `out`.
+    /// Exact `∂M/∂q · d` (dual-number pass seeded with direction `d`) into
+    /// `out`; `d` must vanish on joints `0..first`.
     fn directional_inertia_derivative(
         &self,
         ws: &mut ChainWorkspace,
         q: &[f64],
         d: impl Fn(usize) -> f64,
+        first: usize,
         out: &mut DMatrix<f64>,
     ) {
         let n = self.joints.len();
@@ -495,7 +505,7 @@ impl SerialChain {
             ws.q_d[i] = Dual { re: q[i], du: d(i) };
         }
         self.kinematics(&ws.q_d, &mut ws.kin_d);
-        self.mass_matrix(&ws.kin_d, &mut ws.jac_d, &mut ws.m_d);
+        self.mass_matrix(&ws.kin_d, &mut ws.jac_d, &mut ws.m_d, first);
         for (o, m) in out.as_mut_slice().iter_mut().zip(&ws.m_d) {
             *o = m.du;
         }
@@ -534,7 +544,7 @@ impl Inertia for SerialChain {
         Self::check_matrix("M", m, n)?;
         Self::check_ws(ws, n)?;
         self.kinematics(q, &mut ws.kin_f);
-        self.mass_matrix(&ws.kin_f, &mut ws.jac_f, m.as_mut_slice());
+        self.mass_matrix(&ws.kin_f, &mut ws.jac_f, m.as_mut_slice(), 0);
         Ok(())
     }
 }
@@ -553,7 +563,7 @@ impl InertiaDerivative for SerialChain {
         check_vector("qd", qd, n)?;
         Self::check_matrix("Mdot", mdot, n)?;
         Self::check_ws(ws, n)?;
-        self.directional_inertia_derivative(ws, q, |i| qd[i], mdot);
+        self.directional_inertia_derivative(ws, q, |i| qd[i], 0, mdot);
         Ok(())
     }
 }
@@ -579,7 +589,7 @@ impl Coriolis for SerialChain {
         let mut w = std::mem::replace(&mut ws.w, DMatrix::zeros(0, 0));
         mdot.fill(0.0);
         for j in 0..n {
-            self.directional_inertia_derivative(ws, q, |i| if i == j { 1.0 } else { 0.0 }, v);
+            self.directional_inertia_derivative(ws, q, |i| if i == j { 1.0 } else { 0.0 }, j, v);
             for c in 0..n {
                 for r in 0..n {
                     mdot[(r, c)] += qd[j] * v[(r, c)];
