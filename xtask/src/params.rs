@@ -85,15 +85,39 @@ pub(crate) fn rows(sc: &Scenario) -> Vec<ParamRow> {
                 c.gains.kv, c.gains.lambda, c.gains.mu
             ),
         ));
+        let options_reason = if c.kind == ControllerKind::Pd {
+            "PD uses none of these.".to_owned()
+        } else {
+            let o = &c.options;
+            let mut parts = vec![format!(
+                "Robust term {}: {}.",
+                json(&o.robust),
+                if o.robust == adaptive_control::RobustTerm::Sign {
+                    "the paper's u_R = −μ sgn(α), Eq. (25)"
+                } else {
+                    "NOT the paper's sign term"
+                }
+            )];
+            if let Some(w) = o.width_floor {
+                parts.push(format!(
+                    "width_floor = {w}: keeps the adapted Gaussian widths positive, a safeguard \
+                     law (24) lacks (a width through zero makes r undefined)."
+                ));
+            }
+            if o.param_bound.is_some() || o.leakage != adaptive_control::Leakage::None {
+                parts.push("Projection or leakage on: a departure from laws (22)–(24).".to_owned());
+            } else {
+                parts.push("No projection or leakage, as in laws (22)–(24).".to_owned());
+            }
+            if o.torque_limit.is_some() {
+                parts.push("A torque limit, which the paper does not have.".to_owned());
+            }
+            parts.join(" ")
+        };
         rows.push(chosen(
             &format!("{label}: robust term, projection, leakage, torque limit"),
             json(&c.options),
-            if c.kind == ControllerKind::Pd {
-                "PD has no robust term."
-            } else {
-                "The paper's u_R = −μ sgn(α), Eq. (25), with nothing added: no projection, \
-                 leakage or torque limit, so the schemes are compared as published."
-            },
+            &options_reason,
         ));
         if let Some(x) = &c.input {
             rows.push(chosen(
