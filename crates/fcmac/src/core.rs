@@ -122,6 +122,10 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 fn check_finite(what: &'static str, v: &[f64]) -> Result<(), FcmacError> {
+    // Branch-free scan first (vectorises); locate the entry only on failure.
+    if !v.iter().fold(false, |bad, x| bad | !x.is_finite()) {
+        return Ok(());
+    }
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(FcmacError::NonFinite {
             what,
