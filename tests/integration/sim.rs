@@ -2,6 +2,9 @@
 //! library API, and the `sim` command line driven in-process (the real
 //! binary is driven as a subprocess in `crates/sim/tests/cli.rs`).
 
+// Sample times and determinism are checked for exact (bit-identical) values.
+#![allow(clippy::float_cmp, reason = "exact sample times and bit-identical re-runs are the point")]
+
 use std::path::{Path, PathBuf};
 
 use adaptive_control::{

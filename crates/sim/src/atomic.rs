@@ -42,6 +42,10 @@ pub fn write_atomic(
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::float_cmp,
+    reason = "tests check exact (bit-identical) values on purpose"
+)]
 mod tests {
     use super::*;
 

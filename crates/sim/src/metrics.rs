@@ -99,7 +99,7 @@ impl Metrics {
                     tv[j] += (trace.tau[i] - trace.tau[i - n]).abs();
                 }
                 // Written so that a NaN error counts as outside the band.
-                outside |= !(e.abs() <= spec.band);
+                outside |= e.is_nan() || e.abs() > spec.band;
             }
             if outside {
                 last_outside = Some(k);
@@ -130,6 +130,10 @@ impl Metrics {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::float_cmp,
+    reason = "tests check exact (bit-identical) values on purpose"
+)]
 mod tests {
     use super::*;
 

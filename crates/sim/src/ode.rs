@@ -197,7 +197,7 @@ impl DormandPrince {
         );
         assert!(t1 > t0, "integration interval must be increasing");
         let span = t1 - t0;
-        if !(self.h > 0.0) {
+        if self.h.is_nan() || self.h <= 0.0 {
             self.h = span;
         }
         let mut t = t0;
@@ -220,7 +220,7 @@ impl DormandPrince {
             if last {
                 h = t1 - t;
             }
-            if !(h > 1e-14 * t1.abs().max(1.0)) {
+            if h.is_nan() || h <= 1e-14 * t1.abs().max(1.0) {
                 return Err(SimError::Integrator {
                     t,
                     reason: "step size underflow",
@@ -322,6 +322,10 @@ impl DormandPrince {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::float_cmp,
+    reason = "tests check exact (bit-identical) values on purpose"
+)]
 mod tests {
     use super::*;
 

@@ -274,6 +274,10 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::float_cmp,
+    reason = "tests check exact (bit-identical) values on purpose"
+)]
 mod tests {
     use super::*;
     use robot_dynamics::{Coriolis, CoulombFriction, DynamicsError, Gravity, Inertia, TwoLinkArm};

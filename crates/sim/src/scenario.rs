@@ -526,6 +526,10 @@ fn collect_value(
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::float_cmp,
+    reason = "tests check exact (bit-identical) values on purpose"
+)]
 mod tests {
     use super::*;
 

@@ -206,7 +206,7 @@ impl Trace {
         };
         // Mark optional groups present so that `groups()` yields the layout
         // the header claims, then compare headers.
-        let has = |name: &str| cols.iter().any(|c| *c == name);
+        let has = |name: &str| cols.contains(&name);
         if has("f_hat1") {
             trace.f_hat.push(0.0);
         }
@@ -281,6 +281,10 @@ impl Trace {
 }
 
 #[cfg(test)]
+#[allow(
+    clippy::float_cmp,
+    reason = "tests check exact (bit-identical) values on purpose"
+)]
 mod tests {
     use super::*;
 
