@@ -14,7 +14,7 @@
 //! counted in `f̃`, as the paper does in (20)); (27) holds exactly when `f̃`
 //! is linear in the adapted parameters (e.g. TSK consequents with means and
 //! widths at their optimal values) and the parameters follow the
-//! [`AdaptationLaw`](crate::AdaptationLaw); otherwise the higher-order
+//! [`AdaptationLaw`]; otherwise the higher-order
 //! terms `O_t` of (21) remain. Note (28) writes `‖α‖μ`; with the
 //! componentwise `sgn` of (25), `αᵀu_R = −μ‖α‖₁`.
 
@@ -82,4 +82,34 @@ pub fn l2_dot(
         s += alpha[i] * (epsilon[i] + u_r[i] + tau_d[i]);
     }
     Ok(s - quad_diag(alpha, kv))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn closed_forms() {
+        let m = DMatrix::from_row_slice(2, 2, &[2.0, 0.5, 0.5, 1.0]);
+        let a = [1.0, -2.0];
+        // ½ (2·1 + 2·0.5·1·(−2) + 1·4) = ½ (2 − 2 + 4) = 2
+        assert_relative_eq!(l1(&m, &a).unwrap(), 2.0);
+        // αᵀξ₀ − αᵀK_vα = (1·3 − 2·1) − (4·1 + 5·4) = 1 − 24
+        assert_relative_eq!(l1_dot(&a, &[4.0, 5.0], &[3.0, 1.0]).unwrap(), -23.0);
+        // −αᵀK_vα + αᵀ(ε + u_R + τ_d) with u_R = −μ sgn α = [−0.3, 0.3]
+        let v = l2_dot(&a, &[4.0, 5.0], &[0.1, 0.0], &[-0.3, 0.3], &[0.1, 0.1]).unwrap();
+        assert_relative_eq!(v, -24.0 + (0.1 - 0.3 + 0.1) - 2.0 * (0.3 + 0.1));
+    }
+
+    #[test]
+    fn dimension_errors() {
+        let m = DMatrix::zeros(3, 3);
+        assert!(matches!(
+            l1(&m, &[1.0, 2.0]),
+            Err(ControlError::DimensionMismatch { what: "M rows", .. })
+        ));
+        assert!(l1_dot(&[1.0], &[1.0, 2.0], &[0.0]).is_err());
+        assert!(l2_dot(&[1.0], &[1.0], &[0.0], &[0.0, 1.0], &[0.0]).is_err());
+    }
 }

@@ -18,7 +18,7 @@ pub enum InputVector {
     /// Lewis et al. (1995): `X = [e, ė, q_d, q̇_d, q̈_d]` (5n inputs, in
     /// blocks of n: all `e` first, then all `ė`, …). The default: `f*(x)`
     /// depends on `q̈_r = q̈_d + Λė` and `q̇_r = q̇_d + Λe`, which this input
-    /// contains linearly, and it is the input of the reference [22] the paper
+    /// contains linearly, and it is the input of the reference \[22\] the paper
     /// cites for Eq. (6).
     #[default]
     Lewis,
@@ -96,12 +96,12 @@ impl LearningRates {
         }
     }
 
-    /// CMAC with adaptive singleton weights, means and widths (Lin and Peng 2004, [29]).
+    /// CMAC with adaptive singleton weights, means and widths (Lin and Peng 2004, ref. \[29\]).
     pub fn cmac(weights: f64, means: f64, widths: f64) -> Self {
         Self::ratfc(weights, means, widths)
     }
 
-    /// Recurrent CMAC: as [`LearningRates::cmac`] plus adaptive recurrent weights (Lin et al. 2007, [30]).
+    /// Recurrent CMAC: as [`LearningRates::cmac`] plus adaptive recurrent weights (Lin et al. 2007, ref. \[30\]).
     pub fn rcmac(weights: f64, means: f64, widths: f64, recurrent: f64) -> Self {
         Self {
             recurrent,
@@ -355,6 +355,18 @@ impl AdaptationLaw {
         alpha: &[f64],
         theta_dot: &mut [f64],
     ) -> Result<(), ControlError> {
+        self.scaled_rate_into(approx, x, alpha, 1.0, theta_dot)
+    }
+
+    /// `scale · θ̇` into `out` (the forward-Euler step for `scale = T_s`).
+    pub(crate) fn scaled_rate_into<A: Approximator>(
+        &mut self,
+        approx: &mut A,
+        x: &[f64],
+        alpha: &[f64],
+        scale: f64,
+        theta_dot: &mut [f64],
+    ) -> Result<(), ControlError> {
         check_len("theta_dot", theta_dot.len(), self.grad.len())?;
         check_len("theta", approx.params().len(), self.grad.len())?;
         approx.vjp_into(x, alpha, &mut self.grad)?;
@@ -377,18 +389,20 @@ impl AdaptationLaw {
                     .zip(th.chunks_exact(self.n_terms))
                     .enumerate()
                 {
-                    let gain = g.rate * self.gamma[b % self.n_rules];
+                    let gain = scale * g.rate * self.gamma[b % self.n_rules];
                     for ((o, d), t) in out.iter_mut().zip(grad).zip(th) {
                         *o = gain * (d - c * t);
                     }
                 }
             } else if leaky {
+                let gain = scale * g.rate;
                 for ((o, d), t) in out.iter_mut().zip(grad).zip(th) {
-                    *o = g.rate * (d - c * t);
+                    *o = gain * (d - c * t);
                 }
             } else {
+                let gain = scale * g.rate;
                 for (o, d) in out.iter_mut().zip(grad) {
-                    *o = g.rate * d;
+                    *o = gain * d;
                 }
             }
         }
@@ -687,15 +701,13 @@ impl<A: Approximator> Controller for NeuralController<A> {
             self.tau[i] = v;
         }
         if period > 0.0 && self.law.is_adaptive() {
-            self.law.rate_into(
+            self.law.scaled_rate_into(
                 &mut self.approx,
                 &self.x,
                 &self.sliding.alpha,
+                period,
                 &mut self.theta_dot,
             )?;
-            for d in &mut self.theta_dot {
-                *d *= period;
-            }
             self.project_step();
             self.approx.apply_step(&self.theta_dot)?;
             self.param_norm = norm(self.approx.params());
