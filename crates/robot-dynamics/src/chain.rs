@@ -9,7 +9,10 @@
 //! * `Ṁ` and the partials `D_j = ∂M/∂q_j` are exact, by forward-mode dual
 //!   numbers through the kinematics; `V` is the Christoffel matrix
 //!   `V_kj = Σ_i c_ijk q̇_i`, `c_ijk = ½(∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k)`,
-//!   assembled as `V = ½(Ṁ + W − Wᵀ)` with columns `W_{:,j} = D_j q̇`.
+//!   assembled as `V = ½(Ṁ + W − Wᵀ)` with columns `W_{:,j} = D_j q̇`
+//!   (`V_kj = ½(Ṁ_kj + Σ_i ∂M_ki/∂q_j q̇_i − Σ_i ∂M_ji/∂q_k q̇_i)`), where
+//!   `W` is the exact Jacobian of the momentum `M(q) q̇` (one dual pass per
+//!   joint, `O(n²)` each), so `V` costs `O(n³)`.
 
 use nalgebra::{DMatrix, Matrix3};
 use serde::{Deserialize, Serialize};
@@ -319,7 +322,7 @@ pub struct ChainWorkspace {
     jac_d: Vec<(V3<Dual>, V3<Dual>)>,
     q_d: Vec<Dual>,
     m_d: Vec<Dual>,
-    mdot: DMatrix<f64>,
+    p_d: Vec<Dual>,
     w: DMatrix<f64>,
 }
 
@@ -468,6 +471,38 @@ impl SerialChain {
         }
     }
 
+    /// The generalised momentum `M(q) q̇ = Σ_i J_vᵢᵀ m_i J_vᵢ q̇ + J_ωᵢᵀ I_i J_ωᵢ q̇`
+    /// into `out` without forming `M`, summing links `first..n` only.
+    fn momentum<S: Real>(
+        &self,
+        kin: &[Kin<S>],
+        jac: &mut [(V3<S>, V3<S>)],
+        qd: &[f64],
+        out: &mut [S],
+        first: usize,
+    ) {
+        let n = self.joints.len();
+        out.fill(S::cst(0.0));
+        for i in first..n {
+            self.link_jacobian(kin, i, jac);
+            let zero = S::cst(0.0);
+            let mut lin = [zero; 3];
+            let mut ang = [zero; 3];
+            for j in 0..=i {
+                for a in 0..3 {
+                    lin[a] += jac[j].0[a].scale(qd[j]);
+                    ang[a] += jac[j].1[a].scale(qd[j]);
+                }
+            }
+            let m = self.links[i].mass;
+            let lin = lin.map(|x| x.scale(m));
+            let ang = mv(&kin[i].iw, &ang);
+            for j in 0..=i {
+                out[j] += dot(&jac[j].0, &lin) + dot(&jac[j].1, &ang);
+            }
+        }
+    }
+
     fn check_matrix(what: &'static str, m: &DMatrix<f64>, n: usize) -> Result<(), DynamicsError> {
         if m.nrows() != n || m.ncols() != n {
             return Err(DynamicsError::DimensionMismatch {
@@ -526,7 +561,7 @@ impl Model for SerialChain {
             jac_d: vec![Default::default(); n],
             q_d: vec![Dual::default(); n],
             m_d: vec![Dual::default(); n * n],
-            mdot: DMatrix::zeros(n, n),
+            p_d: vec![Dual::default(); n],
             w: DMatrix::zeros(n, n),
         }
     }
@@ -569,9 +604,10 @@ impl InertiaDerivative for SerialChain {
 }
 
 impl Coriolis for SerialChain {
-    /// The Christoffel matrix from the exact partials `D_j = ∂M/∂q_j` (one
-    /// dual-number pass per joint): `V = ½(Σ_j q̇_j D_j + W − Wᵀ)`,
-    /// `W_{:,j} = D_j q̇`.
+    /// The Christoffel matrix from exact derivatives of `M`:
+    /// `V = ½(Ṁ + W − Wᵀ)` with `Ṁ = ∂M/∂q · q̇` (one dual pass) and
+    /// `W_{:,j} = (∂M/∂q_j) q̇ = ∂(M q̇)/∂q_j` (one dual pass over the
+    /// momentum `M q̇` per joint).
     fn coriolis_into(
         &self,
         ws: &mut ChainWorkspace,
@@ -584,31 +620,28 @@ impl Coriolis for SerialChain {
         check_vector("qd", qd, n)?;
         Self::check_matrix("V", v, n)?;
         Self::check_ws(ws, n)?;
-        // `v` doubles as the scratch for D_j.
-        let mut mdot = std::mem::replace(&mut ws.mdot, DMatrix::zeros(0, 0));
+        // Ṁ into `v`, then W_{:,j} = (∂M/∂q_j) q̇ = ∂(M q̇)/∂q_j column by
+        // column, each from one dual pass over M q̇ (O(n²) per pass).
+        self.directional_inertia_derivative(ws, q, |i| qd[i], 0, v);
         let mut w = std::mem::replace(&mut ws.w, DMatrix::zeros(0, 0));
-        mdot.fill(0.0);
         for j in 0..n {
-            self.directional_inertia_derivative(ws, q, |i| if i == j { 1.0 } else { 0.0 }, j, v);
-            for c in 0..n {
-                for r in 0..n {
-                    mdot[(r, c)] += qd[j] * v[(r, c)];
-                }
+            for i in 0..n {
+                ws.q_d[i] = Dual {
+                    re: q[i],
+                    du: if i == j { 1.0 } else { 0.0 },
+                };
             }
+            self.kinematics(&ws.q_d, &mut ws.kin_d);
+            self.momentum(&ws.kin_d, &mut ws.jac_d, qd, &mut ws.p_d, j);
             for r in 0..n {
-                let mut s = 0.0;
-                for c in 0..n {
-                    s += v[(r, c)] * qd[c];
-                }
-                w[(r, j)] = s;
+                w[(r, j)] = ws.p_d[r].du;
             }
         }
         for c in 0..n {
             for r in 0..n {
-                v[(r, c)] = 0.5 * (mdot[(r, c)] + w[(r, c)] - w[(c, r)]);
+                v[(r, c)] = 0.5 * (v[(r, c)] + w[(r, c)] - w[(c, r)]);
             }
         }
-        ws.mdot = mdot;
         ws.w = w;
         Ok(())
     }
