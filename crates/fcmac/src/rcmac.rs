@@ -58,7 +58,8 @@ pub struct RecurrentCmacParts {
 /// θ = `[weights | means | widths | recurrent weights]`. The memory `μ(t−T)`
 /// starts at zero, is read (not written) by [`crate::Approximator::evaluate_into`]
 /// and [`crate::Approximator::vjp_into`], and is replaced by the memberships of
-/// the last evaluation on [`crate::Approximator::advance`]. The derivatives hold
+/// the last evaluation (the most recent of `evaluate_into`, `vjp_into` and the
+/// receptive-field queries) on [`crate::Approximator::advance`]. The derivatives hold
 /// `μ(t−T)` fixed (see the crate docs).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "RecurrentCmacParts", into = "RecurrentCmacParts")]

@@ -367,6 +367,18 @@ fn recurrent_cmac_semantics() {
     assert!((y2[0] - plain[0]).abs() > 1e-6, "memory must matter");
     rc.reset_state();
     assert_eq!(rc.evaluate(&x2).unwrap(), plain);
+    // advance() after a reset with no evaluation leaves zero memory ...
+    rc.reset_state();
+    rc.advance();
+    assert!(rc.memory().iter().all(|&m| m == 0.0));
+    // ... and a VJP counts as an evaluation: its memberships are stored.
+    let mut g = vec![0.0; rc.n_params()];
+    rc.vjp_into(&x1, &[1.0, -1.0], &mut g).unwrap();
+    rc.advance();
+    for k in 0..n_l * n_i {
+        let want = (-((x1[k % n_i] - parts.means[k]) / parts.widths[k]).powi(2)).exp();
+        assert!((rc.memory()[k] - want).abs() < 1e-15);
+    }
 }
 
 /// RBF on a 3 × 3 grid over [0, 3]²: centres at the cell centres, output
