@@ -264,7 +264,9 @@ fn lyapunov<DB: DrawingBackend>(
         .enumerate()
         .map(|(i, run)| {
             let y = run.trace.l1.iter().map(|&v| v.max(LOG_FLOOR)).collect();
-            Curve::new(run.label, &run.trace.t, y, PALETTE[i % PALETTE.len()], 2)
+            // Width 1: on a log axis the dips are sharp V's, and the bitmap
+            // backend's wide-line miter joins would spike past the axis.
+            Curve::new(run.label, &run.trace.t, y, PALETTE[i % PALETTE.len()], 1)
         })
         .collect();
     let (x0, x1) = x_bounds(&curves);
