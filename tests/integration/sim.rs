@@ -3,7 +3,10 @@
 //! binary is driven as a subprocess in `crates/sim/tests/cli.rs`).
 
 // Sample times and determinism are checked for exact (bit-identical) values.
-#![allow(clippy::float_cmp, reason = "exact sample times and bit-identical re-runs are the point")]
+#![allow(
+    clippy::float_cmp,
+    reason = "exact sample times and bit-identical re-runs are the point"
+)]
 
 use std::path::{Path, PathBuf};
 
@@ -310,6 +313,32 @@ fn rmse_converges_as_substeps_shrink_and_rk4_agrees_with_dormand_prince() {
     // ...and the gap shrinks as the substep shrinks.
     assert!(errs[1].1 < errs[0].1 && errs[2].1 < errs[1].1, "{errs:?}");
     assert!(errs[2].2 < errs[0].2, "{errs:?}");
+}
+
+#[test]
+fn the_generic_chain_form_of_the_paper_arm_gives_the_same_run() {
+    let two_link = paper();
+    let mut chain = two_link.clone();
+    chain.plant.model = sim::scenario::ModelSpec::Chain(robot_dynamics::SerialChain::paper_arm());
+    // Through TOML and back, as a file would carry it.
+    let chain = Scenario::from_toml_str(&chain.to_toml_string().unwrap()).unwrap();
+    assert!(matches!(
+        chain.plant.model,
+        sim::scenario::ModelSpec::Chain(_)
+    ));
+    for name in ["pd", "computed-torque", "tfcmac"] {
+        let a = sim::run(&two_link, name).unwrap();
+        let b = sim::run(&chain, name).unwrap();
+        for j in 0..2 {
+            approx::assert_relative_eq!(
+                a.metrics.rmse_q[j],
+                b.metrics.rmse_q[j],
+                max_relative = 1e-6
+            );
+        }
+        let last = a.trace.q.len() - 2;
+        approx::assert_abs_diff_eq!(a.trace.q[last], b.trace.q[last], epsilon = 1e-8);
+    }
 }
 
 // ------------------------------------------------------ failed runs

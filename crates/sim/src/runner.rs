@@ -178,7 +178,29 @@ where
 pub(crate) fn check_controller(scn: &Scenario, i: usize) -> Result<(), SimError> {
     match &scn.plant.model {
         ModelSpec::TwoLink(arm) => build_controller(scn, i, arm, &scn.plant.friction).map(|_| ()),
+        ModelSpec::Chain(chain) => build_controller(scn, i, chain, &scn.plant.friction).map(|_| ()),
     }
+}
+
+/// Builds the plant on `body` and controller `i`, and simulates.
+fn simulate_body<R: RigidBody + Clone + Send + 'static>(
+    scenario: &Scenario,
+    i: usize,
+    body: &R,
+    cfg: &LoopConfig,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Trace, SimError>
+where
+    R::Workspace: Send,
+{
+    let ReferenceSpec::Sine(reference) = &scenario.reference;
+    let plant = Plant {
+        body: body.clone(),
+        friction: scenario.plant.friction.clone(),
+        disturbance: scenario.plant.disturbance.clone(),
+    };
+    let mut c = build_controller(scenario, i, body, &scenario.plant.friction)?;
+    simulate(&plant, c.as_mut(), reference, cfg, progress)
 }
 
 /// Runs the controller called `controller` on the scenario.
@@ -207,17 +229,9 @@ pub fn run_with_progress(
         qd0: scenario.initial_state.qd.clone(),
         lambda: spec.gains.lambda.clone(),
     };
-    let ReferenceSpec::Sine(reference) = &scenario.reference;
     let trace = match &scenario.plant.model {
-        ModelSpec::TwoLink(arm) => {
-            let plant = Plant {
-                body: *arm,
-                friction: scenario.plant.friction.clone(),
-                disturbance: scenario.plant.disturbance.clone(),
-            };
-            let mut c = build_controller(scenario, i, arm, &scenario.plant.friction)?;
-            simulate(&plant, c.as_mut(), reference, &cfg, progress)?
-        }
+        ModelSpec::TwoLink(arm) => simulate_body(scenario, i, arm, &cfg, progress)?,
+        ModelSpec::Chain(chain) => simulate_body(scenario, i, chain, &cfg, progress)?,
     };
     let metrics = Metrics::from_trace(&trace, &scenario.metrics);
     Ok(RunOutput {

@@ -17,7 +17,7 @@
 //! | `integrator.method` | `"rk4"` or `"dormand-prince"` | `"rk4"` |
 //! | `integrator.substeps` | RK4 steps per `T_s` | `1` |
 //! | `integrator.rtol`, `.atol`, `.max_steps` | Dormand–Prince tolerances and step cap | required with that method |
-//! | `plant.model` | `{ two_link = { l1, l2, m1, m2, g } }` | required |
+//! | `plant.model` | `{ two_link = { l1, l2, m1, m2, g } }` or `{ chain = { joints, links, gravity } }` (`robot_dynamics::ChainSpec`) | required |
 //! | `plant.friction` | `robot_dynamics::FrictionModel`: `"none"`, `{ coulomb = { c = [...] } }`, `{ viscous = { b = [...] } }`, `{ smooth_coulomb = {...} }`, `{ sum = [...] }` | `"none"` |
 //! | `plant.disturbance` | `"none"` or `{ sine = { amplitude, frequency, phase?, offset? } }` | `"none"` |
 //! | `reference` | `{ sine = { amplitude, frequency, phase, offset } }` (`adaptive_control::SineReference`) | required |
@@ -42,7 +42,7 @@ use adaptive_control::{
     AdaptOptions, ControlError, Gains, InputVector, LearningRates, SineReference,
 };
 use fcmac::{CmacSpec, FcmacError, RbfSpec, RecurrentCmacSpec, TfcmacSpec};
-use robot_dynamics::{DynamicsError, FrictionModel, Model, TwoLinkArm};
+use robot_dynamics::{DynamicsError, FrictionModel, Model, SerialChain, TwoLinkArm};
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
@@ -115,6 +115,9 @@ fn no_disturbance() -> DisturbanceModel {
 pub enum ModelSpec {
     /// The closed-form two-link arm of Eq. (29).
     TwoLink(TwoLinkArm),
+    /// A generic serial chain (`robot_dynamics::ChainSpec`: `joints`,
+    /// `links`, `gravity`), validated when parsed.
+    Chain(SerialChain),
 }
 
 impl ModelSpec {
@@ -122,6 +125,7 @@ impl ModelSpec {
     pub fn dof(&self) -> usize {
         match self {
             Self::TwoLink(a) => a.dof(),
+            Self::Chain(c) => c.dof(),
         }
     }
 }
@@ -288,6 +292,8 @@ impl Scenario {
             ModelSpec::TwoLink(arm) => arm
                 .validate()
                 .map_err(|e| dynamics_key("plant.model.two_link", e))?,
+            // Validated by its constructor when parsed; fields are private.
+            ModelSpec::Chain(_) => {}
         }
         let fr = vec![0.0; n];
         let mut out = vec![0.0; n];
