@@ -927,3 +927,58 @@ fn configs_round_trip_through_serde() {
     assert_eq!(InputVector::Lewis.len(7), 35);
     assert_eq!(InputVector::State.len(7), 14);
 }
+
+fn wild() -> impl proptest::strategy::Strategy<Value = f64> {
+    use proptest::prelude::*;
+    prop_oneof![
+        4 => -2.0f64..2.0,
+        1 => Just(f64::NAN),
+        1 => Just(f64::INFINITY),
+        1 => Just(f64::NEG_INFINITY),
+        1 => prop::num::f64::NORMAL,
+        1 => 1e305f64..1e308,
+        1 => -1e308f64..-1e305,
+    ]
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config {
+        cases: 256,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(4),
+        failure_persistence: None,
+        ..Default::default()
+    })]
+
+    /// Whatever the measurement (NaN, ±∞, huge), every controller either
+    /// writes a finite torque or returns an error and leaves τ untouched.
+    #[test]
+    fn never_a_non_finite_torque(q in proptest::array::uniform2(wild()), qd in proptest::array::uniform2(wild()),
+                                 steps in 1usize..4) {
+        let mut net = ratfc(4, (2, 2));
+        let mut theta = net.params().to_vec();
+        for t in &mut theta[..80] {
+            *t *= 1e300;
+        }
+        net.set_params(&theta).unwrap();
+        let mut ctl = NeuralController::new(
+            net,
+            InputVector::Lewis,
+            Gains::paper(),
+            LearningRates::ratfc(1e300, 1.0, 1.0),
+            AdaptOptions::default(),
+        )
+        .unwrap();
+        let mut pd = Pd::new(Gains::paper()).unwrap();
+        let mut ct = ComputedTorque::new(TwoLinkArm::paper(), NoFriction, Gains::paper()).unwrap();
+        let controllers: [&mut dyn Controller; 3] = [&mut ctl, &mut pd, &mut ct];
+        for c in controllers {
+            for _ in 0..steps {
+                let mut tau = [7.0; 2];
+                match c.update(0.0, 1e-3, Measurement { q: &q, qd: &qd }, refs(), &mut tau) {
+                    Ok(()) => proptest::prop_assert!(tau.iter().all(|t| t.is_finite()), "{tau:?}"),
+                    Err(_) => proptest::prop_assert_eq!(tau, [7.0; 2]),
+                }
+            }
+        }
+    }
+}
