@@ -141,22 +141,19 @@ proptest! {
         raw in prop::collection::vec(-1.0f64..1.0, 400),
         x in prop::collection::vec(-1.3f64..1.3, 4),
     ) {
-        let mut net = build(Kind::TfcmacAffine, n_i, layers, blocks, 1);
-        let theta = shaped_theta(net.as_ref(), &raw);
-        net.set_params(&theta).unwrap();
+        let mut t = Tfcmac::from_spec(&TfcmacSpec {
+            ranges: vec![[-1.0, 1.0]; n_i],
+            layers,
+            blocks,
+            n_outputs: 1,
+            width_scale: 1.0,
+            consequent: ConsequentForm::Affine,
+            init: Init::Zeros,
+        })
+        .unwrap();
+        let theta = shaped_theta(&t, &raw);
+        t.set_params(&theta).unwrap();
         let x = &x[..n_i];
-        let parts = {
-            let t: &Tfcmac = &Tfcmac::from_parts(fcmac::TfcmacParts {
-                n_inputs: n_i,
-                n_outputs: 1,
-                consequent: ConsequentForm::Affine,
-                means: theta[net.group(ParamKind::Means).unwrap()].to_vec(),
-                widths: theta[net.group(ParamKind::Widths).unwrap()].to_vec(),
-                consequents: theta[net.group(ParamKind::Consequents).unwrap()].to_vec(),
-            }).unwrap();
-            t.parts()
-        };
-        let mut t = Tfcmac::from_parts(parts).unwrap();
         let n_l = t.n_rules();
         let (mut r, mut r_m, mut r_v) = (vec![0.0; n_l], vec![0.0; n_l * n_i], vec![0.0; n_l * n_i]);
         t.receptive_field_jacobians_into(x, &mut r, &mut r_m, &mut r_v).unwrap();
@@ -250,5 +247,56 @@ fn vjp_is_linear_in_cotangent() {
     let g1 = net.vjp(&x, &[0.0, c[1]]).unwrap();
     for k in 0..g.len() {
         assert!((g0[k] + g1[k] - g[k]).abs() <= 1e-14 * (1.0 + g[k].abs()));
+    }
+}
+
+proptest! {
+    #![proptest_config(config(64))]
+
+    /// The VJP blocks are the right-hand sides of the paper's update laws for
+    /// a paper-literal TFCMAC: (22) `r Xᵀ α` for the consequents of each
+    /// output, (23) `r_m P̂ X α`, (24) `r_v P̂ X α`, with `c = α`.
+    #[test]
+    fn vjp_blocks_are_update_law_terms(
+        n_i in 1usize..=4, layers in 1usize..=3, blocks in 1usize..=4, n_o in 1usize..=3,
+        seed in any::<u64>(),
+        x in prop::collection::vec(-1.3f64..1.3, 4),
+        alpha in prop::collection::vec(-1.0f64..1.0, 3),
+    ) {
+        let mut net = Tfcmac::from_spec(&TfcmacSpec {
+            ranges: vec![[-1.0, 1.0]; n_i],
+            layers,
+            blocks,
+            n_outputs: n_o,
+            width_scale: 1.0,
+            consequent: ConsequentForm::PaperLinear,
+            init: Init::Uniform { amplitude: 1.0, seed },
+        }).unwrap();
+        let (x, alpha) = (&x[..n_i], &alpha[..n_o]);
+        let n_l = net.n_rules();
+        let g = net.vjp(x, alpha).unwrap();
+        let (mut r, mut r_m, mut r_v) = (vec![0.0; n_l], vec![0.0; n_l * n_i], vec![0.0; n_l * n_i]);
+        net.receptive_field_jacobians_into(x, &mut r, &mut r_m, &mut r_v).unwrap();
+        let p = net.consequents().to_vec();
+        // (P̂ X α)_l = Σ_o α_o Σ_i p_oli X_i
+        let pxa: Vec<f64> = (0..n_l)
+            .map(|l| (0..n_o).map(|o| alpha[o] * (0..n_i).map(|i| p[(o * n_l + l) * n_i + i] * x[i]).sum::<f64>()).sum())
+            .collect();
+        let cons = net.group(ParamKind::Consequents).unwrap();
+        for o in 0..n_o {
+            for l in 0..n_l {
+                for i in 0..n_i {
+                    let want = r[l] * x[i] * alpha[o];
+                    prop_assert!((g[cons.start + (o * n_l + l) * n_i + i] - want).abs() <= 1e-14);
+                }
+            }
+        }
+        for (kind, jac) in [(ParamKind::Means, &r_m), (ParamKind::Widths, &r_v)] {
+            let range = net.group(kind).unwrap();
+            for k in 0..n_l * n_i {
+                let want = jac[k] * pxa[k / n_i];
+                prop_assert!((g[range.start + k] - want).abs() <= 1e-13 * (1.0 + want.abs()));
+            }
+        }
     }
 }
