@@ -296,10 +296,7 @@ fn draw_figures(outcomes: &[Outcome], dir: &Path) -> Result<Vec<Figure>, Error> 
     let mut jobs: Vec<FigureJob<'_>> = Vec::new();
     for (k, (name, label)) in paper::SCHEMES.iter().enumerate() {
         let Some(o) = find(name) else { continue };
-        let title = format!(
-            "Fig. {}: {label} (computed-torque loop with a {label} approximator)",
-            k + 4
-        );
+        let title = format!("Fig. {}: {label}, tracking of links 1 and 2", k + 4);
         jobs.push((
             format!("fig{}-{name}", k + 4),
             format!(
