@@ -426,3 +426,141 @@ fn identity_27_pointwise() {
         / (2.0 * h);
     assert!((l1d + ed_wrong - formula).abs() > 1e-4);
 }
+
+/// The (b) plant driven by a RATFC either in continuous time (`ts = None`:
+/// torque and law evaluated at every RK4 stage, θ integrated with the
+/// state) or sampled at `ts` (torque held, forward-Euler law of
+/// `Controller::update`, plant RK4 substeps of `h`). Returns θ at `t_end`.
+fn final_params(star: &Tfcmac, ts: Option<f64>, t_end: f64, h: f64) -> Vec<f64> {
+    use adaptive_control::RobustTerm;
+    let arm = TwoLinkArm::paper();
+    let gains = Gains::new(vec![10.0, 10.0], vec![5.0, 5.0], 0.1).unwrap();
+    let lambda = gains.lambda.clone();
+    let mut start = star.clone();
+    let mut theta0 = star.params().to_vec();
+    theta0[star.group(ParamKind::Consequents).unwrap()].fill(0.0);
+    start.set_params(&theta0).unwrap();
+    let options = AdaptOptions {
+        robust: RobustTerm::BoundaryLayer { phi: 0.05 },
+        ..AdaptOptions::default()
+    };
+    let mut ctl = NeuralController::new(
+        start,
+        InputVector::Lewis,
+        gains,
+        LearningRates::ratfc(20.0, 0.0, 0.0),
+        options,
+    )
+    .unwrap();
+    let mut opt = star.clone();
+    let reference = SineReference::paper();
+    // q̈ of the (b) plant for a torque τ: M α̇ = −V α − τ + g*(X).
+    let mut plant = |t: f64, q: [f64; 2], qd: [f64; 2], tau: &[f64]| -> [f64; 2] {
+        let (mut rq, mut rqd, mut rqdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        reference.sample_into(t, &mut rq, &mut rqd, &mut rqdd);
+        let e = [rq[0] - q[0], rq[1] - q[1]];
+        let ed = [rqd[0] - qd[0], rqd[1] - qd[1]];
+        let alpha = [ed[0] + lambda[0] * e[0], ed[1] + lambda[1] * e[1]];
+        let x = [
+            e[0], e[1], ed[0], ed[1], rq[0], rq[1], rqd[0], rqd[1], rqdd[0], rqdd[1],
+        ];
+        let g = opt.evaluate(&x).unwrap();
+        let (m, v, _) = mvg(&arm, &q, &qd);
+        let rhs: [f64; 2] =
+            std::array::from_fn(|i| -v[(i, 0)] * alpha[0] - v[(i, 1)] * alpha[1] - tau[i] + g[i]);
+        let ad = solve2(&m, rhs);
+        [
+            rqdd[0] + lambda[0] * ed[0] - ad[0],
+            rqdd[1] + lambda[1] * ed[1] - ad[1],
+        ]
+    };
+    let torque = |ctl: &mut NeuralController<Tfcmac>, t: f64, y: &[f64], period: f64| -> [f64; 2] {
+        let (mut rq, mut rqd, mut rqdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        reference.sample_into(t, &mut rq, &mut rqd, &mut rqdd);
+        let mut tau = [0.0; 2];
+        ctl.update(
+            t,
+            period,
+            Measurement {
+                q: &y[..2],
+                qd: &y[2..4],
+            },
+            ReferenceSample {
+                q: &rq,
+                qd: &rqd,
+                qdd: &rqdd,
+            },
+            &mut tau,
+        )
+        .unwrap();
+        tau
+    };
+    let y0 = [0.05, -0.05, 0.0, 0.0];
+    match ts {
+        None => {
+            let mut y = y0.to_vec();
+            y.extend_from_slice(&theta0);
+            let mut theta_dot = vec![0.0; theta0.len()];
+            let steps = (t_end / h).round() as usize;
+            for k in 0..steps {
+                rk4(&mut y, k as f64 * h, h, &mut |t, y, dy| {
+                    ctl.approximator_mut().set_params(&y[4..]).unwrap();
+                    let tau = torque(&mut ctl, t, y, 0.0);
+                    let qdd = plant(t, [y[0], y[1]], [y[2], y[3]], &tau);
+                    dy[..2].copy_from_slice(&y[2..4]);
+                    dy[2..4].copy_from_slice(&qdd);
+                    ctl.parameter_rate_into(&mut theta_dot).unwrap();
+                    dy[4..].copy_from_slice(&theta_dot);
+                });
+            }
+            y[4..].to_vec()
+        }
+        Some(ts) => {
+            let mut y = y0.to_vec();
+            let samples = (t_end / ts).round() as usize;
+            let sub = (ts / h).round() as usize;
+            for k in 0..samples {
+                let t = k as f64 * ts;
+                let tau = torque(&mut ctl, t, &y, ts);
+                for s in 0..sub {
+                    rk4(&mut y, t + s as f64 * h, h, &mut |t, y, dy| {
+                        let qdd = plant(t, [y[0], y[1]], [y[2], y[3]], &tau);
+                        dy[..2].copy_from_slice(&y[2..4]);
+                        dy[2..4].copy_from_slice(&qdd);
+                    });
+                }
+            }
+            ctl.approximator().params().to_vec()
+        }
+    }
+}
+
+/// The forward-Euler discretisation of `update` converges to the
+/// continuous-time law at first order in `T_s` (halving `T_s` halves the
+/// parameter error), and the error is small at the paper's 1 ms.
+#[test]
+fn sampled_law_converges_to_continuous_law_at_first_order() {
+    let star = star_net(7, 30.0);
+    let (t_end, h) = (0.5, 1e-4);
+    let reference = final_params(&star, None, t_end, h);
+    let err = |ts: f64| {
+        let p = final_params(&star, Some(ts), t_end, h);
+        let d: f64 = p.iter().zip(&reference).map(|(a, b)| (a - b).powi(2)).sum();
+        d.sqrt()
+    };
+    let scale = reference.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let (e4, e2, e1) = (err(4e-3), err(2e-3), err(1e-3));
+    eprintln!(
+        "‖θ_sampled − θ_continuous‖ / ‖θ‖: T_s = 4 ms {:e}, 2 ms {:e}, 1 ms {:e}",
+        e4 / scale,
+        e2 / scale,
+        e1 / scale
+    );
+    for ratio in [e4 / e2, e2 / e1] {
+        assert!(
+            (1.6..2.5).contains(&ratio),
+            "order-1 ratio expected, got {ratio}"
+        );
+    }
+    assert!(e1 < 0.05 * scale);
+}
