@@ -646,3 +646,62 @@ fn singular_inertia_is_an_error() {
         assert_relative_eq!(qdd[1], -1.0, max_relative = 1e-14);
     }
 }
+
+#[test]
+fn overflow_is_a_non_finite_result_not_a_nan() {
+    let arm = TwoLinkArm::paper();
+    let mut ws = DynamicsWorkspace::new(&arm);
+    let mut qdd = [0.0; 2];
+    // Finite but huge velocities overflow V q̇.
+    let r = forward_dynamics_into(
+        &arm,
+        &NoFriction,
+        &mut ws,
+        &[0.1, 0.7],
+        &[1e200, 1e200],
+        &[0.0, 0.0],
+        None,
+        &mut qdd,
+    );
+    assert_eq!(r, Err(DynamicsError::NonFiniteResult { what: "qdd" }));
+    let mut tau = [0.0; 2];
+    let r = robot_dynamics::inverse_dynamics_into(
+        &arm,
+        &NoFriction,
+        &mut ws,
+        &[0.1, 0.7],
+        &[0.0, 0.0],
+        &[1e308, 1e308],
+        &mut tau,
+    );
+    assert_eq!(r, Err(DynamicsError::NonFiniteResult { what: "tau" }));
+}
+
+/// A friction model without its own `add_friction_into`: exercises the
+/// provided implementation (stack buffer up to `STACK_DOF` joints, heap beyond).
+struct Drag(f64);
+impl Friction for Drag {
+    fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
+        robot_dynamics::check_vector("qd", qd, f.len())?;
+        for (fi, v) in f.iter_mut().zip(qd) {
+            *fi = self.0 * v * v.abs();
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn sums_with_custom_models_use_the_provided_accumulation() {
+    for n in [2, robot_dynamics::STACK_DOF, robot_dynamics::STACK_DOF + 3] {
+        let qd: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
+        let sum = FrictionSum(CoulombFriction::uniform(n, 0.1).unwrap(), Drag(0.5));
+        let f = sum.friction(&qd).unwrap();
+        for i in 0..n {
+            let expected = 0.1 * qd[i].signum() + 0.5 * qd[i] * qd[i].abs();
+            assert_relative_eq!(f[i], expected, max_relative = 1e-15);
+        }
+        // Wrong output length is rejected by the provided method.
+        let mut short = vec![0.0; n - 1];
+        assert!(Drag(0.5).add_friction_into(&qd, &mut short).is_err());
+    }
+}
