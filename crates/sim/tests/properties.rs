@@ -1,6 +1,8 @@
 //! Property tests (proptest, fixed seed): the CSV form of a trace round-trips
 //! bit for bit, and the metrics obey their defining inequalities.
 
+#![allow(clippy::float_cmp, reason = "bit-identical round trips and an exact maximum are the point")]
+
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use sim::{Metrics, MetricsSpec, Trace};
