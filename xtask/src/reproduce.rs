@@ -31,6 +31,9 @@ fn all_controllers() -> Vec<&'static str> {
         .collect()
 }
 
+/// Job tag of the affine-consequent TFCMAC diagnostic.
+const AFFINE: usize = usize::MAX - 1;
+
 /// The durations of the sensitivity study (s).
 const DURATIONS: [f64; 3] = [10.0, 20.0, 40.0];
 
@@ -99,13 +102,23 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
             jobs.extend(schemes.iter().map(|n| (i, *n)));
         }
     }
+    // Last job: the diagnostic TFCMAC with an affine consequent.
+    let affine_setup = setup.with_affine_tfcmac();
+    jobs.push((AFFINE, "tfcmac"));
     let results = parallel::map(&jobs, |&(v, name)| {
         if v == usize::MAX {
             setup.run(name)
+        } else if v == AFFINE {
+            affine_setup.run(name)
         } else {
             variations[v].setup.run(name)
         }
     });
+    let affine = results
+        .last()
+        .and_then(|r| r.as_ref().ok())
+        .map(|o| o.rmse_q);
+    let (jobs, results) = (&jobs[..jobs.len() - 1], &results[..results.len() - 1]);
     eprintln!("runs: {:.2} s", start.elapsed().as_secs_f64());
     let mut outcomes = Vec::new();
     for (r, name) in results[..names.len()].iter().zip(&names) {
@@ -120,7 +133,7 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
         }
     }
     let mut per_variation: Vec<Vec<Result<Outcome, String>>> = vec![Vec::new(); variations.len()];
-    for (&(v, _), r) in jobs.iter().zip(&results).skip(names.len()) {
+    for (&(v, _), r) in jobs.iter().zip(results).skip(names.len()) {
         per_variation[v].push(match r {
             Ok(o) => Ok(o.clone()),
             Err(e) => Err(e.to_string()),
@@ -219,6 +232,7 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
         regression: regression.as_ref(),
         sensitivity: &sensitivity,
         prefix_check: &prefix_check,
+        affine,
         tuning: tuning.as_ref(),
         figures: &figures,
     })?;
@@ -480,7 +494,7 @@ fn why_not(table: &RmseTable) -> String {
         "The paper-literal TSK consequent w = Σ pᵢXᵢ has no constant term, while the dominant \
          part of f* is gravity (near-constant, see the f̂ against f* figures); a singleton CMAC \
          learns that offset with gradient r·α, the TFCMAC only through r·Xᵀα, smaller by the \
-         order of |X|. The RBF's centres lie on the diagonal of a 10-D input box the trajectory \
+         order of |X| (see the affine-consequent diagnostic below). The RBF's centres lie on the diagonal of a 10-D input box the trajectory \
          does not follow, so it learns little. The paper's own learning rates and structures are \
          unknown. Details in `docs/reproduction.md`.",
     );
@@ -496,6 +510,7 @@ struct ReportInput<'a> {
     regression: Option<&'a (ExpectedResults, Vec<Failure>)>,
     sensitivity: &'a [(&'a Variation, RmseTable, Vec<String>)],
     prefix_check: &'a [String],
+    affine: Option<[f64; 2]>,
     tuning: Option<&'a TuningRecord>,
     figures: &'a [Figure],
 }
@@ -643,6 +658,40 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
         r.setup.duration(),
         r.prefix_check.join(", ")
     )));
+
+    b.push(h(
+        2,
+        "Diagnostic: TFCMAC with an affine consequent (not the paper's)",
+    ));
+    match r.affine {
+        Some(a) => {
+            let row =
+                |label: &str, x: [f64; 2]| vec![label.to_owned(), fmt_rmse(x[0]), fmt_rmse(x[1])];
+            let mut rows = vec![row("TFCMAC with affine consequent w = p₀ + Σ pᵢXᵢ", a)];
+            for (name, label) in [
+                ("tfcmac", "TFCMAC as shipped (paper's w = Σ pᵢXᵢ)"),
+                ("cmac", "CMAC"),
+            ] {
+                if let Some(x) = r.table.get(name) {
+                    rows.push(row(label, *x));
+                }
+            }
+            b.push(p(
+                "To test the explanation that the paper-literal consequent, which has no \
+                 constant term, holds TFCMAC back, the shipped TFCMAC is run again with only \
+                 the consequent form changed. Everything else, tuned values included, is kept. \
+                 This is not the paper's Eq. (11) and is not part of Table 1.",
+            ));
+            b.push(Block::Table {
+                header: ["Run", "RMSE joint 1", "RMSE joint 2"]
+                    .iter()
+                    .map(|s| (*s).to_owned())
+                    .collect(),
+                rows,
+            });
+        }
+        None => b.push(p("The affine-consequent diagnostic run failed.")),
+    }
 
     b.push(h(2, "Tuning record"));
     match r.tuning {

@@ -543,6 +543,19 @@ impl Setup {
         crate::params::rows(&self.scenario)
     }
 
+    /// The same scenario with TFCMAC's consequents made affine
+    /// (`w = p₀ + Σ pᵢXᵢ`, not the paper's Eq. (11)), for the diagnostic of
+    /// the report. Returns the scenario unchanged when there is no TFCMAC.
+    pub(crate) fn with_affine_tfcmac(&self) -> Self {
+        let mut s = self.clone();
+        for c in &mut s.scenario.controllers {
+            if let Some(ApproximatorSpec::Tfcmac(a)) = &mut c.approximator {
+                a.consequent = fcmac::ConsequentForm::Affine;
+            }
+        }
+        s
+    }
+
     /// Whether `text` parses (and validates) to exactly this scenario.
     pub(crate) fn same_as_toml(&self, text: &str) -> bool {
         Scenario::from_toml_str(text).is_ok_and(|s| s == self.scenario)
