@@ -85,7 +85,8 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
     let json = serde_json::to_string_pretty(&record).expect("the record serialises");
     setup::write(&tuning_record_path(root), &(json + "\n"))?;
     println!(
-        "wrote {} and {}",
+        "wrote {} and {}; refresh the regression baseline with \
+         `cargo xtask reproduce-paper --bless`",
         setup::scenario_path(root).display(),
         tuning_record_path(root).display()
     );
