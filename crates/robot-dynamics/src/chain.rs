@@ -111,8 +111,20 @@ struct Link {
     inertia: M3<f64>,
 }
 
-/// An n-link serial chain; see the [module documentation](self) for the
-/// algorithms.
+/// An n-link serial chain of revolute and prismatic joints.
+///
+/// * `M(q) = Σ_i m_i J_vᵢᵀ J_vᵢ + J_ωᵢᵀ (R_i I_i R_iᵀ) J_ωᵢ` from the link
+///   Jacobians (`J_vᵢ` at the centre of mass of link `i`);
+/// * `Ṁ = ∂M/∂q · q̇` and `W_{:,j} = (∂M/∂q_j) q̇ = ∂(M q̇)/∂q_j` exactly, by
+///   forward-mode dual numbers through the kinematics;
+/// * `V = ½(Ṁ + W − Wᵀ)`, the Christoffel matrix
+///   `V_kj = Σ_i c_ijk q̇_i`, `c_ijk = ½(∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k)`;
+/// * `G(q) = ∂U/∂q = −Σ_i m_i J_vᵢᵀ g` with `U = −Σ_i m_i gᵀ c_i(q)`.
+///
+/// Joint `i` sits at `origin` (URDF `xyz`, `rpy = Rz Ry Rx`) in the frame of
+/// link `i − 1` (the base for `i = 0`), rotates about or slides along its unit
+/// `axis` (joint frame), and carries link `i`, whose centre of mass and
+/// inertia tensor are given in that frame.
 ///
 /// ```
 /// use robot_dynamics::{Inertia, SerialChain, TwoLinkArm};
