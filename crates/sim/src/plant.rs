@@ -62,9 +62,9 @@ impl SineDisturbance {
     }
 
     /// Checks lengths (`amplitude` and `frequency` of length `dof`, `phase`
-    /// and `offset` empty or of length `dof`) and finiteness; the error names
-    /// the field (`amplitude[1]`) and the reason.
-    pub fn validate(&self, dof: usize) -> Result<(), (String, String)> {
+    /// and `offset` empty or of length `dof`) and finiteness; the error is
+    /// [`SimError::InvalidScenario`] naming the field (`amplitude[1]`).
+    pub fn validate(&self, dof: usize) -> Result<(), SimError> {
         for (name, v, optional) in [
             ("amplitude", &self.amplitude, false),
             ("frequency", &self.frequency, false),
@@ -72,13 +72,13 @@ impl SineDisturbance {
             ("offset", &self.offset, true),
         ] {
             if !(v.len() == dof || (optional && v.is_empty())) {
-                return Err((
-                    name.to_owned(),
+                return Err(SimError::invalid(
+                    name,
                     format!("needs {dof} entries (one per joint), got {}", v.len()),
                 ));
             }
             if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-                return Err((
+                return Err(SimError::invalid(
                     format!("{name}[{i}]"),
                     format!("must be finite, got {}", v[i]),
                 ));

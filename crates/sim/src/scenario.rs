@@ -306,9 +306,12 @@ impl Scenario {
         }
         match &self.plant.disturbance {
             DisturbanceModel::None => {}
-            DisturbanceModel::Sine(s) => s
-                .validate(n)
-                .map_err(|(k, r)| SimError::invalid(format!("plant.disturbance.sine.{k}"), r))?,
+            DisturbanceModel::Sine(s) => s.validate(n).map_err(|e| match e {
+                SimError::InvalidScenario { key, reason } => {
+                    SimError::invalid(format!("plant.disturbance.sine.{key}"), reason)
+                }
+                other => other,
+            })?,
         }
         match &self.reference {
             ReferenceSpec::Sine(r) => {
