@@ -705,3 +705,23 @@ fn sums_with_custom_models_use_the_provided_accumulation() {
         assert!(Drag(0.5).add_friction_into(&qd, &mut short).is_err());
     }
 }
+
+#[test]
+fn deserialising_an_arm_validates_it() {
+    let arm: TwoLinkArm =
+        serde_json::from_str(r#"{"l1": 1.0, "l2": 1.0, "m1": 0.8, "m2": 2.3, "g": 9.8}"#).unwrap();
+    assert_eq!(arm, TwoLinkArm::paper());
+    let back: TwoLinkArm = serde_json::from_str(&serde_json::to_string(&arm).unwrap()).unwrap();
+    assert_eq!(back, arm);
+    let e = serde_json::from_str::<TwoLinkArm>(
+        r#"{"l1": 1.0, "l2": 1.0, "m1": -0.8, "m2": 2.3, "g": 9.8}"#,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("m1"), "{e}");
+    assert!(
+        serde_json::from_str::<TwoLinkArm>(
+            r#"{"l1": 1, "l2": 1, "m1": 1, "m2": 1, "g": 9.8, "l3": 1}"#
+        )
+        .is_err()
+    );
+}
