@@ -341,6 +341,57 @@ fn the_generic_chain_form_of_the_paper_arm_gives_the_same_run() {
     }
 }
 
+/// With the exact model and no robust term, `τ = f* + K_v α` turns Eq. (5)
+/// into `M α̇ = −(K_v + V) α + τ_d`, so by the skew symmetry of `Ṁ − 2V`
+/// (Eq. (9)) `L̇₁ = −αᵀ K_v α + αᵀ τ_d`. The recorded `L₁` must follow it; the
+/// same check with the disturbance's sign flipped must fail, so the check
+/// sees the sign convention of `τ_d` in Eq. (1).
+#[test]
+fn recorded_l1_follows_the_lyapunov_derivative_of_eq_9() {
+    let mut s = paper();
+    let ct = s
+        .controllers
+        .iter_mut()
+        .find(|c| c.name == "computed-torque")
+        .unwrap();
+    ct.gains.mu = 0.0;
+    // A disturbance large enough to matter at the start: 20 cos t.
+    s.plant.disturbance = sim::plant::DisturbanceModel::Sine(sim::plant::SineDisturbance {
+        amplitude: vec![20.0, 20.0],
+        frequency: vec![1.0, 1.0],
+        phase: vec![std::f64::consts::FRAC_PI_2; 2],
+        offset: vec![],
+    });
+    // A short sample time, so that the zero-order hold is close to the
+    // continuous law the identity is derived for.
+    s.duration = 0.5;
+    s.sample_time = 1e-4;
+    let tr = sim::run(&s, "computed-torque").unwrap().trace;
+    let ts = 1e-4;
+    let kv = [20.0, 20.0];
+    let mismatch = |sign: f64| {
+        let mut worst = 0.0f64;
+        let mut scale = 0.0f64;
+        for k in 5..tr.len() - 1 {
+            let a = &tr.alpha[2 * k..2 * k + 2];
+            let d = 20.0 * tr.t[k].cos() * sign;
+            let predicted = -(kv[0] * a[0] * a[0] + kv[1] * a[1] * a[1]) + (a[0] + a[1]) * d;
+            let numeric = (tr.l1[k + 1] - tr.l1[k - 1]) / (2.0 * ts);
+            worst = worst.max((numeric - predicted).abs());
+            scale = scale.max(predicted.abs());
+        }
+        worst / scale
+    };
+    let right = mismatch(1.0);
+    let wrong = mismatch(-1.0);
+    eprintln!("L̇₁ relative mismatch: {right} (flipped τ_d sign: {wrong})");
+    assert!(right < 0.01, "L̇₁ mismatch {right}");
+    assert!(
+        wrong > 5.0 * right,
+        "flipped-sign check did not fail: {wrong} vs {right}"
+    );
+}
+
 // ------------------------------------------------------ failed runs
 
 /// The paper's scenario with an absurd TFCMAC learning rate.
