@@ -30,6 +30,8 @@
 //! | `controllers[i].options` | `adaptive_control::AdaptOptions` (robust term, projection, leakage, torque limit); `computed-torque` uses only `robust` | all off, robust `"sign"` |
 //! | `controllers[i].input` | NN input `"lewis"` (`[e, ė, q_d, q̇_d, q̈_d]`) or `"state"` (`[q, q̇]`); `neural` only | `"lewis"` |
 //! | `controllers[i].rates` | `adaptive_control::LearningRates`; `neural` only | required for `neural` |
+//! | `faults` | faults and uncertainty: payload change, model mismatch, disturbance steps and bursts, noise, delay, torque limits, error bound (table in [`crate::faults`]) | none (nominal run) |
+//! | `sweep` | Monte Carlo distributions for `sim sweep` (see [`crate::sweep`]) | none |
 //! | `controllers[i].approximator` | `{ tfcmac = {...} }`, `{ cmac = {...} }`, `{ rcmac = {...} }`, `{ rbf = {...} }` (the `fcmac` specs); `neural` only | required for `neural` |
 //!
 //! The `computed-torque` controller uses the exact plant model (rigid body
@@ -78,6 +80,14 @@ pub struct Scenario {
     pub metrics: MetricsSpec,
     /// The controllers to run, each on the same plant and reference.
     pub controllers: Vec<ControllerSpec>,
+    /// Faults and uncertainty (`[faults]`, see [`crate::faults`]); absent
+    /// means the nominal run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub faults: Option<crate::faults::FaultSpec>,
+    /// Monte Carlo distributions (`[sweep]`, see [`crate::sweep`]); used only
+    /// by `sim sweep`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<crate::sweep::SweepSpec>,
 }
 
 fn default_duration() -> f64 {
@@ -380,6 +390,12 @@ impl Scenario {
                 ));
             }
             crate::runner::check_controller(self, i)?;
+        }
+        if let Some(f) = &self.faults {
+            crate::faults::validate(f, self)?;
+        }
+        if let Some(sw) = &self.sweep {
+            crate::sweep::validate(sw, self)?;
         }
         Ok(())
     }
