@@ -52,7 +52,7 @@ fn neural<A: Approximator + Send + 'static>(
 
 /// Builds controller `i` of the scenario for a plant with rigid body `body`
 /// and friction `friction` (used by `computed-torque` as its exact model).
-fn build_controller<R: RigidBody + Clone + Send + 'static>(
+pub(crate) fn build_controller<R: RigidBody + Clone + Send + 'static>(
     scn: &Scenario,
     i: usize,
     body: &R,
