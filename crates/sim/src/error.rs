@@ -75,6 +75,10 @@ pub enum SimError {
         /// The value found.
         value: f64,
     },
+    /// A fail-safe run ([`crate::run_robust`]) stopped early; the partial
+    /// trace was kept.
+    #[error("{0}")]
+    Stopped(Box<crate::faults::Failure>),
     /// The error-controlled integrator could not meet its tolerance.
     #[error("integrator failed at t = {t} s: {reason}")]
     Integrator {
@@ -115,6 +119,7 @@ impl SimError {
             Self::Dynamics(_)
             | Self::Control(_)
             | Self::Diverged { .. }
+            | Self::Stopped(_)
             | Self::Integrator { .. } => 3,
             Self::Io { .. } | Self::Plot { .. } | Self::Json(_) | Self::TomlSer(_) => 1,
         }
