@@ -16,10 +16,8 @@ use crate::{Coriolis, DynamicsError, Gravity, Inertia, Model, check_vector};
 /// V   = m2 l1 l2 sin q2 · [ −q̇2  −(q̇1 + q̇2) ; q̇1  0 ]
 /// G   = [ (m1 + m2) l1 g cos q1 + m2 l2 g cos(q1 + q2) ;  m2 l2 g cos(q1 + q2) ]
 /// ```
-///
-/// Deserialising validates the parameters (as [`TwoLinkArm::new`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "TwoLinkArmSpec")]
+#[serde(deny_unknown_fields)]
 pub struct TwoLinkArm {
     /// Length of link 1 (m).
     pub l1: f64,
@@ -31,23 +29,6 @@ pub struct TwoLinkArm {
     pub m2: f64,
     /// Gravitational acceleration (m/s²).
     pub g: f64,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TwoLinkArmSpec {
-    l1: f64,
-    l2: f64,
-    m1: f64,
-    m2: f64,
-    g: f64,
-}
-
-impl TryFrom<TwoLinkArmSpec> for TwoLinkArm {
-    type Error = DynamicsError;
-    fn try_from(s: TwoLinkArmSpec) -> Result<Self, DynamicsError> {
-        Self::new(s.l1, s.l2, s.m1, s.m2, s.g)
-    }
 }
 
 impl TwoLinkArm {

@@ -707,17 +707,18 @@ fn sums_with_custom_models_use_the_provided_accumulation() {
 }
 
 #[test]
-fn deserialising_an_arm_validates_it() {
+fn deserialised_arm_is_checked_by_validate() {
+    // Deserialising does not validate (callers such as `sim` validate after
+    // parsing to report the configuration key); `validate` names the parameter.
     let arm: TwoLinkArm =
         serde_json::from_str(r#"{"l1": 1.0, "l2": 1.0, "m1": 0.8, "m2": 2.3, "g": 9.8}"#).unwrap();
     assert_eq!(arm, TwoLinkArm::paper());
-    let back: TwoLinkArm = serde_json::from_str(&serde_json::to_string(&arm).unwrap()).unwrap();
-    assert_eq!(back, arm);
-    let e = serde_json::from_str::<TwoLinkArm>(
-        r#"{"l1": 1.0, "l2": 1.0, "m1": -0.8, "m2": 2.3, "g": 9.8}"#,
-    )
-    .unwrap_err();
-    assert!(e.to_string().contains("m1"), "{e}");
+    assert!(arm.validate().is_ok());
+    let bad: TwoLinkArm =
+        serde_json::from_str(r#"{"l1": 1.0, "l2": 1.0, "m1": -0.8, "m2": 2.3, "g": 9.8}"#).unwrap();
+    assert!(
+        matches!(bad.validate(), Err(DynamicsError::InvalidParameter { ref name, .. }) if name == "m1")
+    );
     assert!(
         serde_json::from_str::<TwoLinkArm>(
             r#"{"l1": 1, "l2": 1, "m1": 1, "m2": 1, "g": 9.8, "l3": 1}"#
