@@ -57,6 +57,37 @@ enum Command {
         #[arg(long, short, default_value = "sim-figures")]
         out: PathBuf,
     },
+    /// Monte Carlo sweep: draw plant parameters, disturbances and initial
+    /// states from the scenario's `[sweep]` table and run every sample in
+    /// parallel; writes `samples.csv` (per-sample metrics) and `summary.json`.
+    Sweep {
+        /// Scenario file (TOML) with a `[sweep]` table.
+        scenario: PathBuf,
+        /// Number of samples of the whole sweep.
+        #[arg(long, short = 'n')]
+        samples: usize,
+        /// Master seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Run only shard `i/n` (0-based; merge the shards with `sim merge`).
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads (default: every core).
+        #[arg(long, short = 'j')]
+        threads: Option<usize>,
+        /// Output directory (created if missing).
+        #[arg(long, short, default_value = "sim-sweep")]
+        out: PathBuf,
+    },
+    /// Merge the per-sample files of sweep shards into one summary.
+    Merge {
+        /// `samples*.csv` files written by `sim sweep --shard`.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Write `summary.json` here.
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+    },
     /// Validate a scenario file without running it.
     Check {
         /// Scenario file (TOML).
@@ -131,7 +162,12 @@ fn samples(s: &Scenario) -> u64 {
     (s.duration / s.sample_time).round() as u64 + 1
 }
 
-fn run_all(scn: &Scenario, names: &[String], quiet: bool) -> Result<Vec<RunOutput>, SimError> {
+fn run_all(
+    scn: &Scenario,
+    names: &[String],
+    quiet: bool,
+    partial_dir: Option<&Path>,
+) -> Result<Vec<RunOutput>, SimError> {
     let per = samples(scn);
     let total = per * names.len() as u64;
     let progress = RefCell::new(Progress::new(quiet, total, "simulating"));
@@ -139,9 +175,15 @@ fn run_all(scn: &Scenario, names: &[String], quiet: bool) -> Result<Vec<RunOutpu
     for (i, name) in names.iter().enumerate() {
         progress.borrow().bar.set_prefix(name.clone());
         let base = per * i as u64;
-        out.push(crate::run_with_progress(scn, name, &mut |k, _| {
-            progress.borrow_mut().set(base + k as u64);
-        })?);
+        // Fail-safe: a run that stops early keeps its partial trace.
+        out.push(crate::faults::run_checked(
+            scn,
+            name,
+            partial_dir,
+            &mut |k, _| {
+                progress.borrow_mut().set(base + k as u64);
+            },
+        )?);
     }
     progress.into_inner().finish();
     Ok(out)
@@ -237,12 +279,12 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
                 Some(name) => vec![scn.controller(name)?.name.clone()],
                 None => scn.controller_names(),
             };
-            let outputs = run_all(&scn, &names, cli.quiet)?;
+            let outputs = run_all(&scn, &names, cli.quiet, Some(out))?;
             write_outputs(&outputs, out, cli.quiet)
         }
         Command::Compare { scenario, out } => {
             let scn = Scenario::load(scenario)?;
-            let outputs = run_all(&scn, &scn.controller_names(), cli.quiet)?;
+            let outputs = run_all(&scn, &scn.controller_names(), cli.quiet, out.as_deref())?;
             print_table(&outputs);
             if let Some(dir) = out {
                 write_outputs(&outputs, dir, cli.quiet)?;
@@ -255,6 +297,26 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
             }
             Ok(())
         }
+        Command::Sweep {
+            scenario,
+            samples,
+            seed,
+            shard,
+            threads,
+            out,
+        } => {
+            let shard = match shard {
+                Some(s) => crate::sweep::Shard::parse(s)?,
+                None => crate::sweep::Shard::ALL,
+            };
+            let opts = crate::sweep::SweepOptions {
+                samples: *samples,
+                seed: *seed,
+                shard,
+            };
+            crate::sweep::cli_sweep(scenario, &opts, *threads, out, cli.quiet)
+        }
+        Command::Merge { files, out } => crate::sweep::cli_merge(files, out.as_deref()),
         Command::Plot { trace, out } => {
             create_dir(out)?;
             let files = crate::plot::plot_trace_file(trace, out)?;
