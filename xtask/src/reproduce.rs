@@ -549,6 +549,44 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
             .collect::<Vec<_>>()
             .join("; ")
     )));
+    b.push(p(
+        "Control effort (not in the paper; Table 1 scores tracking only): peak and RMS torque \
+         per joint. Low RMSE bought with large, chattering torques is visible here and in the \
+         torque figure.",
+    ));
+    b.push(Block::Table {
+        header: [
+            "Controller",
+            "peak |τ₁| (N·m)",
+            "peak |τ₂| (N·m)",
+            "RMS τ₁ (N·m)",
+            "RMS τ₂ (N·m)",
+        ]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect(),
+        rows: r
+            .outcomes
+            .iter()
+            .map(|o| {
+                let tr = &o.trace;
+                let mut row = vec![paper::label(&o.controller).to_owned()];
+                let stats: Vec<(f64, f64)> = (0..tr.dof.min(2))
+                    .map(|j| {
+                        let (peak, sq, n) = tr
+                            .joint(&tr.tau, j)
+                            .fold((0.0f64, 0.0, 0usize), |(p, s, n), v| {
+                                (p.max(v.abs()), s + v * v, n + 1)
+                            });
+                        (peak, (sq / n.max(1) as f64).sqrt())
+                    })
+                    .collect();
+                row.extend(stats.iter().map(|s| format!("{:.1}", s.0)));
+                row.extend(stats.iter().map(|s| format!("{:.1}", s.1)));
+                row
+            })
+            .collect(),
+    });
     b.push(h(2, "Verdicts"));
     let mut verdicts = vec![format!("**Ranking.** {}.", ranking_sentence(r.ranking))];
     if r.ranking.holds_on_both() {

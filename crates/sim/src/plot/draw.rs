@@ -213,7 +213,19 @@ fn per_joint<DB: DrawingBackend>(
                     Signal::Torque => &run.trace.tau,
                 };
                 let y = run.trace.joint(data, joint).collect();
-                Curve::new(run.label, &run.trace.t, y, PALETTE[i % PALETTE.len()], 2)
+                // Torques chatter: thin lines keep the bitmap backend's
+                // wide-line miter joins from spiking past the axes.
+                let width = match signal {
+                    Signal::Error => 2,
+                    Signal::Torque => 1,
+                };
+                Curve::new(
+                    run.label,
+                    &run.trace.t,
+                    y,
+                    PALETTE[i % PALETTE.len()],
+                    width,
+                )
             })
             .collect();
         panel(area, &caption, &y_desc, &curves)?;
