@@ -808,3 +808,45 @@ where
     }
     (trace, failure, saturated)
 }
+
+/// [`run_robust_with_progress`] as a [`crate::RunOutput`]: a run that
+/// stopped early is [`SimError::Stopped`] with the diagnosis, after its
+/// partial trace has been written to `partial_dir/NAME.partial.csv` (when a
+/// directory is given). Used by `sim run` and `sim compare`.
+pub fn run_checked(
+    scenario: &Scenario,
+    controller: &str,
+    partial_dir: Option<&std::path::Path>,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<crate::RunOutput, SimError> {
+    let r = run_robust_with_progress(scenario, controller, progress)?;
+    match (r.failure, r.metrics) {
+        (None, Some(metrics)) => Ok(crate::RunOutput {
+            controller: r.controller,
+            trace: r.trace,
+            metrics,
+        }),
+        (failure, _) => {
+            let failure = failure.unwrap_or_else(|| Failure {
+                kind: FailureKind::RunError {
+                    message: "fewer than two samples".to_owned(),
+                },
+                t: 0.0,
+                signal: "run".to_owned(),
+                index: 0,
+                value: f64::NAN,
+                last_finite: Vec::new(),
+                samples_kept: r.trace.len(),
+            });
+            if let Some(dir) = partial_dir
+                && !r.trace.t.is_empty()
+            {
+                std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
+                let path = dir.join(format!("{}.partial.csv", r.controller));
+                r.trace.write_csv(&path)?;
+                eprintln!("wrote the trace up to the failure to {}", path.display());
+            }
+            Err(SimError::Stopped(Box::new(failure)))
+        }
+    }
+}

@@ -723,3 +723,87 @@ impl Counter {
         self.0.fetch_add(1, Ordering::Relaxed) + 1
     }
 }
+
+/// `sim sweep`: runs the sweep with a progress bar on `threads` threads (all
+/// cores when `None`) and writes its files into `out`.
+pub fn cli_sweep(
+    scenario: &Path,
+    opts: &SweepOptions,
+    threads: Option<usize>,
+    out: &Path,
+    quiet: bool,
+) -> Result<(), SimError> {
+    let scn = Scenario::load(scenario)?;
+    let sw = scn
+        .sweep
+        .as_ref()
+        .ok_or_else(|| SimError::invalid("sweep", "the scenario has no [sweep] table"))?;
+    let jobs = opts.shard.range(opts.samples).len() * controllers(&scn, sw).len();
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(jobs as u64),
+        if quiet {
+            indicatif::ProgressDrawTarget::hidden()
+        } else {
+            indicatif::ProgressDrawTarget::stderr()
+        },
+    );
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs ({eta})")
+            .expect("static template")
+            .progress_chars("=> "),
+    );
+    let tick = || bar.inc(1);
+    let work = || run_sweep_to_dir(&scn, opts, out, &tick);
+    let (summary, csv) = match threads {
+        Some(0) => return Err(SimError::invalid("--threads", "must be at least 1")),
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .map_err(|e| SimError::invalid("--threads", e.to_string()))?
+            .install(work)?,
+        None => work()?,
+    };
+    bar.finish_and_clear();
+    if !quiet {
+        eprintln!("wrote {}", csv.display());
+    }
+    print_summary(&summary);
+    Ok(())
+}
+
+/// `sim merge`: the summary of shard files, printed and written to
+/// `out/summary.json` when `out` is given.
+pub fn cli_merge(files: &[std::path::PathBuf], out: Option<&Path>) -> Result<(), SimError> {
+    let paths: Vec<&Path> = files.iter().map(std::path::PathBuf::as_path).collect();
+    let summary = merge(&paths)?;
+    if let Some(dir) = out {
+        std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
+        crate::write_json(&dir.join("summary.json"), &summary)?;
+    }
+    print_summary(&summary);
+    Ok(())
+}
+
+fn print_summary(s: &SweepSummary) {
+    let f = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| format!("{x:.4e}"));
+    println!(
+        "{} samples, seed {}, {} failed runs",
+        s.samples, s.seed, s.failure_count
+    );
+    println!(
+        "{:<16} {:>6} {:>8} {:>11} {:>11} {:>11} {:>11}",
+        "controller", "ok", "failed", "mean_rmse", "median", "p95", "worst"
+    );
+    for c in &s.controllers {
+        println!(
+            "{:<16} {:>6} {:>8} {:>11} {:>11} {:>11} {:>11}",
+            c.controller,
+            c.ok,
+            c.failures,
+            f(c.mean_rmse),
+            f(c.median_rmse),
+            f(c.p95_rmse),
+            f(c.worst_rmse)
+        );
+    }
+}
