@@ -1,7 +1,10 @@
 //! Property tests (proptest, fixed seed): the CSV form of a trace round-trips
 //! bit for bit, and the metrics obey their defining inequalities.
 
-#![allow(clippy::float_cmp, reason = "bit-identical round trips and an exact maximum are the point")]
+#![allow(
+    clippy::float_cmp,
+    reason = "bit-identical round trips and an exact maximum are the point"
+)]
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
