@@ -36,6 +36,13 @@ pub(crate) fn rows(sc: &Scenario) -> Vec<ParamRow> {
         stated("friction F(q̇) (Eq. 31)", json(&sc.plant.friction)),
         stated("disturbance τ_d (Eq. 31)", json(&sc.plant.disturbance)),
         stated("reference q_d(t) (Eqs. 32–33)", json(&sc.reference)),
+        stated(
+            "faults (payload, mismatch, noise, delay, torque limit)",
+            match &sc.faults {
+                Some(f) if !f.is_empty() => json(f),
+                _ => "none (nominal run, as in the paper)".to_owned(),
+            },
+        ),
         ParamRow {
             name: "initial state q(0), q̇(0)".to_owned(),
             value: format!(

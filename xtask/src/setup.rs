@@ -495,6 +495,11 @@ impl Setup {
             ),
         );
         expect(
+            "faults (none in the paper)",
+            format!("{}", sc.faults.as_ref().is_none_or(|f| f.is_empty())),
+            "true".into(),
+        );
+        expect(
             "initial q(0) (rad)",
             format!("{:?}", sc.initial_state.q),
             format!("{:?}", stated::Q0),
@@ -612,6 +617,15 @@ mod tests {
             ("K_v", Box::new(|s| s.controllers[5].gains.kv[0] = 25.0)),
             ("Λ", Box::new(|s| s.controllers[2].gains.lambda[1] = 30.0)),
             ("μ", Box::new(|s| s.controllers[3].gains.mu = 0.5)),
+            (
+                "faults (none in the paper)",
+                Box::new(|s| {
+                    s.faults = Some(sim::faults::FaultSpec {
+                        delay_samples: 1,
+                        ..Default::default()
+                    })
+                }),
+            ),
             (
                 "initial q(0) (rad)",
                 Box::new(|s| s.initial_state.q[0] = 0.0),
