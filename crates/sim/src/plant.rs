@@ -8,7 +8,8 @@ use serde::{Deserialize, Serialize};
 use crate::SimError;
 
 /// An external disturbance torque `τ_d(t)` (Eq. (31)), entering Eq. (1) on
-/// the same side as friction.
+/// the same side as friction. It must be a pure function of `t`: the plant
+/// reuses the last value when evaluated twice at the same time.
 ///
 /// ```
 /// use sim::plant::{Disturbance, SineDisturbance};
@@ -154,6 +155,10 @@ pub struct PlantWorkspace<W> {
     pub f: Vec<f64>,
     /// `τ_d(t)`.
     pub d: Vec<f64>,
+    /// The time `d` was evaluated at (NaN: none yet). RK4 evaluates the
+    /// right-hand side twice at `t + h/2` and at the end of one step and the
+    /// start of the next: the cache halves the disturbance evaluations.
+    d_t: f64,
 }
 
 impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
@@ -172,6 +177,7 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
             g: vec![0.0; n],
             f: vec![0.0; n],
             d: vec![0.0; n],
+            d_t: f64::NAN,
         }
     }
 
@@ -187,7 +193,11 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
         tau: &[f64],
         qdd: &mut [f64],
     ) -> Result<(), SimError> {
-        self.disturbance.torque_into(t, &mut ws.d);
+        // `t` compared bit for bit: a hit reuses exactly the value computed.
+        if ws.d_t.to_bits() != t.to_bits() {
+            self.disturbance.torque_into(t, &mut ws.d);
+            ws.d_t = t;
+        }
         forward_dynamics_into(
             &self.body,
             &self.friction,
@@ -371,6 +381,26 @@ mod tests {
             .unwrap();
         assert_eq!(f1, f2);
         assert_eq!(l1, l2);
+    }
+
+    #[test]
+    fn disturbance_cache_never_serves_a_stale_time() {
+        let p = plant();
+        let (q, qd, tau) = ([0.3, -0.7], [0.4, -1.1], [3.0, -2.0]);
+        let fresh = |t: f64| {
+            let mut ws = p.workspace();
+            let mut a = [0.0; 2];
+            p.forward_dynamics_into(&mut ws, t, &q, &qd, &tau, &mut a)
+                .unwrap();
+            a
+        };
+        let mut ws = p.workspace();
+        for t in [0.5, 0.5, 1.5, 0.5, 0.0, -0.0, 2.0] {
+            let mut a = [0.0; 2];
+            p.forward_dynamics_into(&mut ws, t, &q, &qd, &tau, &mut a)
+                .unwrap();
+            assert_eq!(a, fresh(t), "t = {t}");
+        }
     }
 
     #[test]
