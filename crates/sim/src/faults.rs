@@ -683,7 +683,31 @@ where
             },
             &mut tau,
         ) {
-            failure = Some(run_error(t, &SimError::from(err), trace.len()));
+            // A controller that refuses a non-finite value is a non-finite
+            // signal; anything else is a run error.
+            failure = Some(match err {
+                adaptive_control::ControlError::NonFinite { what, index, value } => {
+                    let src = match what {
+                        "tau" => Some(&trace.tau),
+                        "q" => Some(&trace.q),
+                        "qd" => Some(&trace.qd),
+                        _ => None,
+                    };
+                    Failure {
+                        kind: FailureKind::NonFinite,
+                        t,
+                        signal: what.to_owned(),
+                        index,
+                        value,
+                        last_finite: match src {
+                            Some(v) if k > 0 => v[(k - 1) * n..k * n].to_vec(),
+                            _ => Vec::new(),
+                        },
+                        samples_kept: trace.len(),
+                    }
+                }
+                other => run_error(t, &SimError::from(other), trace.len()),
+            });
             break;
         }
         if let Some(j) = tau.iter().position(|v| !v.is_finite()) {

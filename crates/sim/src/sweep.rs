@@ -267,11 +267,6 @@ pub fn draw_sample(
     let values: Vec<f64> = sw.params.iter().map(|p| p.dist.draw(&mut rng)).collect();
     let mut base = scn.clone();
     base.sweep = None;
-    if let Some(f) = &mut base.faults
-        && let Some(n) = &mut f.noise
-    {
-        n.seed = s;
-    }
     let mut v = toml::Value::try_from(&base)?;
     for (p, x) in sw.params.iter().zip(&values) {
         set_path(&mut v, &p.key, *x).map_err(|r| SimError::invalid("sweep.params.key", r))?;
@@ -279,7 +274,16 @@ pub fn draw_sample(
     let drawn = v
         .try_into::<Scenario>()
         .map_err(|e| SimError::invalid("sweep", e.to_string()))
-        .and_then(|s| s.validate().map(|()| s));
+        .map(|mut d: Scenario| {
+            // After the TOML round trip: a u64 seed does not fit a TOML integer.
+            if let Some(f) = &mut d.faults
+                && let Some(n) = &mut f.noise
+            {
+                n.seed = s;
+            }
+            d
+        })
+        .and_then(|d| d.validate().map(|()| d));
     Ok((drawn, values))
 }
 

@@ -1,0 +1,712 @@
+//! Faults, fail-safe runs and Monte Carlo sweeps, each checked against an
+//! independent reconstruction (closed forms, the plant's own `f*`, the
+//! controller law) rather than against recorded numbers.
+
+#![allow(
+    clippy::float_cmp,
+    reason = "several checks are exact (bit-identical) on purpose"
+)]
+
+use std::path::{Path, PathBuf};
+
+use adaptive_control::{ComputedTorque, Controller, Measurement, ReferenceSample};
+use robot_dynamics::TwoLinkArm;
+use sim::Scenario;
+use sim::faults::{DisturbanceEvent, FailureKind, FaultSpec, FaultedDisturbance, NoiseSpec};
+use sim::plant::{Disturbance, DisturbanceModel, NoDisturbance, Plant};
+use sim::scenario::ModelSpec;
+use sim::sweep::{self, Distribution, Record, Shard, SweepOptions, SweepParam, SweepSpec};
+
+fn scenario_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+}
+
+fn paper() -> Scenario {
+    Scenario::load(&scenario_path("paper.toml")).unwrap()
+}
+
+/// The paper scenario, shortened to `duration`, with only the named
+/// controllers.
+fn short(duration: f64, keep: &[&str]) -> Scenario {
+    let mut s = paper();
+    s.duration = duration;
+    s.controllers.retain(|c| keep.contains(&c.name.as_str()));
+    s
+}
+
+fn with_faults(mut s: Scenario, f: FaultSpec) -> Scenario {
+    s.faults = Some(f);
+    s.validate().unwrap();
+    s
+}
+
+fn arm(s: &Scenario) -> TwoLinkArm {
+    match &s.plant.model {
+        ModelSpec::TwoLink(a) => *a,
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn without_faults_the_robust_loop_is_bit_identical_to_run() {
+    let s = short(
+        0.3,
+        &["pd", "computed-torque", "rbf", "cmac", "rcmac", "tfcmac"],
+    );
+    for name in s.controller_names() {
+        let a = sim::run(&s, &name).unwrap();
+        let b = sim::run_robust(&s, &name).unwrap();
+        assert!(b.failure.is_none(), "{name}");
+        assert_eq!(a.trace, b.trace, "{name}");
+        assert_eq!(Some(a.metrics), b.metrics, "{name}");
+        assert_eq!(b.saturated_samples, [0, 0]);
+    }
+}
+
+#[test]
+fn shipped_fault_scenarios_run_and_report_the_nominal_metrics() {
+    for f in [
+        "faults-payload.toml",
+        "faults-mismatch.toml",
+        "faults-friction.toml",
+        "faults-disturbance.toml",
+        "faults-noise.toml",
+        "faults-delay.toml",
+        "faults-torque-limit.toml",
+    ] {
+        let mut s = Scenario::load(&scenario_path(f)).unwrap();
+        assert!(s.faults.as_ref().is_some_and(|x| !x.is_empty()), "{f}");
+        // Long enough to pass the 3 s step; PD only, to keep the test short.
+        s.duration = 3.5;
+        s.controllers.retain(|c| c.name == "pd");
+        let r = sim::run_robust(&s, "pd").unwrap();
+        assert!(r.failure.is_none(), "{f}: {:?}", r.failure);
+        let m = r.metrics.unwrap();
+        assert_eq!(m.samples, 3501, "{f}");
+        assert!(m.rmse_q.iter().all(|x| x.is_finite() && *x > 0.0), "{f}");
+    }
+}
+
+#[test]
+fn payload_step_changes_the_plant_at_the_stated_time() {
+    let s = with_faults(
+        short(0.5, &["pd"]),
+        FaultSpec {
+            payload: Some(sim::faults::PayloadChange {
+                at: 0.25,
+                m1: 1.0,
+                m2: 1.5,
+            }),
+            ..FaultSpec::default()
+        },
+    );
+    let r = sim::run_robust(&s, "pd").unwrap();
+    let tr = &r.trace;
+    let nominal = arm(&s);
+    let heavy = TwoLinkArm {
+        m2: nominal.m2 * 1.5,
+        ..nominal
+    };
+    let lambda = &s.controllers[0].gains.lambda;
+    let f_star = |body: TwoLinkArm, k: usize| {
+        let p = Plant {
+            body,
+            friction: s.plant.friction.clone(),
+            disturbance: NoDisturbance,
+        };
+        let mut ws = p.workspace();
+        let (q, qd) = (&tr.q[2 * k..2 * k + 2], &tr.qd[2 * k..2 * k + 2]);
+        let mut qd_r = [0.0; 2];
+        let mut qdd_r = [0.0; 2];
+        let reference = match &s.reference {
+            sim::scenario::ReferenceSpec::Sine(r) => r,
+            other => panic!("{other:?}"),
+        };
+        let (mut qd_des, mut qdd_des, mut q_des) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        adaptive_control::ReferenceTrajectory::sample_into(
+            reference,
+            tr.t[k],
+            &mut q_des,
+            &mut qd_des,
+            &mut qdd_des,
+        );
+        for j in 0..2 {
+            let e = q_des[j] - q[j];
+            let ed = qd_des[j] - qd[j];
+            qd_r[j] = qd_des[j] + lambda[j] * e;
+            qdd_r[j] = qdd_des[j] + lambda[j] * ed;
+        }
+        let mut out = [0.0; 2];
+        p.f_star_into(&mut ws, q, qd, &qd_r, &qdd_r, &mut out)
+            .unwrap();
+        out
+    };
+    let k_change = 250; // t_k = k · 1 ms ≥ 0.25 s
+    for k in [0, 100, k_change - 1, k_change, 400, 500] {
+        let want = if k >= k_change { heavy } else { nominal };
+        let other = if k >= k_change { nominal } else { heavy };
+        let rec = [tr.f_star[2 * k], tr.f_star[2 * k + 1]];
+        let w = f_star(want, k);
+        let o = f_star(other, k);
+        for j in 0..2 {
+            approx::assert_relative_eq!(rec[j], w[j], max_relative = 1e-12, epsilon = 1e-12);
+        }
+        // The check can fail: the other mass gives a different f*.
+        assert!((rec[0] - o[0]).abs() > 1e-3, "k = {k}");
+    }
+}
+
+#[test]
+fn a_delay_of_d_samples_shifts_the_measurement_by_d_samples() {
+    for d in [1usize, 3] {
+        let s = with_faults(
+            short(0.2, &["pd"]),
+            FaultSpec {
+                delay_samples: d,
+                ..FaultSpec::default()
+            },
+        );
+        let r = sim::run_robust(&s, "pd").unwrap();
+        let tr = &r.trace;
+        let g = &s.controllers[0].gains;
+        // PD: τ_k = K_v (q̇_d(t_k) − q̇_m + Λ (q_d(t_k) − q_m)), q_m = state at k − d.
+        let tau_from = |k: usize, src: usize, j: usize| {
+            g.kv[j]
+                * ((tr.qd_des[2 * k + j] - tr.qd[2 * src + j])
+                    + g.lambda[j] * (tr.q_des[2 * k + j] - tr.q[2 * src + j]))
+        };
+        for k in 0..tr.len() {
+            for j in 0..2 {
+                let want = tau_from(k, k.saturating_sub(d), j);
+                approx::assert_relative_eq!(
+                    tr.tau[2 * k + j],
+                    want,
+                    max_relative = 1e-12,
+                    epsilon = 1e-12
+                );
+            }
+        }
+        // The reconstruction can fail: with a wrong shift it does not hold.
+        let k = 100;
+        assert!((tr.tau[2 * k] - tau_from(k, k - d + 1, 0)).abs() > 1e-9);
+    }
+}
+
+#[test]
+fn measurement_noise_has_the_stated_statistics_and_is_seeded() {
+    let sigma = 1e-3;
+    let mk = |seed| {
+        with_faults(
+            short(5.0, &["pd"]),
+            FaultSpec {
+                noise: Some(NoiseSpec {
+                    q_std: vec![sigma, 0.0],
+                    qd_std: Vec::new(),
+                    seed,
+                }),
+                ..FaultSpec::default()
+            },
+        )
+    };
+    let s = mk(11);
+    let r = sim::run_robust(&s, "pd").unwrap();
+    let tr = &r.trace;
+    let g = &s.controllers[0].gains;
+    // α_meas = α_true − Λ n, τ = K_v α_meas  ⇒  n = (α_true − τ / K_v) / Λ.
+    let noise: Vec<[f64; 2]> = (0..tr.len())
+        .map(|k| [0, 1].map(|j| (tr.alpha[2 * k + j] - tr.tau[2 * k + j] / g.kv[j]) / g.lambda[j]))
+        .collect();
+    let m = noise.len() as f64;
+    let mean = noise.iter().map(|n| n[0]).sum::<f64>() / m;
+    let var = noise.iter().map(|n| (n[0] - mean).powi(2)).sum::<f64>() / (m - 1.0);
+    assert!(mean.abs() < 4.0 * sigma / m.sqrt(), "mean {mean}");
+    assert!(
+        (var.sqrt() / sigma - 1.0).abs() < 0.05,
+        "std {}",
+        var.sqrt()
+    );
+    assert!(
+        noise.iter().all(|n| n[1].abs() < 1e-12),
+        "joint 2 has no noise"
+    );
+    // Seeded: the same seed reproduces the run bit for bit, another does not.
+    assert_eq!(sim::run_robust(&s, "pd").unwrap().trace, r.trace);
+    assert_ne!(
+        sim::run_robust(&mk(12), "pd").unwrap().trace.tau,
+        r.trace.tau
+    );
+}
+
+#[test]
+fn torque_limits_are_respected_and_counted() {
+    let lim = [5.0, 2.0];
+    let s = with_faults(
+        short(1.0, &["pd", "tfcmac"]),
+        FaultSpec {
+            torque_limit: Some(lim.to_vec()),
+            ..FaultSpec::default()
+        },
+    );
+    for name in ["pd", "tfcmac"] {
+        let r = sim::run_robust(&s, name).unwrap();
+        assert!(r.failure.is_none());
+        let tr = &r.trace;
+        for j in 0..2 {
+            let at_limit = (0..tr.len())
+                .filter(|k| tr.tau[2 * k + j].abs() == lim[j])
+                .count();
+            assert!(
+                (0..tr.len()).all(|k| tr.tau[2 * k + j].abs() <= lim[j]),
+                "{name} joint {j}"
+            );
+            assert!(r.saturated_samples[j] > 0, "{name} joint {j}");
+            assert_eq!(r.saturated_samples[j], at_limit, "{name} joint {j}");
+        }
+    }
+    // Without the limit the same controller exceeds it (so the check can fail).
+    let free = sim::run_robust(&short(1.0, &["pd"]), "pd").unwrap();
+    assert!(free.trace.tau.iter().step_by(2).any(|t| t.abs() > lim[0]));
+}
+
+#[test]
+fn model_mismatch_reaches_the_computed_torque_controller_only() {
+    let scale = sim::faults::ModelScale {
+        l1: 1.0,
+        l2: 1.1,
+        m1: 0.8,
+        m2: 1.3,
+    };
+    let base = short(0.1, &["pd", "computed-torque"]);
+    let s = with_faults(
+        base.clone(),
+        FaultSpec {
+            controller_model: Some(scale),
+            ..FaultSpec::default()
+        },
+    );
+    let nominal = arm(&s);
+    let wrong = TwoLinkArm {
+        l2: nominal.l2 * 1.1,
+        m1: nominal.m1 * 0.8,
+        m2: nominal.m2 * 1.3,
+        ..nominal
+    };
+    let spec = s.controller("computed-torque").unwrap();
+    let mut ct = ComputedTorque::new(wrong, s.plant.friction.clone(), spec.gains.clone())
+        .unwrap()
+        .with_robust(spec.options.robust)
+        .unwrap();
+    let r = sim::run_robust(&s, "computed-torque").unwrap();
+    let tr = &r.trace;
+    let mut tau = [0.0; 2];
+    ct.update(
+        0.0,
+        s.sample_time,
+        Measurement {
+            q: &tr.q[..2],
+            qd: &tr.qd[..2],
+        },
+        ReferenceSample {
+            q: &tr.q_des[..2],
+            qd: &tr.qd_des[..2],
+            qdd: &[0.0, 0.0], // q̈_d(0) = −0.1 sin 0 = 0
+        },
+        &mut tau,
+    )
+    .unwrap();
+    assert_eq!(&tr.tau[..2], &tau);
+    let exact = sim::run(&base, "computed-torque").unwrap();
+    assert!((exact.trace.tau[0] - tau[0]).abs() > 1e-3);
+    // PD uses no model: unchanged.
+    assert_eq!(
+        sim::run_robust(&s, "pd").unwrap().trace,
+        sim::run(&base, "pd").unwrap().trace
+    );
+}
+
+#[test]
+fn disturbance_steps_and_bursts_match_their_closed_form() {
+    let d = FaultedDisturbance {
+        base: DisturbanceModel::Sine(sim::plant::SineDisturbance::paper()),
+        events: vec![
+            DisturbanceEvent {
+                start: 1.0,
+                duration: None,
+                torque: vec![2.0, 0.0],
+                frequency: 0.0,
+            },
+            DisturbanceEvent {
+                start: 2.0,
+                duration: Some(0.5),
+                torque: vec![5.0, 5.0],
+                frequency: 20.0,
+            },
+        ],
+    };
+    let want = |t: f64| -> [f64; 2] {
+        let step = if t >= 1.0 { 2.0 } else { 0.0 };
+        let burst = if (2.0..2.5).contains(&t) {
+            5.0 * (20.0 * (t - 2.0)).cos()
+        } else {
+            0.0
+        };
+        [0.2 * t.sin() + step + burst, 0.2 * t.sin() + burst]
+    };
+    for t in [0.0, 0.999, 1.0, 1.7, 2.0, 2.2, 2.4999, 2.5, 9.0] {
+        let mut tau = [0.0; 2];
+        d.torque_into(t, &mut tau);
+        let w = want(t);
+        for j in 0..2 {
+            approx::assert_abs_diff_eq!(tau[j], w[j], epsilon = 1e-14);
+        }
+    }
+}
+
+#[test]
+fn error_bound_stops_the_run_with_a_diagnosis_and_keeps_the_trace() {
+    let bound = 0.5;
+    let s = with_faults(
+        short(2.0, &["pd"]),
+        FaultSpec {
+            error_bound: Some(bound),
+            disturbances: vec![DisturbanceEvent {
+                start: 0.5,
+                duration: None,
+                torque: vec![300.0, 0.0],
+                frequency: 0.0,
+            }],
+            ..FaultSpec::default()
+        },
+    );
+    let r = sim::run_robust(&s, "pd").unwrap();
+    let f = r.failure.expect("must stop");
+    assert_eq!(f.kind, FailureKind::ErrorBound { bound });
+    assert_eq!(f.signal, "e");
+    let tr = &r.trace;
+    let last = tr.len() - 1;
+    assert_eq!(f.samples_kept, tr.len());
+    assert_eq!(f.t, tr.t[last]);
+    assert!(f.t > 0.5 && f.t < 2.0, "{}", f.t);
+    assert_eq!(f.value, tr.e[2 * last + f.index]);
+    assert!(f.value.abs() > bound);
+    assert!(tr.e[..2 * last].iter().all(|e| e.abs() <= bound));
+    assert!(r.metrics.is_some());
+    let msg = f.to_string();
+    assert!(
+        msg.contains("exceeds error_bound") && msg.contains("t = "),
+        "{msg}"
+    );
+    // The same run without the bound goes on to the end.
+    let mut free = s.clone();
+    free.faults.as_mut().unwrap().error_bound = None;
+    assert!(sim::run_robust(&free, "pd").unwrap().failure.is_none());
+}
+
+/// The tfcmac with an absurd learning rate (the same case as the sim CLI
+/// test): it blows up within the run.
+fn diverging() -> Scenario {
+    let mut s = short(10.0, &["tfcmac"]);
+    let c = &mut s.controllers[0];
+    c.rates.as_mut().unwrap().consequents = 1e12;
+    c.options.width_floor = None;
+    s
+}
+
+#[test]
+fn a_non_finite_run_stops_with_time_signal_and_last_finite_values() {
+    let s = diverging();
+    let r = sim::run_robust(&s, "tfcmac").unwrap();
+    let f = r.failure.expect("diverges");
+    let tr = &r.trace;
+    assert!(!tr.t.is_empty());
+    assert_eq!(f.samples_kept, tr.len());
+    // Everything kept is finite.
+    for v in [&tr.q, &tr.qd, &tr.tau, &tr.e, &tr.f_star] {
+        assert!(v.iter().all(|x| x.is_finite()));
+    }
+    let last = tr.len() - 1;
+    match f.kind {
+        FailureKind::NonFinite => {
+            assert!(!f.value.is_finite(), "{f}");
+            let src = match f.signal.as_str() {
+                "q" => &tr.q,
+                "qd" => &tr.qd,
+                "tau" => &tr.tau,
+                other => panic!("signal {other}"),
+            };
+            assert_eq!(f.last_finite, src[2 * last..2 * last + 2]);
+            assert!(f.t >= tr.t[last] && f.t <= tr.t[last] + s.sample_time + 1e-12);
+        }
+        FailureKind::RunError { .. } => assert!(f.t >= tr.t[last]),
+        FailureKind::ErrorBound { .. } => panic!("no bound configured"),
+    }
+    // Through `run_checked` (used by `sim run`): exit code 3 and a partial trace file.
+    let dir = std::env::temp_dir().join(format!("sim-robust-{}", std::process::id()));
+    let err = sim::faults::run_checked(&s, "tfcmac", Some(&dir), &mut |_, _| {}).unwrap_err();
+    assert_eq!(err.exit_code(), 3);
+    assert!(err.to_string().contains("run stopped at t = "), "{err}");
+    let back = sim::Trace::read_csv(&dir.join("tfcmac.partial.csv")).unwrap();
+    assert_eq!(back, r.trace);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ------------------------------------------------------------ sweeps
+
+fn sweep_scenario() -> Scenario {
+    let mut s = short(0.2, &["pd", "computed-torque", "rbf"]);
+    s.faults = Some(FaultSpec {
+        error_bound: Some(1.0),
+        noise: Some(NoiseSpec {
+            q_std: vec![1e-4, 1e-4],
+            qd_std: Vec::new(),
+            seed: 0,
+        }),
+        ..FaultSpec::default()
+    });
+    s.sweep = Some(SweepSpec {
+        controllers: Vec::new(),
+        params: vec![
+            SweepParam {
+                key: "plant.model.two_link.m2".into(),
+                dist: Distribution::Uniform([1.8, 2.8]),
+            },
+            SweepParam {
+                key: "initial_state.q[0]".into(),
+                dist: Distribution::Normal([0.09, 0.02]),
+            },
+            SweepParam {
+                key: "plant.disturbance.sine.amplitude[1]".into(),
+                dist: Distribution::Uniform([0.0, 0.6]),
+            },
+        ],
+    });
+    s.validate().unwrap();
+    s
+}
+
+fn run_on(threads: usize, s: &Scenario, opts: &SweepOptions) -> Vec<Record> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(|| sweep::run_sweep(s, opts, &|| {}).unwrap())
+}
+
+/// Records compared bit for bit (NaN included).
+fn bits(r: &[Record]) -> Vec<String> {
+    r.iter().map(|r| format!("{r:?}")).collect()
+}
+
+#[test]
+fn sweep_results_do_not_depend_on_the_thread_count() {
+    let s = sweep_scenario();
+    let opts = SweepOptions {
+        samples: 8,
+        seed: 42,
+        shard: Shard::ALL,
+    };
+    let one = run_on(1, &s, &opts);
+    let two = run_on(2, &s, &opts);
+    let three = run_on(3, &s, &opts);
+    assert_eq!(one.len(), 8 * 3);
+    assert_eq!(bits(&one), bits(&two));
+    assert_eq!(bits(&one), bits(&three));
+    // Samples really differ from one another, and from another seed.
+    assert_ne!(one[0].values, one[3].values);
+    let other = run_on(
+        2,
+        &s,
+        &SweepOptions {
+            seed: 43,
+            ..opts.clone()
+        },
+    );
+    assert_ne!(bits(&one), bits(&other));
+    // A drawn value lands in the scenario: sample 0's m2 is the one drawn.
+    let (drawn, values) = sweep::draw_sample(&s, s.sweep.as_ref().unwrap(), 42, 0).unwrap();
+    let drawn = drawn.unwrap();
+    assert_eq!(arm(&drawn).m2, values[0]);
+    assert_eq!(drawn.initial_state.q[0], values[1]);
+    assert!((1.8..2.8).contains(&values[0]));
+}
+
+#[test]
+fn shards_merge_into_the_unsharded_summary() {
+    let s = sweep_scenario();
+    let dir = std::env::temp_dir().join(format!("sim-sweep-{}", std::process::id()));
+    let all = SweepOptions {
+        samples: 7,
+        seed: 5,
+        shard: Shard::ALL,
+    };
+    let (whole, whole_csv) = sweep::run_sweep_to_dir(&s, &all, &dir.join("all"), &|| {}).unwrap();
+    let mut files = Vec::new();
+    for i in 0..3 {
+        let o = SweepOptions {
+            shard: Shard { index: i, count: 3 },
+            ..all.clone()
+        };
+        let (_, f) = sweep::run_sweep_to_dir(&s, &o, &dir.join("shards"), &|| {}).unwrap();
+        files.push(f);
+    }
+    let paths: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+    let merged = sweep::merge(&paths).unwrap();
+    let whole_text = std::fs::read_to_string(&whole_csv).unwrap();
+    let shard_rows: Vec<String> = files
+        .iter()
+        .flat_map(|f| {
+            std::fs::read_to_string(f)
+                .unwrap()
+                .lines()
+                .skip(2)
+                .map(str::to_owned)
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert_eq!(whole_text.lines().skip(2).collect::<Vec<_>>(), shard_rows);
+    assert_eq!(merged, whole);
+    assert_eq!(sweep::merge(&[whole_csv.as_path()]).unwrap(), whole);
+    // The JSON file is the summary (compared as text: serde_json's float
+    // parser is not exactly round-trip, its writer is).
+    assert_eq!(
+        std::fs::read_to_string(dir.join("all/summary.json")).unwrap(),
+        serde_json::to_string_pretty(&whole).unwrap() + "\n"
+    );
+    // Missing or duplicated shards are refused.
+    assert!(sweep::merge(&paths[..2]).is_err());
+    assert!(sweep::merge(&[paths[0], paths[0], paths[1], paths[2]]).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn failing_samples_are_counted_and_do_not_abort_the_sweep() {
+    let mut s = sweep_scenario();
+    // m1 ~ N(0.8, 1): some draws are non-physical (≤ 0), and the error bound
+    // is tight enough to stop some of the others.
+    s.sweep.as_mut().unwrap().params[0] = SweepParam {
+        key: "plant.model.two_link.m1".into(),
+        dist: Distribution::Normal([0.8, 1.0]),
+    };
+    s.faults.as_mut().unwrap().error_bound = Some(0.095);
+    let opts = SweepOptions {
+        samples: 12,
+        seed: 1,
+        shard: Shard::ALL,
+    };
+    let recs = run_on(2, &s, &opts);
+    assert_eq!(recs.len(), 36);
+    let params: Vec<String> = s
+        .sweep
+        .as_ref()
+        .unwrap()
+        .params
+        .iter()
+        .map(|p| p.key.clone())
+        .collect();
+    let sum = sweep::summarize(1, &params, &recs);
+    let failed = recs.iter().filter(|r| r.failure.is_some()).count();
+    assert!(failed > 0 && failed < 36, "{failed}");
+    assert_eq!(sum.failure_count, failed);
+    assert_eq!(sum.failed.len(), failed);
+    for c in &sum.controllers {
+        assert_eq!(c.ok + c.failures, 12);
+    }
+    let invalid = recs
+        .iter()
+        .filter(|r| r.values[0] <= 0.0)
+        .collect::<Vec<_>>();
+    assert!(!invalid.is_empty());
+    for r in invalid {
+        let why = r.failure.as_deref().unwrap();
+        assert!(
+            why.contains("invalid sample") && why.contains("m1"),
+            "{why}"
+        );
+    }
+}
+
+#[test]
+fn summary_statistics_match_their_definitions() {
+    let rec = |sample: usize, rmse: f64, failed: bool| Record {
+        sample,
+        controller: "c".into(),
+        values: vec![],
+        rmse,
+        rmse_q: vec![],
+        rms_tau: vec![],
+        failure: failed.then(|| "x".to_owned()),
+    };
+    // RMSE = 20, 19, …, 1 on samples 0 … 19 (reverse order), plus one failure.
+    let mut recs: Vec<Record> = (0..20).map(|i| rec(i, (20 - i) as f64, false)).collect();
+    recs.push(rec(20, f64::NAN, true));
+    let s = sweep::summarize(0, &[], &recs);
+    let c = &s.controllers[0];
+    assert_eq!((c.ok, c.failures, s.samples), (20, 1, 21));
+    assert_eq!(c.mean_rmse, Some(10.5));
+    assert_eq!(c.median_rmse, Some(10.5));
+    assert_eq!(c.p95_rmse, Some(19.0)); // ⌈0.95·20⌉ = 19th smallest
+    assert_eq!(c.worst_rmse, Some(20.0));
+    assert_eq!(c.worst_sample, Some(0));
+    let odd = sweep::summarize(0, &[], &recs[..5]);
+    assert_eq!(odd.controllers[0].median_rmse, Some(18.0));
+    assert_eq!(odd.controllers[0].p95_rmse, Some(20.0)); // ⌈4.75⌉ = 5th
+}
+
+#[test]
+fn the_shipped_sweep_runs_through_the_command_line() {
+    let dir = std::env::temp_dir().join(format!("sim-sweep-cli-{}", std::process::id()));
+    let mut s = Scenario::load(&scenario_path("sweep-paper.toml")).unwrap();
+    s.duration = 0.1;
+    s.controllers
+        .retain(|c| c.name == "pd" || c.name == "tfcmac");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("s.toml");
+    std::fs::write(&f, s.to_toml_string().unwrap()).unwrap();
+    let f = f.to_str().unwrap();
+    let out = dir.join("o");
+    let o = out.to_str().unwrap();
+    let code = |args: &[&str]| {
+        let mut v = vec!["sim"];
+        v.extend_from_slice(args);
+        v.push("-q");
+        sim::cli::main_with_args(v)
+    };
+    assert_eq!(
+        code(&["sweep", f, "-n", "4", "--seed", "9", "-j", "2", "-o", o]),
+        0
+    );
+    for i in 0..2 {
+        let shard = format!("{i}/2");
+        assert_eq!(
+            code(&[
+                "sweep", f, "-n", "4", "--seed", "9", "--shard", &shard, "-o", o
+            ]),
+            0
+        );
+    }
+    let m = dir.join("m");
+    assert_eq!(
+        code(&[
+            "merge",
+            out.join("samples-shard-0-of-2.csv").to_str().unwrap(),
+            out.join("samples-shard-1-of-2.csv").to_str().unwrap(),
+            "-o",
+            m.to_str().unwrap()
+        ]),
+        0
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.json")).unwrap(),
+        std::fs::read_to_string(m.join("summary.json")).unwrap()
+    );
+    // Bad shard, zero threads, zero samples: bad input (2).
+    assert_eq!(code(&["sweep", f, "-n", "4", "--shard", "2/2", "-o", o]), 2);
+    assert_eq!(code(&["sweep", f, "-n", "4", "-j", "0", "-o", o]), 2);
+    assert_eq!(code(&["sweep", f, "-n", "0", "-o", o]), 2);
+    // A scenario without [sweep]: bad input.
+    let p = scenario_path("paper.toml");
+    assert_eq!(code(&["sweep", p.to_str().unwrap(), "-n", "1", "-o", o]), 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
