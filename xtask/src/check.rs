@@ -22,6 +22,34 @@ pub(crate) struct ExpectedResults {
     pub(crate) abs_tol: f64,
     /// RMSE of the joint positions, per controller.
     pub(crate) rmse_q: RmseTable,
+    /// The verdicts of the blessed run. `--check-regression` fails when a
+    /// run's verdict differs, so that a flip must be re-blessed deliberately.
+    /// `None` in a file written before verdicts were recorded (which
+    /// `--check-regression` refuses: bless it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) verdicts: Option<Verdicts>,
+}
+
+/// The two scientific verdicts of a run, as recorded by `--bless`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct Verdicts {
+    /// Whether TFCMAC's RMSE is within the paper's `0.0047 / 0.0032` on both
+    /// joints.
+    pub(crate) paper_bound_holds: bool,
+    /// Whether the paper's ranking `TFCMAC < RCMAC < CMAC < RBF` holds, per
+    /// joint.
+    pub(crate) ranking_holds: [bool; 2],
+}
+
+impl Verdicts {
+    /// The verdicts of the results `actual`.
+    pub(crate) fn of(actual: &RmseTable) -> Self {
+        Self {
+            paper_bound_holds: paper_bound(actual).is_empty(),
+            ranking_holds: ranking(actual).holds,
+        }
+    }
 }
 
 /// Tolerance written into a freshly generated expected-results file: the run
@@ -32,7 +60,8 @@ pub(crate) const DEFAULT_REL_TOL: f64 = 1e-6;
 pub(crate) const DEFAULT_ABS_TOL: f64 = 1e-10;
 
 impl ExpectedResults {
-    /// Expected results recording `rmse_q` with the default tolerances.
+    /// Expected results recording `rmse_q` and its verdicts with the default
+    /// tolerances.
     pub(crate) fn from_results(rmse_q: &RmseTable) -> Self {
         Self {
             description: "RMSE of joint positions (rad) of `cargo xtask reproduce-paper` with the \
@@ -42,6 +71,7 @@ impl ExpectedResults {
             rel_tol: DEFAULT_REL_TOL,
             abs_tol: DEFAULT_ABS_TOL,
             rmse_q: rmse_q.clone(),
+            verdicts: Some(Verdicts::of(rmse_q)),
         }
     }
 }
@@ -95,6 +125,16 @@ pub(crate) enum Failure {
         /// The paper's value.
         paper: f64,
     },
+    /// A verdict of this run differs from the one the expected-results file
+    /// records (or the file records none).
+    VerdictChanged {
+        /// Which verdict.
+        verdict: &'static str,
+        /// What the file records (`None`: nothing recorded).
+        recorded: Option<String>,
+        /// What this run gives.
+        now: String,
+    },
     /// A stated parameter in the scenario differs from the paper's.
     NotPaperSetting {
         /// Which parameter.
@@ -147,6 +187,24 @@ impl std::fmt::Display for Failure {
             } => write!(
                 f,
                 "paper bound: TFCMAC joint {joint}: RMSE {actual:.5} > the paper's {paper:.4}"
+            ),
+            Failure::VerdictChanged {
+                verdict,
+                recorded: Some(recorded),
+                now,
+            } => write!(
+                f,
+                "verdict changed: {verdict} is now `{now}`, the expected results record \
+                 `{recorded}` (re-bless deliberately with --bless if intended)"
+            ),
+            Failure::VerdictChanged {
+                verdict,
+                recorded: None,
+                now,
+            } => write!(
+                f,
+                "verdict not recorded: {verdict} is `{now}`, the expected results record no \
+                 verdicts (bless the file)"
             ),
             Failure::NotPaperSetting {
                 parameter,
@@ -207,6 +265,53 @@ pub(crate) fn regression(expected: &ExpectedResults, actual: &RmseTable) -> Vec<
         }
     }
     failures
+}
+
+/// Compares the verdicts of `actual` with those `expected` records: one
+/// failure per verdict that differs, or per verdict when none are recorded.
+pub(crate) fn verdict_changes(expected: &ExpectedResults, actual: &RmseTable) -> Vec<Failure> {
+    let now = Verdicts::of(actual);
+    let bound = |b: bool| if b { "holds" } else { "fails" }.to_owned();
+    let joints = |r: [bool; 2]| {
+        format!(
+            "joint 1 {}, joint 2 {}",
+            if r[0] { "holds" } else { "fails" },
+            if r[1] { "holds" } else { "fails" }
+        )
+    };
+    let rec = expected.verdicts;
+    let mut out = Vec::new();
+    if rec.map(|r| r.paper_bound_holds) != Some(now.paper_bound_holds) {
+        out.push(Failure::VerdictChanged {
+            verdict: "paper bound (TFCMAC ≤ 0.0047 / 0.0032)",
+            recorded: rec.map(|r| bound(r.paper_bound_holds)),
+            now: bound(now.paper_bound_holds),
+        });
+    }
+    if rec.map(|r| r.ranking_holds) != Some(now.ranking_holds) {
+        out.push(Failure::VerdictChanged {
+            verdict: "ranking TFCMAC < RCMAC < CMAC < RBF",
+            recorded: rec.map(|r| joints(r.ranking_holds)),
+            now: joints(now.ranking_holds),
+        });
+    }
+    out
+}
+
+/// What `--check-regression` fails on: the regression guard, the
+/// stated-settings guard (`stated`, from `Setup::stated_mismatches`) and a
+/// verdict that differs from the recorded one. Unlike `--check`, a TFCMAC
+/// RMSE above the paper's bound is not a failure by itself, as long as the
+/// expected results record that verdict.
+pub(crate) fn check_regression(
+    expected: &ExpectedResults,
+    actual: &RmseTable,
+    stated: &[Failure],
+) -> Vec<Failure> {
+    let mut out = stated.to_vec();
+    out.extend(regression(expected, actual));
+    out.extend(verdict_changes(expected, actual));
+    out
 }
 
 /// The paper's bound: TFCMAC's RMSE must not exceed Table 1's
@@ -383,6 +488,118 @@ mod tests {
         let mut missing = paper_like();
         missing.remove("rbf");
         assert_eq!(ranking(&missing).holds, [false, false]);
+    }
+
+    /// Our results as shipped before the input was tuned: above the bound,
+    /// ranking fails on both joints.
+    fn ours() -> RmseTable {
+        table(&[
+            ("rbf", [0.02712, 0.01217]),
+            ("cmac", [0.00482, 0.00354]),
+            ("rcmac", [0.00657, 0.00405]),
+            ("tfcmac", [0.00554, 0.00375]),
+            ("pd", [0.068, 0.029]),
+        ])
+    }
+
+    #[test]
+    fn check_regression_passes_on_the_blessed_file_even_above_the_bound() {
+        let actual = ours();
+        assert!(!paper_bound(&actual).is_empty(), "above the bound");
+        let expected = ExpectedResults::from_results(&actual);
+        assert_eq!(
+            expected.verdicts,
+            Some(Verdicts {
+                paper_bound_holds: false,
+                ranking_holds: [false, false]
+            })
+        );
+        assert_eq!(check_regression(&expected, &actual, &[]), vec![]);
+        // The same holds for results that meet the paper.
+        let good = paper_like();
+        assert_eq!(
+            check_regression(&ExpectedResults::from_results(&good), &good, &[]),
+            vec![]
+        );
+    }
+
+    #[test]
+    fn check_regression_fails_on_a_perturbed_expected_file() {
+        let actual = ours();
+        let mut expected = ExpectedResults::from_results(&actual);
+        expected.rmse_q.get_mut("tfcmac").unwrap()[0] *= 1.0 + 1e-4;
+        let f = check_regression(&expected, &actual, &[]);
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert!(
+            matches!(&f[0], Failure::Regression { controller, joint: 1, .. } if controller == "tfcmac")
+        );
+    }
+
+    #[test]
+    fn check_regression_fails_on_a_flipped_recorded_verdict() {
+        let actual = ours();
+        let blessed = ExpectedResults::from_results(&actual);
+        let mut bound = blessed.clone();
+        bound.verdicts.as_mut().unwrap().paper_bound_holds = true;
+        let f = check_regression(&bound, &actual, &[]);
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert!(matches!(
+            &f[0],
+            Failure::VerdictChanged { recorded: Some(r), now, .. } if r == "holds" && now == "fails"
+        ));
+        let mut rank = blessed.clone();
+        rank.verdicts.as_mut().unwrap().ranking_holds[1] = true;
+        let f = check_regression(&rank, &actual, &[]);
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert!(f[0].to_string().contains("ranking"), "{}", f[0]);
+        // No recorded verdicts: both reported.
+        let mut none = blessed.clone();
+        none.verdicts = None;
+        let f = check_regression(&none, &actual, &[]);
+        assert_eq!(f.len(), 2, "{f:?}");
+        assert!(
+            f.iter()
+                .all(|x| matches!(x, Failure::VerdictChanged { recorded: None, .. }))
+        );
+        // Results that flip a verdict against the blessed file fail, even
+        // within the regression tolerance of every other value.
+        let mut better = actual.clone();
+        better.get_mut("tfcmac").unwrap()[..].copy_from_slice(&[0.0040, 0.0030]);
+        let f = check_regression(&blessed, &better, &[]);
+        assert!(
+            f.iter()
+                .any(|x| matches!(x, Failure::VerdictChanged { .. })),
+            "{f:?}"
+        );
+    }
+
+    #[test]
+    fn check_regression_fails_on_the_stated_settings_guard() {
+        let actual = ours();
+        let expected = ExpectedResults::from_results(&actual);
+        let stated = [Failure::NotPaperSetting {
+            parameter: "K_v",
+            found: "25".into(),
+            stated: "20".into(),
+        }];
+        assert_eq!(
+            check_regression(&expected, &actual, &stated),
+            stated.to_vec()
+        );
+    }
+
+    #[test]
+    fn the_committed_expected_file_parses_and_records_verdicts() {
+        let path = crate::project_root().join("xtask/expected-results.json");
+        let e: ExpectedResults =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let v = e.verdicts.expect("bless records the verdicts");
+        assert_eq!(
+            v,
+            Verdicts::of(&e.rmse_q),
+            "recorded verdicts match its own RMSE"
+        );
+        assert_eq!(check_regression(&e, &e.rmse_q, &[]), vec![]);
     }
 
     #[test]

@@ -1,11 +1,15 @@
 //! Project automation, run as `cargo xtask <command>` (alias in `.cargo/config.toml`).
 //!
-//! * `cargo xtask reproduce-paper [--check] [--bless] [--out DIR]` runs the
-//!   paper's scenario for every controller, prints Table 1 side by side with
-//!   the published values, draws Figs. 4–8 and the extra figures, and writes
-//!   `report.md` and a self-contained `report.html`. `--check` exits
-//!   non-zero on a regression against `xtask/expected-results.json` or when
-//!   TFCMAC's RMSE is above the paper's under the paper's stated settings.
+//! * `cargo xtask reproduce-paper [--check | --check-regression] [--bless]
+//!   [--out DIR]` runs the paper's scenario for every controller, prints
+//!   Table 1 side by side with the published values, draws Figs. 4–8 and the
+//!   extra figures, and writes `report.md` and a self-contained
+//!   `report.html`. `--check` exits non-zero on a regression against
+//!   `xtask/expected-results.json` or when TFCMAC's RMSE is above the
+//!   paper's under the paper's stated settings. `--check-regression` (CI)
+//!   exits non-zero on a regression, a departure from the paper's stated
+//!   settings, or a paper-bound or ranking verdict that differs from the one
+//!   the expected results record; it prints both verdicts either way.
 //! * `cargo xtask tune [--budget N] [--dry-run]` searches every scheme's free
 //!   parameters with the same budget and objective, writes the choice into
 //!   `crates/sim/scenarios/paper.toml` and the search into
@@ -48,11 +52,21 @@ struct Cli {
 enum Command {
     /// Reproduce Table 1 and Figs. 4–8 and write the report.
     ReproducePaper {
-        /// Exit non-zero on a regression against the expected results or when
-        /// TFCMAC is above the paper's RMSE.
-        #[arg(long)]
+        /// Full check: exit non-zero on a regression against
+        /// `xtask/expected-results.json`, a departure from the paper's stated
+        /// settings, or when TFCMAC's RMSE is above the paper's Table 1.
+        #[arg(long, conflicts_with = "check_regression")]
         check: bool,
-        /// Overwrite `xtask/expected-results.json` with this run's results.
+        /// CI check: exit non-zero on a regression against
+        /// `xtask/expected-results.json`, a departure from the paper's stated
+        /// gains/plant/friction/disturbance/reference/initial state, or when
+        /// the paper-bound or ranking verdict differs from the one that file
+        /// records (re-bless deliberately to accept a flip). TFCMAC above the
+        /// paper's bound alone does not fail it; both verdicts are printed.
+        #[arg(long)]
+        check_regression: bool,
+        /// Overwrite `xtask/expected-results.json` with this run's results and
+        /// verdicts (paper bound, ranking).
         #[arg(long)]
         bless: bool,
         /// Output directory (default `target/reproduce-paper`).
@@ -74,9 +88,19 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let root = project_root();
     let result = match cli.command {
-        Command::ReproducePaper { check, bless, out } => {
+        Command::ReproducePaper {
+            check,
+            check_regression,
+            bless,
+            out,
+        } => {
             let out = out.unwrap_or_else(|| root.join("target").join("reproduce-paper"));
-            reproduce::reproduce(&root, &out, check, bless)
+            let mode = match (check, check_regression) {
+                (true, _) => reproduce::CheckMode::Full,
+                (false, true) => reproduce::CheckMode::Regression,
+                (false, false) => reproduce::CheckMode::None,
+            };
+            reproduce::reproduce(&root, &out, mode, bless)
         }
         Command::Tune { budget, dry_run } => tune_cmd::tune(&root, budget, dry_run),
     };

@@ -49,9 +49,28 @@ struct Variation {
     setup: Setup,
 }
 
+/// What `reproduce-paper` checks, and so when it exits non-zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum CheckMode {
+    /// No check: always exits 0 (after a successful run).
+    None,
+    /// `--check`: the regression guard, the stated-settings guard and the
+    /// paper's TFCMAC bound.
+    Full,
+    /// `--check-regression`: the regression guard, the stated-settings guard
+    /// and a verdict (paper bound, ranking) that differs from the one
+    /// recorded in the expected results. Not the bound itself.
+    Regression,
+}
+
 /// Runs everything, writes the report into `out`, prints the table and the
-/// verdicts. Returns `Ok(false)` when `check` is set and a check fails.
-pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Result<bool, Error> {
+/// verdicts. Returns `Ok(false)` when `mode` is a check and it fails.
+pub(crate) fn reproduce(
+    root: &Path,
+    out: &Path,
+    mode: CheckMode,
+    bless: bool,
+) -> Result<bool, Error> {
     let start = std::time::Instant::now();
     let setup = Setup::load(root)?;
     let names = all_controllers();
@@ -188,7 +207,8 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
         .map(|o| (o.controller.clone(), o.rmse_q))
         .collect();
     let ranking = check::ranking(&table);
-    let mut bound = setup.stated_mismatches();
+    let stated = setup.stated_mismatches();
+    let mut bound = stated.clone();
     bound.extend(check::paper_bound(&table));
 
     let expected_file = expected_path(root);
@@ -205,7 +225,12 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
                     path: expected_file.clone(),
                     source,
                 })?;
-            Some((expected.clone(), check::regression(&expected, &table)))
+            let verdicts = check::verdict_changes(&expected, &table);
+            Some((
+                expected.clone(),
+                check::regression(&expected, &table),
+                verdicts,
+            ))
         }
         Err(_) => None,
     };
@@ -229,7 +254,9 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
         table: &table,
         ranking: &ranking,
         bound: &bound,
-        regression: regression.as_ref(),
+        regression: regression
+            .as_ref()
+            .map(|(e, f, v)| (e, f.as_slice(), v.as_slice())),
         sensitivity: &sensitivity,
         prefix_check: &prefix_check,
         affine,
@@ -254,41 +281,84 @@ pub(crate) fn reproduce(root: &Path, out: &Path, check: bool, bless: bool) -> Re
             println!("{f}");
         }
     }
-    let mut ok = bound.is_empty();
+    let mut regression_ok = true;
+    let mut verdicts_ok = true;
     match &regression {
-        Some((e, failures)) if failures.is_empty() => println!(
+        Some((e, failures, _)) if failures.is_empty() => println!(
             "regression guard ({}): PASS (rel {:.0e}, abs {:.0e})",
             expected_file.display(),
             e.rel_tol,
             e.abs_tol
         ),
-        Some((_, failures)) => {
-            ok = false;
+        Some((_, failures, _)) => {
+            regression_ok = false;
             for f in failures {
                 println!("{f}");
             }
         }
         None => {
-            ok = false;
+            regression_ok = false;
+            verdicts_ok = false;
             println!(
                 "regression guard: no expected results at {} (create with --bless)",
                 expected_file.display()
             );
         }
     }
+    if let Some((_, _, changes)) = &regression {
+        if changes.is_empty() {
+            println!(
+                "verdicts: the same as recorded in {}",
+                expected_file.display()
+            );
+        } else {
+            verdicts_ok = false;
+            for f in changes {
+                println!("{f}");
+            }
+        }
+    }
+    let ok = match mode {
+        CheckMode::None => true,
+        CheckMode::Full => bound.is_empty() && regression_ok,
+        // The tested combination of the three guards (`check::check_regression`).
+        CheckMode::Regression => {
+            verdicts_ok
+                && regression_ok
+                && regression
+                    .as_ref()
+                    .is_some_and(|(e, _, _)| check::check_regression(e, &table, &stated).is_empty())
+        }
+    };
     println!("report: {}", out.join("report.html").display());
     eprintln!(
         "reproduce-paper took {:.2} s",
         start.elapsed().as_secs_f64()
     );
-    if check && !ok {
-        println!("--check: FAILED");
-        return Ok(false);
+    let flag = match mode {
+        CheckMode::None => return Ok(true),
+        CheckMode::Full => "--check",
+        CheckMode::Regression => "--check-regression",
+    };
+    if mode == CheckMode::Regression {
+        println!(
+            "--check-regression: judges the regression guard, the stated-settings guard and \
+             whether the verdicts above match the recorded ones; the paper bound verdict is \
+             `{}`, the ranking verdict `{}`",
+            if check::paper_bound(&table).is_empty() {
+                "PASS"
+            } else {
+                "FAIL"
+            },
+            if ranking.holds_on_both() {
+                "holds"
+            } else {
+                "does NOT hold"
+            }
+        );
     }
-    if check {
-        println!("--check: PASS");
-    }
-    Ok(true)
+    println!("{flag}: {}", if ok { "PASS" } else { "FAILED" });
+    Ok(ok)
 }
 
 /// A figure to draw: file stem, caption, and the drawing routine.
@@ -507,7 +577,8 @@ struct ReportInput<'a> {
     table: &'a RmseTable,
     ranking: &'a Ranking,
     bound: &'a [Failure],
-    regression: Option<&'a (ExpectedResults, Vec<Failure>)>,
+    /// The expected results, the regression failures and the verdict changes.
+    regression: Option<(&'a ExpectedResults, &'a [Failure], &'a [Failure])>,
     sensitivity: &'a [(&'a Variation, RmseTable, Vec<String>)],
     prefix_check: &'a [String],
     affine: Option<[f64; 2]>,
@@ -613,17 +684,30 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
         }
     }
     match r.regression {
-        Some((e, f)) if f.is_empty() => verdicts.push(format!(
+        Some((e, [], _)) => verdicts.push(format!(
             "**Regression guard.** Matches `xtask/expected-results.json` within |Δ| ≤ {:.0e} + \
              {:.0e}·|expected|: pass.",
             e.abs_tol, e.rel_tol
         )),
-        Some((_, f)) => {
+        Some((_, f, _)) => {
             for x in f {
                 verdicts.push(format!("**Regression guard failed.** {x}"));
             }
         }
         None => verdicts.push("**Regression guard.** No expected-results file.".to_owned()),
+    }
+    match r.regression {
+        Some((_, _, [])) => verdicts.push(
+            "**Recorded verdicts.** The paper-bound and ranking verdicts are the ones \
+             `xtask/expected-results.json` records: pass (`--check-regression`)."
+                .to_owned(),
+        ),
+        Some((_, _, v)) => {
+            for x in v {
+                verdicts.push(format!("**Recorded verdicts failed.** {x}."));
+            }
+        }
+        None => {}
     }
     b.push(Block::List(verdicts));
 
@@ -785,7 +869,7 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
     }
     b.push(h(2, "How to reproduce"));
     b.push(Block::Code(
-        "cargo xtask reproduce-paper            # this report\ncargo xtask reproduce-paper --check    # exits non-zero on a regression or above the paper's bound\ncargo xtask tune                       # equal-effort search; rewrites the scenario and the record"
+        "cargo xtask reproduce-paper            # this report\ncargo xtask reproduce-paper --check    # exits non-zero on a regression or above the paper's bound\ncargo xtask reproduce-paper --check-regression  # CI: exits non-zero on a regression, a departure from the stated settings or a changed verdict\ncargo xtask tune                       # equal-effort search; rewrites the scenario and the record"
             .to_owned(),
     ));
     Ok(b)
