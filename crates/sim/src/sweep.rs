@@ -322,7 +322,7 @@ pub fn run_sweep(
                     rmse: f64::NAN,
                     rmse_q: Vec::new(),
                     rms_tau: Vec::new(),
-                    failure: Some(format!("invalid sample: {e}")),
+                    failure: Some(one_field(&format!("invalid sample: {e}"))),
                 },
                 Ok(run) => match (&run.failure, &run.metrics) {
                     (None, Some(m)) => Record {
@@ -341,10 +341,10 @@ pub fn run_sweep(
                         rmse: f64::NAN,
                         rmse_q: Vec::new(),
                         rms_tau: Vec::new(),
-                        failure: Some(
-                            f.as_ref()
+                        failure: Some(one_field(
+                            &f.as_ref()
                                 .map_or_else(|| "too short".to_owned(), ToString::to_string),
-                        ),
+                        )),
                     },
                 },
             };
@@ -352,6 +352,12 @@ pub fn run_sweep(
             Ok(rec)
         })
         .collect()
+}
+
+/// A diagnosis as one CSV field (`,` and line breaks become `;`), so that
+/// a record read back from the per-sample file equals the one in memory.
+fn one_field(s: &str) -> String {
+    s.replace([',', '\n', '\r'], ";")
 }
 
 /// The controllers a sweep runs.
@@ -545,11 +551,7 @@ pub fn write_records_csv(
                 r.rms_tau.get(j).copied().unwrap_or(f64::NAN)
             ));
         }
-        let f = r
-            .failure
-            .as_deref()
-            .unwrap_or("")
-            .replace([',', '\n', '\r'], ";");
+        let f = one_field(r.failure.as_deref().unwrap_or(""));
         text.push_str(&format!(",{f}\n"));
     }
     crate::write_atomic(path, |w| w.write_all(text.as_bytes()))
@@ -688,8 +690,8 @@ pub fn merge(paths: &[&Path]) -> Result<SweepSummary, SimError> {
 }
 
 /// Runs a sweep with a progress counter and writes `DIR/samples[-shard-i-of-n].csv`
-/// and (for an unsharded sweep) `DIR/summary.json`; returns the summary of
-/// the records run.
+/// and (for an unsharded sweep) `DIR/summary.json` and `DIR/boxplot.svg`;
+/// returns the summary of the records run and the CSV path.
 pub fn run_sweep_to_dir(
     scn: &Scenario,
     opts: &SweepOptions,
@@ -713,6 +715,14 @@ pub fn run_sweep_to_dir(
     let summary = summarize(opts.seed, &params, &records);
     if opts.shard.count == 1 {
         crate::write_json(&dir.join("summary.json"), &summary)?;
+        crate::plot::boxplot::sweep_boxplot(
+            &records,
+            &format!(
+                "RMSE over {} Monte Carlo samples (seed {})",
+                opts.samples, opts.seed
+            ),
+            &dir.join("boxplot.svg"),
+        )?;
     }
     Ok((summary, csv))
 }
@@ -783,6 +793,19 @@ pub fn cli_merge(files: &[std::path::PathBuf], out: Option<&Path>) -> Result<(),
     if let Some(dir) = out {
         std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
         crate::write_json(&dir.join("summary.json"), &summary)?;
+        let mut records = Vec::new();
+        for p in &paths {
+            records.extend(read_records_csv(p)?.3);
+        }
+        records.sort_by_key(|r| r.sample);
+        crate::plot::boxplot::sweep_boxplot(
+            &records,
+            &format!(
+                "RMSE over {} Monte Carlo samples (seed {})",
+                summary.samples, summary.seed
+            ),
+            &dir.join("boxplot.svg"),
+        )?;
     }
     print_summary(&summary);
     Ok(())

@@ -534,7 +534,9 @@ fn sweep_results_do_not_depend_on_the_thread_count() {
 
 #[test]
 fn shards_merge_into_the_unsharded_summary() {
-    let s = sweep_scenario();
+    let mut s = sweep_scenario();
+    // Tight enough that some runs are stopped: failures must merge too.
+    s.faults.as_mut().unwrap().error_bound = Some(0.095);
     let dir = std::env::temp_dir().join(format!("sim-sweep-{}", std::process::id()));
     let all = SweepOptions {
         samples: 7,
@@ -566,6 +568,7 @@ fn shards_merge_into_the_unsharded_summary() {
         })
         .collect();
     assert_eq!(whole_text.lines().skip(2).collect::<Vec<_>>(), shard_rows);
+    assert!(whole.failure_count > 0 && whole.failure_count < 21);
     assert_eq!(merged, whole);
     assert_eq!(sweep::merge(&[whole_csv.as_path()]).unwrap(), whole);
     // The JSON file is the summary (compared as text: serde_json's float
