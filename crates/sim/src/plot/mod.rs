@@ -22,6 +22,7 @@
 //! keeping the minimum and the maximum of each bucket of samples, so peaks
 //! and transients survive while the files stay small.
 
+pub mod boxplot;
 mod draw;
 mod fonts;
 
