@@ -710,7 +710,9 @@ impl<A: Approximator> Controller for NeuralController<A> {
             )?;
             self.project_step();
             self.approx.apply_step(&self.theta_dot)?;
-            self.param_norm = norm(self.approx.params());
+            // ‖θ‖ for the telemetry: the sum of squares comes from the pass
+            // that applied the step (same order, same bits as `norm`).
+            self.param_norm = self.approx.param_norm_squared().sqrt();
         }
         self.approx.advance();
         self.saturated = saturated;

@@ -56,6 +56,8 @@ struct Scratch {
     phi: Vec<f64>,
     /// Candidate θ for validated steps.
     cand: Vec<f64>,
+    /// Candidate 1 / v_il for validated steps (adaptive widths only).
+    cand_inv: Vec<f64>,
     /// Per-rule VJP scale 2 g_l r_l.
     gs: Vec<f64>,
 }
@@ -82,6 +84,9 @@ pub(crate) struct Core {
     /// 1 / v_il, refreshed whenever the widths change (no division in the
     /// hot paths).
     inv_w: Vec<f64>,
+    /// `Σ θ_k²`, summed in index order (what `params().iter().map(|v| v * v)
+    /// .sum()` gives), kept current by every change of θ.
+    sq_norm: f64,
     s: Scratch,
 }
 
@@ -145,6 +150,11 @@ fn check_widths(v: &[f64]) -> Result<(), FcmacError> {
         }),
         None => Ok(()),
     }
+}
+
+/// `Σ v_k²` in index order (one accumulator, like `iter().sum()`).
+fn sq_norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>()
 }
 
 fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), FcmacError> {
@@ -224,6 +234,8 @@ impl Core {
         let n_mem = n_l * p.n_i;
         let mem = if rec.is_some() { n_mem } else { 0 };
         let n_theta = theta.len();
+        let sq_norm = sq_norm(&theta);
+        let n_cand_inv = if p.adaptive_widths { n_mem } else { 0 };
         let mut core = Core {
             n_i: p.n_i,
             n_o: p.n_o,
@@ -239,11 +251,13 @@ impl Core {
             prev: vec![0.0; mem],
             has_last: false,
             inv_w: vec![0.0; n_mem],
+            sq_norm,
             s: Scratch {
                 f: vec![0.0; n_mem],
                 r: vec![0.0; n_l],
                 phi: vec![0.0; n_t],
                 cand: vec![0.0; n_theta],
+                cand_inv: vec![0.0; n_cand_inv],
                 gs: vec![0.0; n_l],
             },
         };
@@ -276,6 +290,10 @@ impl Core {
     }
     pub(crate) fn params(&self) -> &[f64] {
         &self.theta
+    }
+    /// `Σ θ_k²` in index order (cached; see [`crate::Approximator::param_norm_squared`]).
+    pub(crate) fn param_norm_squared(&self) -> f64 {
+        self.sq_norm
     }
     pub(crate) fn param_groups(&self) -> &[ParamGroup] {
         &self.groups
@@ -513,25 +531,76 @@ impl Core {
         check_len("theta", self.theta.len(), theta.len())?;
         self.validate(theta)?;
         self.theta.copy_from_slice(theta);
+        self.sq_norm = sq_norm(&self.theta);
         self.refresh_inv();
         Ok(())
     }
 
     pub(crate) fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError> {
         check_len("step", self.theta.len(), step.len())?;
-        check_finite("step", step)?;
+        // One pass: candidate θ + step, its finiteness, `Σ θ_k²` in index
+        // order and, over the adaptive widths, their positivity and 1 / v.
+        // θ itself is always finite (checked at construction and by every
+        // change), so the candidate is finite exactly when the step is and
+        // the sum does not overflow; on any failure the full checks below
+        // run again to report the same error as before.
         let mut cand = std::mem::take(&mut self.s.cand);
-        for ((c, t), s) in cand.iter_mut().zip(&self.theta).zip(step) {
-            *c = t + s;
+        let mut cand_inv = std::mem::take(&mut self.s.cand_inv);
+        let n = self.theta.len();
+        let (theta, step, out) = (&self.theta[..n], &step[..n], &mut cand[..n]);
+        let wr = match &self.widths {
+            Store::Theta(r) => r.clone(),
+            Store::Fixed(_) => n..n,
+        };
+        let mut sq = -0.0f64;
+        let mut bad = false;
+        for ((c, t), s) in out[..wr.start]
+            .iter_mut()
+            .zip(&theta[..wr.start])
+            .zip(&step[..wr.start])
+        {
+            let v = t + s;
+            *c = v;
+            bad |= !v.is_finite();
+            sq += v * v;
         }
-        let res = self.validate(&cand);
+        for (((c, q), t), s) in out[wr.clone()]
+            .iter_mut()
+            .zip(cand_inv.iter_mut())
+            .zip(&theta[wr.clone()])
+            .zip(&step[wr.clone()])
+        {
+            let v = t + s;
+            *c = v;
+            // Catches NaN too; +∞ is caught by the finiteness flag.
+            bad |= !(v.is_finite() && v > 0.0);
+            *q = 1.0 / v;
+            sq += v * v;
+        }
+        for ((c, t), s) in out[wr.end..]
+            .iter_mut()
+            .zip(&theta[wr.end..])
+            .zip(&step[wr.end..])
+        {
+            let v = t + s;
+            *c = v;
+            bad |= !v.is_finite();
+            sq += v * v;
+        }
+        let res = if bad {
+            check_finite("step", step).and_then(|()| self.validate(&cand))
+        } else {
+            Ok(())
+        };
         if res.is_ok() {
             std::mem::swap(&mut self.theta, &mut cand);
+            if !wr.is_empty() {
+                std::mem::swap(&mut self.inv_w, &mut cand_inv);
+            }
+            self.sq_norm = sq;
         }
         self.s.cand = cand;
-        if res.is_ok() {
-            self.refresh_inv();
-        }
+        self.s.cand_inv = cand_inv;
         res
     }
 

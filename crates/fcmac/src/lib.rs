@@ -110,6 +110,14 @@ pub trait Approximator {
     /// Clears recurrent memory (no-op for static approximators).
     fn reset_state(&mut self) {}
 
+    /// `Σ θ_k²`, summed in index order exactly as
+    /// `params().iter().map(|v| v * v).sum::<f64>()` (so `.sqrt()` is ‖θ‖
+    /// to the last bit). The networks of this crate keep it cached,
+    /// computed in the same pass that applies a step.
+    fn param_norm_squared(&self) -> f64 {
+        self.params().iter().map(|v| v * v).sum::<f64>()
+    }
+
     /// Length of θ.
     fn n_params(&self) -> usize {
         self.params().len()
@@ -229,6 +237,9 @@ macro_rules! common_impl {
             }
             fn apply_step(&mut self, step: &[f64]) -> Result<(), $crate::FcmacError> {
                 self.core.apply_step(step)
+            }
+            fn param_norm_squared(&self) -> f64 {
+                self.core.param_norm_squared()
             }
             fn advance(&mut self) {
                 self.core.advance()
