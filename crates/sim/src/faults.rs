@@ -836,7 +836,9 @@ where
 /// [`run_robust_with_progress`] as a [`crate::RunOutput`]: a run that
 /// stopped early is [`SimError::Stopped`] with the diagnosis, after its
 /// partial trace has been written to `partial_dir/NAME.partial.csv` (when a
-/// directory is given). Used by `sim run` and `sim compare`.
+/// directory is given). With `faults.torque_limit` set, the per-joint count
+/// of clipped samples goes to `partial_dir/NAME.saturation.json`. Used by
+/// `sim run` and `sim compare`.
 pub fn run_checked(
     scenario: &Scenario,
     controller: &str,
@@ -844,6 +846,25 @@ pub fn run_checked(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<crate::RunOutput, SimError> {
     let r = run_robust_with_progress(scenario, controller, progress)?;
+    // Torque limits: how often each joint was clipped, beside the trace.
+    if let (Some(dir), Some(limit)) = (
+        partial_dir,
+        scenario
+            .faults
+            .as_ref()
+            .and_then(|f| f.torque_limit.as_ref()),
+    ) {
+        std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
+        crate::write_json(
+            &dir.join(format!("{}.saturation.json", r.controller)),
+            &serde_json::json!({
+                "controller": r.controller,
+                "torque_limit": limit,
+                "samples": r.trace.len(),
+                "saturated_samples": r.saturated_samples,
+            }),
+        )?;
+    }
     match (r.failure, r.metrics) {
         (None, Some(metrics)) => Ok(crate::RunOutput {
             controller: r.controller,

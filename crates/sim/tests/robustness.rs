@@ -265,6 +265,15 @@ fn torque_limits_are_respected_and_counted() {
             assert_eq!(r.saturated_samples[j], at_limit, "{name} joint {j}");
         }
     }
+    // Reported beside the trace by `run_checked` (used by `sim run`).
+    let dir = std::env::temp_dir().join(format!("sim-sat-{}", std::process::id()));
+    sim::faults::run_checked(&s, "pd", Some(&dir), &mut |_, _| {}).unwrap();
+    let rep: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("pd.saturation.json")).unwrap())
+            .unwrap();
+    let want = sim::run_robust(&s, "pd").unwrap().saturated_samples;
+    assert_eq!(rep["saturated_samples"], serde_json::json!(want));
+    let _ = std::fs::remove_dir_all(&dir);
     // Without the limit the same controller exceeds it (so the check can fail).
     let free = sim::run_robust(&short(1.0, &["pd"]), "pd").unwrap();
     assert!(free.trace.tau.iter().step_by(2).any(|t| t.abs() > lim[0]));
