@@ -130,9 +130,11 @@ pub(crate) fn rows(sc: &Scenario) -> Vec<ParamRow> {
             rows.push(chosen(
                 &format!("{label}: NN input vector X"),
                 json(x),
-                "Not stated. `lewis` is X = [e, ė, q_d, q̇_d, q̈_d], the input of Lewis et al. \
-                 (the reference [22] the paper cites for the control law (6)); f*(x) = M q̈_r + V \
-                 q̇_r + G + F depends on exactly these signals.",
+                "Not stated; searched by `cargo xtask tune` for every scheme alike (categorical, \
+                 half the budget each). `lewis` is X = [e, ė, q_d, q̇_d, q̈_d], the input of Lewis \
+                 et al. (the reference [22] the paper cites for the control law (6)); f*(x) = M \
+                 q̈_r + V q̇_r + G + F depends on exactly these signals. `state` is X = [q, q̇]. \
+                 The input ranges follow from the input by the same rule for every scheme.",
             ));
         }
         if let Some(r) = &c.rates {
@@ -224,8 +226,11 @@ pub(crate) fn rows(sc: &Scenario) -> Vec<ParamRow> {
             rows.push(chosen(
                 &format!("{label}: input ranges (quantisation of X)"),
                 format!("{ranges:?}"),
-                "Not stated. Cover the signals of this scenario: |e| ≤ 0.09 rad from the \
-                 initial state, ė from the initial transient, |q_d|, |q̇_d|, |q̈_d| ≤ 0.1.",
+                "Not stated. Derived from the input by one rule for every scheme, to cover the \
+                 signals of this scenario. For `lewis`: |e| ≤ 0.1 rad (|e(0)| = 0.09), |ė| ≤ 0.5 \
+                 rad/s (the initial transient), |q_d|, |q̇_d|, |q̈_d| ≤ 0.12 (amplitude 0.1 plus \
+                 20 %). For `state`, through q = q_d − e and q̇ = q̇_d − ė: |q| ≤ 0.12 + 0.1 = 0.22 \
+                 rad and |q̇| ≤ 0.12 + 0.5 = 0.62 rad/s.",
             ));
         }
     }

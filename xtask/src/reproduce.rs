@@ -555,7 +555,7 @@ fn why_not(table: &RmseTable) -> String {
         s.push_str(&format!(
             "{} beat computed torque with the exact model on both joints, which no pure model \
              approximation can do: at the rates the equal-budget tuner chose, the networks act \
-             as fast adaptive feedback on X = [e, ė, …], so the table ranks how much extra loop \
+             as fast adaptive feedback on the measured signals in X, so the table ranks how much extra loop \
              gain each approximator adds rather than how well it models f*. ",
             beating.join(", ")
         ));
@@ -564,8 +564,8 @@ fn why_not(table: &RmseTable) -> String {
         "The paper-literal TSK consequent w = Σ pᵢXᵢ has no constant term, while the dominant \
          part of f* is gravity (near-constant, see the f̂ against f* figures); a singleton CMAC \
          learns that offset with gradient r·α, the TFCMAC only through r·Xᵀα, smaller by the \
-         order of |X| (see the affine-consequent diagnostic below). The RBF's centres lie on the diagonal of a 10-D input box the trajectory \
-         does not follow, so it learns little. The paper's own learning rates and structures are \
+         order of |X| (see the affine-consequent diagnostic below). The RBF's centres lie on the diagonal of its input box, which the \
+         trajectory does not follow, so it learns less. The paper's own learning rates and structures are \
          unknown. Details in `docs/reproduction.md`.",
     );
     s

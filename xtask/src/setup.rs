@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use adaptive_control::InputVector;
 use fcmac::RbfCentres;
 use sim::plant::DisturbanceModel;
 use sim::scenario::{ApproximatorSpec, ControllerKind, ControllerSpec, ModelSpec};
@@ -121,6 +122,10 @@ pub(crate) struct Setup {
 /// The schemes' free parameters: where each lives in a [`ControllerSpec`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Free {
+    /// `input`: the NN input vector X (categorical, [`INPUTS`]), together
+    /// with the input ranges of the approximator derived for it
+    /// ([`ranges_for`]).
+    Input,
     /// `rates.consequents` (η₁).
     Eta1,
     /// `rates.means` (η₂).
@@ -142,6 +147,7 @@ enum Free {
 impl Free {
     fn name(self) -> &'static str {
         match self {
+            Free::Input => "input (NN input vector X)",
             Free::Eta1 => "rates.consequents (η₁)",
             Free::Eta2 => "rates.means (η₂)",
             Free::Eta3 => "rates.widths (η₃)",
@@ -167,6 +173,39 @@ const WIDTH_RANGE: (f64, f64) = (0.5, 6.0);
 const LAYERS_BLOCKS_RANGE: (usize, usize) = (2, 8);
 /// Number of RBF centres along the diagonal (integer).
 const CENTRES_RANGE: (usize, usize) = (4, 64);
+
+/// The NN input vectors searched (categorical), in the order of the axis's
+/// values `0, 1, …`: `lewis` is `X = [e, ė, q_d, q̇_d, q̈_d]`, `state` is
+/// `X = [q, q̇]`.
+pub(crate) const INPUTS: [(InputVector, &str); 2] =
+    [(InputVector::Lewis, "lewis"), (InputVector::State, "state")];
+
+/// Half-widths of the input box per signal, the same for both joints and
+/// every scheme: `|e| ≤ 0.1 rad` (covers `|e(0)| = 0.09`), `|ė| ≤ 0.5 rad/s`
+/// (the transient), and `0.12` for `q_d`, `q̇_d`, `q̈_d` (amplitude 0.1 of
+/// `0.1 sin t` plus 20 %).
+const E_HALF: f64 = 0.1;
+const ED_HALF: f64 = 0.5;
+const REF_HALF: f64 = 0.12;
+/// For `X = [q, q̇]` the box follows from the same bounds through
+/// `q = q_d − e` and `q̇ = q̇_d − ė`: `|q| ≤ REF_HALF + E_HALF = 0.22 rad`
+/// and `|q̇| ≤ REF_HALF + ED_HALF = 0.62 rad/s` (written out so the file
+/// holds short decimals; a test checks the sums).
+const Q_HALF: f64 = 0.22;
+const QD_HALF: f64 = 0.62;
+
+/// The input ranges of an approximator for the input `x` and `dof` joints,
+/// in the order of X: derived the same way for every scheme.
+pub(crate) fn ranges_for(x: InputVector, dof: usize) -> Vec<[f64; 2]> {
+    let halves: &[f64] = match x {
+        InputVector::Lewis => &[E_HALF, ED_HALF, REF_HALF, REF_HALF, REF_HALF],
+        InputVector::State => &[Q_HALF, QD_HALF],
+    };
+    halves
+        .iter()
+        .flat_map(|&h| std::iter::repeat_n([-h, h], dof))
+        .collect()
+}
 
 impl Setup {
     /// Loads the shipped paper scenario.
@@ -282,6 +321,11 @@ impl Setup {
     /// searched.
     fn free_of(spec: &ControllerSpec) -> Vec<(Free, f64)> {
         let mut out = Vec::new();
+        if spec.approximator.is_some() {
+            let x = spec.input.unwrap_or_default();
+            let k = INPUTS.iter().position(|(i, _)| *i == x).unwrap_or(0);
+            out.push((Free::Input, k as f64));
+        }
         if let Some(r) = &spec.rates {
             for (f, v) in [
                 (Free::Eta1, r.consequents),
@@ -337,6 +381,7 @@ impl Setup {
             .into_iter()
             .map(|(f, v)| {
                 let axis = match f {
+                    Free::Input => Axis::categorical(f.name(), &INPUTS.map(|(_, n)| n)),
                     Free::Eta1 => Axis::log(f.name(), ETA1_RANGE.0, ETA1_RANGE.1),
                     Free::Eta2 | Free::Eta3 | Free::Recurrent => {
                         Axis::log(f.name(), ETA_OTHER_RANGE.0, ETA_OTHER_RANGE.1)
@@ -362,6 +407,7 @@ impl Setup {
         values: &[f64],
     ) -> Result<Self, Error> {
         let mut s = self.clone();
+        let dof = s.scenario.dof();
         let Some(spec) = s
             .scenario
             .controllers
@@ -376,6 +422,23 @@ impl Setup {
         let free = Self::free_of(spec);
         assert_eq!(free.len(), values.len(), "one value per free parameter");
         for ((f, _), &v) in free.iter().zip(values) {
+            if *f == Free::Input {
+                let k = (v.round().max(0.0) as usize).min(INPUTS.len() - 1);
+                let x = INPUTS[k].0;
+                // Keep an absent key absent when it means the same.
+                if spec.input.is_some() || x != InputVector::default() {
+                    spec.input = Some(x);
+                }
+                let r = ranges_for(x, dof);
+                match &mut spec.approximator {
+                    Some(ApproximatorSpec::Tfcmac(a)) => a.ranges = r,
+                    Some(ApproximatorSpec::Cmac(a)) => a.ranges = r,
+                    Some(ApproximatorSpec::Rcmac(a)) => a.ranges = r,
+                    Some(ApproximatorSpec::Rbf(a)) => a.ranges = r,
+                    None => {}
+                }
+                continue;
+            }
             let n = v.round().max(1.0) as usize;
             if let Some(r) = &mut spec.rates {
                 match f {
@@ -561,6 +624,25 @@ impl Setup {
         s
     }
 
+    /// The NN input of `controller` (`None` for a controller without one).
+    #[cfg(test)]
+    pub(crate) fn input_of(&self, controller: &str) -> Option<InputVector> {
+        self.spec(controller)
+            .filter(|s| s.approximator.is_some())
+            .map(|s| s.input.unwrap_or_default())
+    }
+
+    /// The input ranges of `controller`'s approximator.
+    pub(crate) fn ranges_of(&self, controller: &str) -> Option<Vec<[f64; 2]>> {
+        match &self.spec(controller)?.approximator {
+            Some(ApproximatorSpec::Tfcmac(a)) => Some(a.ranges.clone()),
+            Some(ApproximatorSpec::Cmac(a)) => Some(a.ranges.clone()),
+            Some(ApproximatorSpec::Rcmac(a)) => Some(a.ranges.clone()),
+            Some(ApproximatorSpec::Rbf(a)) => Some(a.ranges.clone()),
+            None => None,
+        }
+    }
+
     /// Whether `text` parses (and validates) to exactly this scenario.
     pub(crate) fn same_as_toml(&self, text: &str) -> bool {
         Scenario::from_toml_str(text).is_ok_and(|s| s == self.scenario)
@@ -685,7 +767,8 @@ mod tests {
             let same = base.with_free_parameters(name, &values).unwrap();
             assert_eq!(same.scenario, base.scenario, "{name}");
             let mut moved = values.clone();
-            moved[0] *= 2.0;
+            // Axis 0 is the input; axis 1 the first rate.
+            moved[1] *= 2.0;
             let other = base.with_free_parameters(name, &moved).unwrap();
             assert_ne!(other.scenario, base.scenario, "{name}");
             assert_eq!(
@@ -694,6 +777,33 @@ mod tests {
                 "tuning keeps the stated settings"
             );
         }
+    }
+
+    #[test]
+    fn the_input_is_a_free_parameter_of_every_scheme_with_ranges_derived_for_it() {
+        assert!((Q_HALF - (REF_HALF + E_HALF)).abs() < 1e-12);
+        assert!((QD_HALF - (REF_HALF + ED_HALF)).abs() < 1e-12);
+        let base = shipped();
+        for (name, _) in crate::paper::SCHEMES {
+            let (axes, values) = base.free_parameters(name);
+            assert_eq!(axes[0].choices, ["lewis", "state"], "{name}");
+            let x = base.input_of(name).unwrap();
+            assert_eq!(base.ranges_of(name).unwrap(), ranges_for(x, 2), "{name}");
+            for (k, (want, _)) in INPUTS.iter().enumerate() {
+                let mut v = values.clone();
+                v[0] = k as f64;
+                let s = base.with_free_parameters(name, &v).unwrap();
+                assert_eq!(s.input_of(name), Some(*want));
+                let r = s.ranges_of(name).unwrap();
+                assert_eq!(r, ranges_for(*want, 2));
+                assert_eq!(r.len(), want.len(2));
+                assert_eq!(s.stated_mismatches(), vec![]);
+            }
+        }
+        assert_eq!(
+            ranges_for(InputVector::State, 2),
+            vec![[-0.22, 0.22], [-0.22, 0.22], [-0.62, 0.62], [-0.62, 0.62]]
+        );
     }
 
     #[test]

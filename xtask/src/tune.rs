@@ -2,9 +2,10 @@
 //! search, budget and objective for every controller.
 //!
 //! Each free parameter is an [`Axis`], a positive range searched on a log
-//! scale. The candidates are the scenario's current point followed by the
-//! first `budget − 1` points of a Halton sequence (bases 2, 3, 5, 7, …)
-//! mapped into the box of axes: a space-filling, seed-free and therefore
+//! scale, an integer range, or a categorical choice (the NN input). The
+//! candidates are the scenario's current point, the current point under each
+//! other categorical choice, and then the first points of a Halton sequence
+//! (bases 2, 3, 5, 7, …) mapped into the box of axes: a space-filling, seed-free and therefore
 //! reproducible design whose size does not depend on how many parameters a
 //! controller has, so every controller gets exactly `budget` closed-loop runs.
 
@@ -22,6 +23,10 @@ pub(crate) struct Axis {
     /// Whether the parameter is an integer (layers, blocks): candidates are
     /// rounded.
     pub(crate) integer: bool,
+    /// For a categorical parameter (the NN input), the name of each value
+    /// `0, 1, …`; the axis is then an integer axis on `[0, len − 1]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) choices: Vec<String>,
 }
 
 impl Axis {
@@ -32,7 +37,26 @@ impl Axis {
             lo,
             hi,
             integer: false,
+            choices: Vec::new(),
         }
+    }
+
+    /// A categorical axis: an equal share of the design for each of `choices`.
+    pub(crate) fn categorical(name: &str, choices: &[&str]) -> Self {
+        Self {
+            name: name.to_owned(),
+            lo: 0.0,
+            hi: (choices.len().max(1) - 1) as f64,
+            integer: true,
+            choices: choices.iter().map(|c| (*c).to_owned()).collect(),
+        }
+    }
+
+    /// The name of the value `v` of a categorical axis.
+    pub(crate) fn choice(&self, v: f64) -> Option<&str> {
+        self.choices
+            .get(v.round().max(0.0) as usize)
+            .map(String::as_str)
     }
 
     /// An integer axis on `[lo, hi]`.
@@ -42,6 +66,7 @@ impl Axis {
             lo: lo as f64,
             hi: hi as f64,
             integer: true,
+            choices: Vec::new(),
         }
     }
 
@@ -131,8 +156,9 @@ fn radical_inverse(mut i: u64, base: u64) -> f64 {
     r
 }
 
-/// The candidate points: `start` first, then Halton points `1, 2, …` (index
-/// 0 of the sequence is the box's corner and is skipped).
+/// The candidate points: `start` first, then `start` with each categorical
+/// axis set to each of its other choices, then Halton points `1, 2, …`
+/// (index 0 of the sequence is the box's corner and is skipped).
 pub(crate) fn design(axes: &[Axis], start: &[f64], budget: usize) -> Vec<Vec<f64>> {
     assert_eq!(axes.len(), start.len(), "one start value per axis");
     let mut points = Vec::with_capacity(budget);
@@ -140,6 +166,19 @@ pub(crate) fn design(axes: &[Axis], start: &[f64], budget: usize) -> Vec<Vec<f64
         return points;
     }
     points.push(start.to_vec());
+    // The current point under every other choice of each categorical axis,
+    // so that a choice is not judged only at Halton points while the other
+    // keeps its tuned values.
+    for (k, axis) in axes.iter().enumerate() {
+        for c in 0..axis.choices.len() {
+            let v = c as f64;
+            if points.len() < budget && v.to_bits() != start[k].to_bits() {
+                let mut p = start.to_vec();
+                p[k] = v;
+                points.push(p);
+            }
+        }
+    }
     let mut i = 1u64;
     while points.len() < budget {
         let p = axes
@@ -229,6 +268,35 @@ mod tests {
         // Deterministic.
         assert_eq!(design(&axes, &[0.5, 3.0], 20), pts);
         assert!(design(&axes, &[0.5, 3.0], 0).is_empty());
+    }
+
+    #[test]
+    fn a_categorical_first_axis_alternates_its_choices() {
+        let axes = vec![
+            Axis::categorical("x", &["lewis", "state"]),
+            Axis::log("a", 1e-3, 1e1),
+        ];
+        let pts = design(&axes, &[0.0, 0.5], 48);
+        assert_eq!(
+            pts[1],
+            vec![1.0, 0.5],
+            "the current point under the other choice"
+        );
+        let state = pts
+            .iter()
+            .filter(|p| p[0].to_bits() == 1f64.to_bits())
+            .count();
+        let lewis = pts
+            .iter()
+            .filter(|p| p[0].to_bits() == 0f64.to_bits())
+            .count();
+        assert_eq!(
+            (lewis, state),
+            (24, 24),
+            "an equal share of the budget per choice"
+        );
+        assert_eq!(axes[0].choice(1.0), Some("state"));
+        assert_eq!(axes[0].choice(2.0), None);
     }
 
     #[test]

@@ -43,7 +43,10 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
                 .axes
                 .iter()
                 .zip(&c.values)
-                .map(|(a, v)| format!("{} = {v:.4e}", a.name))
+                .map(|(a, v)| match a.choice(*v) {
+                    Some(c) => format!("{} = {c}", a.name),
+                    None => format!("{} = {v:.4e}", a.name),
+                })
                 .collect::<Vec<_>>()
                 .join(", "),
             c.objective()
@@ -57,9 +60,12 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
     let record = TuningRecord {
         budget,
         objective: "RMSE(q₁) + RMSE(q₂) over the shipped scenario (rad)".to_owned(),
-        design: "the scenario's values before tuning, then the first budget − 1 points of a \
+        design: "the scenario's values before tuning, the same values with the other NN input, \
+                 then the first budget − 2 points of a \
                  Halton sequence (bases 2, 3, 5, …) over each free parameter's range, log-scaled \
-                 for rates and widths, integer for layers and blocks; no randomness"
+                 for rates and widths, integer for layers and blocks, categorical (base 2: \
+                 alternating, half the budget each) for the NN input lewis | state, whose input \
+                 box is derived the same way for every scheme; no randomness"
             .to_owned(),
         searches,
     };
@@ -101,6 +107,26 @@ fn patch_scenario(original: &str, tuned: &Setup, searches: &[Search]) -> Option<
     for s in searches {
         for (axis, value) in s.axes.iter().zip(&s.chosen().values) {
             let key = toml_key(&axis.name)?;
+            if !axis.choices.is_empty() {
+                // The input, and the input ranges derived for it.
+                let quoted = format!("\"{}\"", axis.choice(*value)?);
+                text = set_in_controller(&text, &s.controller, key, &quoted)?;
+                let ranges = tuned
+                    .ranges_of(&s.controller)?
+                    .iter()
+                    .map(|[lo, hi]| format!("[{lo:?}, {hi:?}]"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                let order = match axis.choice(*value)? {
+                    "state" => "[q1, q2, q1', q2']",
+                    _ => "[e1, e2, e1', e2', q1d, q2d, q1d', q2d', q1d'', q2d'']",
+                };
+                let line = format!(
+                    "[{ranges}]   # X = {order}; derived for this input by `cargo xtask tune`"
+                );
+                text = set_in_controller(&text, &s.controller, "ranges", &line)?;
+                continue;
+            }
             let value = if axis.integer {
                 format!("{}", value.round() as i64)
             } else {
@@ -114,7 +140,8 @@ fn patch_scenario(original: &str, tuned: &Setup, searches: &[Search]) -> Option<
 
 /// The TOML key of a free parameter's axis name (`rates.means (η₂)` → `means`).
 fn toml_key(axis: &str) -> Option<&'static str> {
-    const KEYS: [(&str, &str); 8] = [
+    const KEYS: [(&str, &str); 9] = [
+        ("input", "input"),
         ("rates.consequents", "consequents"),
         ("rates.means", "means"),
         ("rates.widths", "widths"),
@@ -170,7 +197,12 @@ fn set_in_controller(text: &str, controller: &str, key: &str, value: &str) -> Op
             } else {
                 ""
             };
-            let comment = comment.trim_end_matches('\n');
+            // A value that brings its own comment replaces the old one.
+            let comment = if value.contains("   # ") {
+                ""
+            } else {
+                comment.trim_end_matches('\n')
+            };
             let pad = if comment.is_empty() { "" } else { "   " };
             *line = format!("{indent}{key} = {value}{pad}{comment}{newline}");
             hits += 1;
@@ -253,8 +285,10 @@ mod file_tests {
         let mut tuned = base.clone();
         for (name, _) in paper::SCHEMES {
             let (axes, mut values): (Vec<Axis>, Vec<f64>) = base.free_parameters(name);
-            values[0] *= 1.5;
-            if let Some(k) = axes.iter().position(|a| a.integer) {
+            // Flip the input (axis 0), scale the first rate, bump the first count.
+            values[0] = 1.0 - values[0];
+            values[1] *= 1.5;
+            if let Some(k) = axes.iter().position(|a| a.integer && a.choices.is_empty()) {
                 values[k] += 1.0;
             }
             tuned = tuned.with_free_parameters(name, &values).unwrap();
@@ -272,11 +306,25 @@ mod file_tests {
         let text = patch_scenario(&original, &tuned, &searches).expect("patchable");
         assert!(tuned.same_as_toml(&text));
         assert!(!base.same_as_toml(&text));
-        // Comments survive.
-        assert_eq!(
-            text.lines().filter(|l| l.contains('#')).count(),
-            original.lines().filter(|l| l.contains('#')).count()
-        );
+        // Comments survive (the ranges lines get their own, which replaces
+        // the one a previous tune wrote).
+        for l in original.lines().filter(|l| l.contains('#')) {
+            let c = &l[l.find('#').unwrap()..];
+            assert!(
+                c.contains("derived for this input") || text.contains(c),
+                "{c}"
+            );
+        }
+        for l in text.lines().filter(|l| l.starts_with("ranges")) {
+            assert_eq!(l.matches('#').count(), 1, "{l}");
+            assert!(
+                l.contains("X = [q1, q2, q1', q2']") || l.contains("X = [e1"),
+                "{l}"
+            );
+        }
+        // Patching the patched file again keeps one comment per line.
+        let again = patch_scenario(&text, &tuned, &searches).expect("patchable twice");
+        assert_eq!(again, text);
         // A patch that does not reproduce the scenario is refused.
         assert_eq!(patch_scenario(&original, &tuned, &[]), None);
     }
