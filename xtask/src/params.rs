@@ -57,8 +57,9 @@ pub(crate) fn rows(sc: &Scenario) -> Vec<ParamRow> {
         chosen(
             "duration",
             format!("{} s", sc.duration),
-            "Not stated. Long enough for several periods (2π s) of the reference after the \
-             initial transient; the sensitivity section gives 10, 20 and 40 s.",
+            "Not stated. 10 s holds the initial transient and about 1.6 periods (2π s) of the \
+             reference; the RMSE falls roughly as 1/√T because the transient dominates it, so \
+             the sensitivity section gives 10, 20 and 40 s.",
         ),
         chosen(
             "sample time T_s",
