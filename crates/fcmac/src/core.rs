@@ -60,6 +60,15 @@ struct Scratch {
     cand_inv: Vec<f64>,
     /// Per-rule VJP scale 2 g_l r_l.
     gs: Vec<f64>,
+    /// The X of the last `forward` (valid while `fwd` is).
+    x: Vec<f64>,
+    /// Whether `f`, `r` and `phi` are those of `forward(x)` at the present θ
+    /// and recurrent memory (cleared by every change of either).
+    fwd: bool,
+    /// w_ol = Σ_t p_olt φ_t of the last evaluation, output-major.
+    w: Vec<f64>,
+    /// Whether `w` belongs to the valid forward pass.
+    w_ok: bool,
 }
 
 /// Numeric core: the generic Gaussian receptive-field network.
@@ -259,6 +268,10 @@ impl Core {
                 cand: vec![0.0; n_theta],
                 cand_inv: vec![0.0; n_cand_inv],
                 gs: vec![0.0; n_l],
+                x: vec![0.0; p.n_i],
+                fwd: false,
+                w: vec![0.0; p.n_o * n_l],
+                w_ok: false,
             },
         };
         core.refresh_inv();
@@ -329,8 +342,33 @@ impl Core {
         check_finite("x", x)
     }
 
-    /// Computes F_il and r_l into the scratch buffers, and φ(X).
+    /// Drops the cached forward pass (θ or the recurrent memory changed).
+    #[inline]
+    fn invalidate(&mut self) {
+        self.s.fwd = false;
+        self.s.w_ok = false;
+    }
+
+    /// Computes F_il and r_l into the scratch buffers, and φ(X); reuses them
+    /// when X is bitwise the X of the last pass and nothing changed since
+    /// (an evaluation followed by a VJP at the same input computes the
+    /// exponentials once; the values are the same bits either way).
     fn forward(&mut self, x: &[f64]) {
+        if self.s.fwd
+            && self.s.x.len() == x.len()
+            && self
+                .s
+                .x
+                .iter()
+                .zip(x)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        {
+            self.has_last = true;
+            return;
+        }
+        self.s.w_ok = false;
+        self.s.x.copy_from_slice(x);
+        self.s.fwd = true;
         let n_i = self.n_i;
         let means: &[f64] = match &self.means {
             Store::Theta(r) => &self.theta[r.clone()],
@@ -394,10 +432,13 @@ impl Core {
             let mut acc = 0.0;
             for l in 0..n_l {
                 let base = (o * n_l + l) * n_t;
-                acc += dot(&p[base..base + n_t], &self.s.phi) * self.s.r[l];
+                let w = dot(&p[base..base + n_t], &self.s.phi);
+                self.s.w[o * n_l + l] = w;
+                acc += w * self.s.r[l];
             }
             *yo = acc;
         }
+        self.s.w_ok = true;
         check_finite("y", y)
     }
 
@@ -437,8 +478,13 @@ impl Core {
             for l in 0..n_l {
                 let mut g = 0.0;
                 for o in 0..self.n_o {
-                    let base = (o * n_l + l) * n_t;
-                    g += c[o] * dot(&p[base..base + n_t], &self.s.phi);
+                    let w = if self.s.w_ok {
+                        self.s.w[o * n_l + l]
+                    } else {
+                        let base = (o * n_l + l) * n_t;
+                        dot(&p[base..base + n_t], &self.s.phi)
+                    };
+                    g += c[o] * w;
                 }
                 self.s.gs[l] = 2.0 * g * self.s.r[l];
             }
@@ -531,6 +577,7 @@ impl Core {
         check_len("theta", self.theta.len(), theta.len())?;
         self.validate(theta)?;
         self.theta.copy_from_slice(theta);
+        self.invalidate();
         self.sq_norm = sq_norm(&self.theta);
         self.refresh_inv();
         Ok(())
@@ -598,6 +645,7 @@ impl Core {
                 std::mem::swap(&mut self.inv_w, &mut cand_inv);
             }
             self.sq_norm = sq;
+            self.invalidate();
         }
         self.s.cand = cand;
         self.s.cand_inv = cand_inv;
@@ -611,6 +659,7 @@ impl Core {
         if self.prev.is_empty() {
             return;
         }
+        self.invalidate();
         if self.has_last {
             for (p, f) in self.prev.iter_mut().zip(&self.s.f) {
                 *p = (-(f * f)).exp();
@@ -623,6 +672,7 @@ impl Core {
     pub(crate) fn reset_state(&mut self) {
         self.prev.fill(0.0);
         self.has_last = false;
+        self.invalidate();
     }
 
     /// Replaces the recurrent memory (validated: finite, right length).
@@ -630,6 +680,7 @@ impl Core {
         check_len("memory", self.prev.len(), mem.len())?;
         check_finite("memory", mem)?;
         self.prev.copy_from_slice(mem);
+        self.invalidate();
         Ok(())
     }
 }
