@@ -383,13 +383,19 @@ impl AdaptationLaw {
             if g.kind == ParamKind::Consequents {
                 // Blocks of `n_terms` entries share one rule `l` and one Γ_l
                 // (layout `(o · n_rules + l) · n_terms + t`).
-                for (b, ((out, grad), th)) in out
+                // `l` = block index mod n_rules, kept by a wrapping counter
+                // (no integer division per block).
+                let mut l = 0;
+                for ((out, grad), th) in out
                     .chunks_exact_mut(self.n_terms)
                     .zip(grad.chunks_exact(self.n_terms))
                     .zip(th.chunks_exact(self.n_terms))
-                    .enumerate()
                 {
-                    let gain = scale * g.rate * self.gamma[b % self.n_rules];
+                    let gain = scale * g.rate * self.gamma[l];
+                    l += 1;
+                    if l == self.n_rules {
+                        l = 0;
+                    }
                     for ((o, d), t) in out.iter_mut().zip(grad).zip(th) {
                         *o = gain * (d - c * t);
                     }
