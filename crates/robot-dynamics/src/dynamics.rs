@@ -15,7 +15,7 @@ pub const SINGULAR_PIVOT_RATIO: f64 = 1e-12;
 
 /// Degrees of freedom from which [`DynamicsWorkspace::new`] picks faer's
 /// Cholesky over nalgebra's (the crossover measured by `benches/solve.rs`,
-/// see `docs/perf-robot-dynamics.md`).
+/// see `docs/performance.md`).
 pub const FAER_MIN_DOF: usize = 50;
 
 /// Which dense Cholesky factorisation forward dynamics uses. Both are
