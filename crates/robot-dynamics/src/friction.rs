@@ -65,6 +65,29 @@ impl Friction for NoFriction {
 }
 
 /// `c · sgn(v)` with `sgn(0) = 0`.
+/// Checks `qd` against the coefficients and `f` against `qd`, then writes
+/// (`add == false`) or adds (`add == true`) `term(c_i, q̇_i)` joint by joint:
+/// the shared body of every per-joint friction model.
+fn per_joint(
+    coeffs: &[f64],
+    qd: &[f64],
+    f: &mut [f64],
+    add: bool,
+    term: impl Fn(f64, f64) -> f64,
+) -> Result<(), DynamicsError> {
+    check_vector("qd", qd, coeffs.len())?;
+    check_output(f, qd.len())?;
+    for ((fi, &v), &c) in f.iter_mut().zip(qd).zip(coeffs) {
+        let t = term(c, v);
+        if add {
+            *fi += t;
+        } else {
+            *fi = t;
+        }
+    }
+    Ok(())
+}
+
 fn coulomb(c: f64, v: f64) -> f64 {
     if v > 0.0 {
         c
@@ -128,20 +151,10 @@ impl CoulombFriction {
 
 impl Friction for CoulombFriction {
     fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
-        check_vector("qd", qd, self.c.len())?;
-        check_output(f, qd.len())?;
-        for ((fi, &v), &c) in f.iter_mut().zip(qd).zip(&self.c) {
-            *fi = coulomb(c, v);
-        }
-        Ok(())
+        per_joint(&self.c, qd, f, false, coulomb)
     }
     fn add_friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
-        check_vector("qd", qd, self.c.len())?;
-        check_output(f, qd.len())?;
-        for ((fi, &v), &c) in f.iter_mut().zip(qd).zip(&self.c) {
-            *fi += coulomb(c, v);
-        }
-        Ok(())
+        per_joint(&self.c, qd, f, true, coulomb)
     }
 }
 
@@ -190,20 +203,10 @@ impl ViscousFriction {
 
 impl Friction for ViscousFriction {
     fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
-        check_vector("qd", qd, self.b.len())?;
-        check_output(f, qd.len())?;
-        for ((fi, &v), &b) in f.iter_mut().zip(qd).zip(&self.b) {
-            *fi = b * v;
-        }
-        Ok(())
+        per_joint(&self.b, qd, f, false, |b, v| b * v)
     }
     fn add_friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
-        check_vector("qd", qd, self.b.len())?;
-        check_output(f, qd.len())?;
-        for ((fi, &v), &b) in f.iter_mut().zip(qd).zip(&self.b) {
-            *fi += b * v;
-        }
-        Ok(())
+        per_joint(&self.b, qd, f, true, |b, v| b * v)
     }
 }
 
@@ -272,20 +275,10 @@ impl SmoothCoulomb {
 
 impl Friction for SmoothCoulomb {
     fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
-        check_vector("qd", qd, self.c.len())?;
-        check_output(f, qd.len())?;
-        for ((fi, &v), &c) in f.iter_mut().zip(qd).zip(&self.c) {
-            *fi = c * (v / self.epsilon).tanh();
-        }
-        Ok(())
+        per_joint(&self.c, qd, f, false, |c, v| c * (v / self.epsilon).tanh())
     }
     fn add_friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
-        check_vector("qd", qd, self.c.len())?;
-        check_output(f, qd.len())?;
-        for ((fi, &v), &c) in f.iter_mut().zip(qd).zip(&self.c) {
-            *fi += c * (v / self.epsilon).tanh();
-        }
-        Ok(())
+        per_joint(&self.c, qd, f, true, |c, v| c * (v / self.epsilon).tanh())
     }
 }
 
