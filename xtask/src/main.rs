@@ -17,6 +17,7 @@
 
 mod check;
 mod doc;
+mod errata;
 mod paper;
 mod parallel;
 mod params;

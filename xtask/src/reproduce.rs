@@ -7,6 +7,7 @@ use sim::plot::{self, Labelled};
 
 use crate::check::{self, ExpectedResults, Failure, Ranking, RmseTable};
 use crate::doc::{self, Block};
+use crate::errata;
 use crate::paper;
 use crate::parallel;
 use crate::setup::{self, Error, Outcome, Setup};
@@ -31,8 +32,28 @@ fn all_controllers() -> Vec<&'static str> {
         .collect()
 }
 
-/// Job tag of the affine-consequent TFCMAC diagnostic.
-const AFFINE: usize = usize::MAX - 1;
+/// One closed-loop run of the report's parallel batch.
+#[derive(Debug, Clone, Copy)]
+enum Job<'a> {
+    /// A controller of Table 1 on the shipped scenario.
+    Main(&'a str),
+    /// A scheme under sensitivity variation `.0`.
+    Variation(usize, &'a str),
+    /// The affine-consequent TFCMAC diagnostic.
+    Affine,
+    /// A controller on the plant of `errata::VARIANTS[.0]`.
+    Errata(usize, &'a str),
+}
+
+/// The runs of one printed-Eq. (29) variant (the errata diagnostic).
+struct ErrataRun {
+    /// Which terms are printed.
+    label: &'static str,
+    /// RMSE of the controllers whose run succeeded.
+    table: RmseTable,
+    /// `label: reason` of the runs that failed.
+    failures: Vec<String>,
+}
 
 /// The durations of the sensitivity study (s).
 const DURATIONS: [f64; 3] = [10.0, 20.0, 40.0];
@@ -115,49 +136,80 @@ pub(crate) fn reproduce(
         });
     }
     let schemes: Vec<&str> = paper::SCHEMES.iter().map(|(n, _)| *n).collect();
-    let mut jobs: Vec<(usize, &str)> = names.iter().map(|n| (usize::MAX, *n)).collect();
+    let mut jobs: Vec<Job<'_>> = names.iter().map(|n| Job::Main(n)).collect();
     for (i, v) in variations.iter().enumerate() {
         if v.prefix.is_none() {
-            jobs.extend(schemes.iter().map(|n| (i, *n)));
+            jobs.extend(schemes.iter().map(|n| Job::Variation(i, n)));
         }
     }
-    // Last job: the diagnostic TFCMAC with an affine consequent.
+    // The diagnostic TFCMAC with an affine consequent, then every controller
+    // on each printed-Eq. (29) plant (skipped for a plant that is not the
+    // two-link arm, which the stated-settings guard reports anyway).
     let affine_setup = setup.with_affine_tfcmac();
-    jobs.push((AFFINE, "tfcmac"));
-    let results = parallel::map(&jobs, |&(v, name)| {
-        if v == usize::MAX {
-            setup.run(name)
-        } else if v == AFFINE {
-            affine_setup.run(name)
-        } else {
-            variations[v].setup.run(name)
+    jobs.push(Job::Affine);
+    let arm = setup.two_link_arm();
+    if arm.is_some() {
+        for k in 0..errata::VARIANTS.len() {
+            jobs.extend(names.iter().map(|n| Job::Errata(k, n)));
+        }
+    }
+    let results = parallel::map(&jobs, |job| match *job {
+        Job::Main(name) => setup.run(name),
+        Job::Variation(v, name) => variations[v].setup.run(name),
+        Job::Affine => affine_setup.run("tfcmac"),
+        Job::Errata(k, name) => {
+            let arm = arm.expect("errata jobs only for the two-link arm");
+            let body = errata::PrintedArm {
+                arm,
+                printed: errata::VARIANTS[k].0,
+            };
+            setup.run_on_body(name, body)
         }
     });
-    let affine = results
-        .last()
-        .and_then(|r| r.as_ref().ok())
-        .map(|o| o.rmse_q);
-    let (jobs, results) = (&jobs[..jobs.len() - 1], &results[..results.len() - 1]);
     eprintln!("runs: {:.2} s", start.elapsed().as_secs_f64());
     let mut outcomes = Vec::new();
-    for (r, name) in results[..names.len()].iter().zip(&names) {
-        match r {
-            Ok(o) => outcomes.push(o.clone()),
-            Err(e) => {
-                return Err(Error::RunFailed {
-                    controller: (*name).to_owned(),
-                    reason: e.to_string(),
-                });
-            }
+    let mut per_variation: Vec<Vec<Result<Outcome, String>>> = vec![Vec::new(); variations.len()];
+    let mut affine = None;
+    let mut errata_runs: Vec<ErrataRun> = errata::VARIANTS
+        .iter()
+        .take(if arm.is_some() {
+            errata::VARIANTS.len()
+        } else {
+            0
+        })
+        .map(|(_, label)| ErrataRun {
+            label,
+            table: RmseTable::new(),
+            failures: Vec::new(),
+        })
+        .collect();
+    for (job, r) in jobs.iter().zip(&results) {
+        match *job {
+            Job::Main(name) => match r {
+                Ok(o) => outcomes.push(o.clone()),
+                Err(e) => {
+                    return Err(Error::RunFailed {
+                        controller: name.to_owned(),
+                        reason: e.to_string(),
+                    });
+                }
+            },
+            Job::Variation(v, _) => per_variation[v].push(match r {
+                Ok(o) => Ok(o.clone()),
+                Err(e) => Err(e.to_string()),
+            }),
+            Job::Affine => affine = r.as_ref().ok().map(|o| o.rmse_q),
+            Job::Errata(k, name) => match r {
+                Ok(o) => {
+                    errata_runs[k].table.insert(name.to_owned(), o.rmse_q);
+                }
+                Err(e) => errata_runs[k]
+                    .failures
+                    .push(format!("{}: {e}", paper::label(name))),
+            },
         }
     }
-    let mut per_variation: Vec<Vec<Result<Outcome, String>>> = vec![Vec::new(); variations.len()];
-    for (&(v, _), r) in jobs.iter().zip(results).skip(names.len()) {
-        per_variation[v].push(match r {
-            Ok(o) => Ok(o.clone()),
-            Err(e) => Err(e.to_string()),
-        });
-    }
+    drop(results);
     for (i, v) in variations.iter().enumerate() {
         if let Some((source, t_end)) = v.prefix {
             per_variation[i] = per_variation[source]
@@ -260,6 +312,7 @@ pub(crate) fn reproduce(
         sensitivity: &sensitivity,
         prefix_check: &prefix_check,
         affine,
+        errata: &errata_runs,
         tuning: tuning.as_ref(),
         figures: &figures,
     })?;
@@ -359,6 +412,186 @@ pub(crate) fn reproduce(
     }
     println!("{flag}: {}", if ok { "PASS" } else { "FAILED" });
     Ok(ok)
+}
+
+/// `holds` / `no` per joint, as in the sensitivity table.
+fn ranking_cell(r: &Ranking) -> String {
+    let v = |b: bool| if b { "holds" } else { "no" };
+    format!("j1 {}, j2 {}", v(r.holds[0]), v(r.holds[1]))
+}
+
+/// The scheme order per joint, best first.
+fn order_cell(r: &Ranking, j: usize) -> String {
+    r.order[j]
+        .iter()
+        .map(|n| paper::label(n))
+        .collect::<Vec<_>>()
+        .join(" < ")
+}
+
+/// TFCMAC against the paper's bound, per joint.
+fn bound_cell(table: &RmseTable) -> String {
+    let Some(t) = table.get("tfcmac") else {
+        return "no TFCMAC run".to_owned();
+    };
+    let failing: Vec<usize> = check::paper_bound(table)
+        .iter()
+        .filter_map(|f| match f {
+            Failure::AbovePaper { joint, .. } => Some(*joint),
+            _ => None,
+        })
+        .collect();
+    let v = |j: usize| {
+        if failing.contains(&j) {
+            "above"
+        } else {
+            "within"
+        }
+    };
+    format!(
+        "{} / {}: j1 {}, j2 {}",
+        fmt_rmse(t[0]),
+        fmt_rmse(t[1]),
+        v(1),
+        v(2)
+    )
+}
+
+/// The report's "Effect of the errata" section: every controller on the
+/// arm of Eq. (29) as printed, per variant, against the corrected runs of
+/// Table 1 (`corrected`).
+fn errata_section(b: &mut Vec<Block>, corrected: &RmseTable, runs: &[ErrataRun]) {
+    b.push(Block::Heading(
+        2,
+        "Effect of the errata (diagnostic: non-physical plants, not part of Table 1)".to_owned(),
+    ));
+    if runs.is_empty() {
+        b.push(Block::Para(
+            "Not run: the scenario's plant is not the paper's two-link arm.".to_owned(),
+        ));
+        return;
+    }
+    b.push(Block::Para(
+        "Eq. (29) prints three terms that are not the dynamics of the arm it describes \
+         (`docs/paper-errata.md`): `M22 = l2 m2`, `V21 = m2 l1 l2 sin q2` (no `q̇1`) and \
+         `G1 = (m1+m2) l1 g cos q1 + l2 m2 cos(q1+q2)` (no `g` in the second term). Table 1 \
+         uses the corrected equations. To measure what the printed ones would change, every \
+         controller is run again with the plant's rigid body replaced by Eq. (29) as printed, \
+         one variant per row below. Computed torque then uses the plant's own printed model, \
+         so it stays exact for that plant. The four schemes keep the shipped tuned parameters, \
+         which were not re-tuned for these plants. Friction, disturbance, reference, initial \
+         state, gains and timing are as shipped."
+            .to_owned(),
+    ));
+    b.push(Block::Para(
+        "**These plants are not physical.** With the printed `V21`, `Ṁ − 2V` is not skew, so \
+         the unforced arm does not conserve energy and the stability argument of the paper does \
+         not apply. The printed `G` is not the gradient of any potential, because \
+         `∂G1/∂q2 ≠ ∂G2/∂q1`. At the paper's `l2 = 1 m` the printed `M22` is the same number as \
+         `m2 l2²`, so it changes nothing here. The printed arm lives in `xtask/src/errata.rs`, \
+         not in `robot-dynamics`. None of these numbers is part of Table 1, of `--check`, or of \
+         the ranking and bound verdicts."
+            .to_owned(),
+    ));
+    let corrected_rk = check::ranking(corrected);
+    let corrected_bound = check::paper_bound(corrected).is_empty();
+    let mut rows = vec![vec![
+        "corrected (Table 1)".to_owned(),
+        order_cell(&corrected_rk, 0),
+        order_cell(&corrected_rk, 1),
+        ranking_cell(&corrected_rk),
+        bound_cell(corrected),
+        "—".to_owned(),
+    ]];
+    for run in runs {
+        let rk = check::ranking(&run.table);
+        let changes: Vec<&str> = [
+            (rk.order != corrected_rk.order, "order of the schemes"),
+            (rk.holds != corrected_rk.holds, "paper's ranking verdict"),
+            (
+                check::paper_bound(&run.table).is_empty() != corrected_bound,
+                "TFCMAC bound verdict",
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(changed, what)| changed.then_some(what))
+        .collect();
+        let change = if changes.is_empty() {
+            "none".to_owned()
+        } else {
+            changes.join(", ")
+        };
+        rows.push(vec![
+            run.label.to_owned(),
+            order_cell(&rk, 0),
+            order_cell(&rk, 1),
+            ranking_cell(&rk),
+            bound_cell(&run.table),
+            change,
+        ]);
+    }
+    b.push(Block::Table {
+        header: [
+            "Plant",
+            "Order, joint 1",
+            "Order, joint 2",
+            "Paper's ranking",
+            "TFCMAC against 0.0047 / 0.0032",
+            "Change against Table 1",
+        ]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect(),
+        rows,
+    });
+    for run in runs {
+        b.push(Block::Heading(3, format!("Plant: {}", run.label)));
+        let rows = paper::SCHEMES
+            .iter()
+            .chain(paper::REFERENCES.iter())
+            .map(|(name, label)| {
+                let mut row = vec![(*label).to_owned()];
+                for j in 0..2 {
+                    match run.table.get(*name) {
+                        Some(x) => {
+                            row.push(fmt_rmse(x[j]));
+                            row.push(match paper::published(name) {
+                                Some(p) => ratio(x[j], p[j]),
+                                None => "—".to_owned(),
+                            });
+                            row.push(match corrected.get(*name) {
+                                Some(c) => ratio(x[j], c[j]),
+                                None => "—".to_owned(),
+                            });
+                        }
+                        None => row.extend(["failed".to_owned(), "—".to_owned(), "—".to_owned()]),
+                    }
+                }
+                row
+            })
+            .collect();
+        b.push(Block::Table {
+            header: [
+                "Controller",
+                "RMSE joint 1",
+                "/ paper",
+                "/ corrected",
+                "RMSE joint 2",
+                "/ paper",
+                "/ corrected",
+            ]
+            .iter()
+            .map(|s| (*s).to_owned())
+            .collect(),
+            rows,
+        });
+        if !run.failures.is_empty() {
+            b.push(Block::Para(format!(
+                "Failed runs: {}.",
+                run.failures.join("; ")
+            )));
+        }
+    }
 }
 
 /// A figure to draw: file stem, caption, and the drawing routine.
@@ -521,7 +754,7 @@ fn console_table(table: &RmseTable) -> String {
     s
 }
 
-fn ranking_sentence(r: &Ranking) -> String {
+pub(crate) fn ranking_sentence(r: &Ranking) -> String {
     let order = |j: usize| {
         r.order[j]
             .iter()
@@ -582,6 +815,7 @@ struct ReportInput<'a> {
     sensitivity: &'a [(&'a Variation, RmseTable, Vec<String>)],
     prefix_check: &'a [String],
     affine: Option<[f64; 2]>,
+    errata: &'a [ErrataRun],
     tuning: Option<&'a TuningRecord>,
     figures: &'a [Figure],
 }
@@ -814,6 +1048,8 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
         }
         None => b.push(p("The affine-consequent diagnostic run failed.")),
     }
+
+    errata_section(&mut b, r.table, r.errata);
 
     b.push(h(2, "Tuning record"));
     match r.tuning {

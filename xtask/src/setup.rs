@@ -4,10 +4,14 @@
 
 use std::path::{Path, PathBuf};
 
-use adaptive_control::InputVector;
-use fcmac::RbfCentres;
-use sim::plant::DisturbanceModel;
-use sim::scenario::{ApproximatorSpec, ControllerKind, ControllerSpec, ModelSpec};
+use adaptive_control::{
+    ComputedTorque, Controller, InputVector, LearningRates, NeuralController, Pd,
+};
+use fcmac::{Approximator, Cmac, Rbf, RbfCentres, RecurrentCmac, Tfcmac};
+use robot_dynamics::{RigidBody, TwoLinkArm};
+use sim::LoopConfig;
+use sim::plant::{DisturbanceModel, Plant};
+use sim::scenario::{ApproximatorSpec, ControllerKind, ControllerSpec, ModelSpec, ReferenceSpec};
 use sim::{Scenario, SimError, Trace};
 
 use crate::check::Failure;
@@ -233,6 +237,102 @@ impl Setup {
             rmse_q: two(&out.metrics.rmse_q),
             rmse_qd: two(&out.metrics.rmse_qd),
             trace: out.trace,
+        })
+    }
+
+    /// The shipped plant's two-link arm (`None` for another plant model).
+    pub(crate) fn two_link_arm(&self) -> Option<TwoLinkArm> {
+        match &self.scenario.plant.model {
+            ModelSpec::TwoLink(arm) => Some(*arm),
+            _ => None,
+        }
+    }
+
+    /// Runs `controller` on the scenario with the plant's rigid body replaced
+    /// by `body`: friction, disturbance, reference, initial state, timing and
+    /// the controller as in the scenario, and `computed-torque` given `body`
+    /// (with the scenario's friction) as its model. The loop is
+    /// `sim::closed_loop::simulate`, the metrics `sim::Metrics`; with the
+    /// shipped arm as `body` this is [`Setup::run`] bit for bit (tested).
+    pub(crate) fn run_on_body<R: RigidBody + Clone>(
+        &self,
+        controller: &str,
+        body: R,
+    ) -> Result<Outcome, Error> {
+        let sc = &self.scenario;
+        let spec = sc.controller(controller)?;
+        let failed = |reason: String| Error::RunFailed {
+            controller: controller.to_owned(),
+            reason,
+        };
+        let ReferenceSpec::Sine(reference) = &sc.reference else {
+            return Err(failed("the reference is not a sine".into()));
+        };
+        let cfg = LoopConfig {
+            duration: sc.duration,
+            sample_time: sc.sample_time,
+            integrator: sc.integrator,
+            q0: sc.initial_state.q.clone(),
+            qd0: sc.initial_state.qd.clone(),
+            lambda: spec.gains.lambda.clone(),
+        };
+        let friction = sc.plant.friction.clone();
+        let mut c: Box<dyn Controller> = match spec.kind {
+            ControllerKind::Pd => {
+                Box::new(Pd::new(spec.gains.clone()).map_err(|e| failed(e.to_string()))?)
+            }
+            ControllerKind::ComputedTorque => Box::new(
+                ComputedTorque::new(body.clone(), friction.clone(), spec.gains.clone())
+                    .and_then(|c| c.with_robust(spec.options.robust))
+                    .map_err(|e| failed(e.to_string()))?,
+            ),
+            ControllerKind::Neural => {
+                let input = spec.input.unwrap_or_default();
+                let (Some(approx), Some(rates)) = (&spec.approximator, &spec.rates) else {
+                    return Err(failed(
+                        "a neural controller without approximator or rates".into(),
+                    ));
+                };
+                fn neural<A: Approximator + 'static>(
+                    a: Result<A, fcmac::FcmacError>,
+                    input: InputVector,
+                    spec: &ControllerSpec,
+                    rates: &LearningRates,
+                ) -> Result<Box<dyn Controller>, String> {
+                    let a = a.map_err(|e| e.to_string())?;
+                    let c = NeuralController::new(
+                        a,
+                        input,
+                        spec.gains.clone(),
+                        rates.clone(),
+                        spec.options.clone(),
+                    )
+                    .map_err(|e| e.to_string())?;
+                    Ok(Box::new(c))
+                }
+                match approx {
+                    ApproximatorSpec::Tfcmac(s) => neural(Tfcmac::from_spec(s), input, spec, rates),
+                    ApproximatorSpec::Cmac(s) => neural(Cmac::from_spec(s), input, spec, rates),
+                    ApproximatorSpec::Rcmac(s) => {
+                        neural(RecurrentCmac::from_spec(s), input, spec, rates)
+                    }
+                    ApproximatorSpec::Rbf(s) => neural(Rbf::from_spec(s), input, spec, rates),
+                }
+                .map_err(failed)?
+            }
+        };
+        let plant = Plant {
+            body,
+            friction,
+            disturbance: sc.plant.disturbance.clone(),
+        };
+        let trace = sim::simulate(&plant, c.as_mut(), reference, &cfg, &mut |_, _| {})?;
+        let m = sim::Metrics::from_trace(&trace, &sc.metrics);
+        Ok(Outcome {
+            controller: spec.name.clone(),
+            rmse_q: two(&m.rmse_q),
+            rmse_qd: two(&m.rmse_qd),
+            trace,
         })
     }
 
@@ -804,6 +904,29 @@ mod tests {
             ranges_for(InputVector::State, 2),
             vec![[-0.22, 0.22], [-0.22, 0.22], [-0.62, 0.62], [-0.62, 0.62]]
         );
+    }
+
+    #[test]
+    fn a_run_on_the_shipped_arm_through_the_generic_loop_is_sim_run_bit_for_bit() {
+        let base = shipped().with_duration(1.0);
+        let arm = base
+            .two_link_arm()
+            .expect("the paper's plant is the two-link arm");
+        for name in base.controllers() {
+            let ours = base.run_on_body(&name, arm).unwrap();
+            let sims = base.run(&name).unwrap();
+            assert_eq!(ours.trace, sims.trace, "{name}");
+            assert_eq!(ours.rmse_q.map(f64::to_bits), sims.rmse_q.map(f64::to_bits));
+            assert_eq!(ours.controller, name);
+        }
+        // A different body gives a different run (the body is used).
+        let heavier = TwoLinkArm { m2: 2.5, ..arm };
+        let other = base.run_on_body("tfcmac", heavier).unwrap();
+        assert_ne!(other.trace, base.run("tfcmac").unwrap().trace);
+        assert!(matches!(
+            base.run_on_body("nope", arm),
+            Err(Error::Sim(SimError::UnknownController { .. }))
+        ));
     }
 
     #[test]

@@ -121,6 +121,27 @@ impl Search {
     pub(crate) fn chosen(&self) -> &Candidate {
         &self.candidates[self.best]
     }
+
+    /// Index of the candidate the search would have chosen with only its
+    /// first `n` candidates (the same rule: lowest objective, earliest on a
+    /// tie). The design of a larger budget extends the design of a smaller
+    /// one from the same start ([`design`]), so this is the choice of the
+    /// smaller budget. `n` beyond the number of candidates means all of
+    /// them.
+    pub(crate) fn best_of_first(&self, n: usize) -> usize {
+        best_index(&self.candidates[..n.min(self.candidates.len())])
+    }
+}
+
+/// The lowest objective's index; the earliest wins a tie (0 when empty).
+fn best_index(candidates: &[Candidate]) -> usize {
+    candidates.iter().enumerate().fold(0, |best, (i, c)| {
+        if c.objective() < candidates[best].objective() {
+            i
+        } else {
+            best
+        }
+    })
 }
 
 /// The record of a whole `cargo xtask tune`, committed as
@@ -222,13 +243,7 @@ pub(crate) fn search(
             },
         })
         .collect();
-    let best = candidates.iter().enumerate().fold(0, |best, (i, c)| {
-        if c.objective() < candidates[best].objective() {
-            i
-        } else {
-            best
-        }
-    });
+    let best = best_index(&candidates);
     Search {
         controller: controller.to_owned(),
         axes,
@@ -320,6 +335,36 @@ mod tests {
                 .iter()
                 .all(|c| c.objective() >= s.chosen().objective())
         );
+    }
+
+    #[test]
+    fn a_larger_budget_extends_the_smaller_design_and_its_prefix_choice_is_the_smaller_search() {
+        let axes = vec![
+            Axis::categorical("x", &["lewis", "state"]),
+            Axis::log("a", 1e-3, 1e1),
+            Axis::int("n", 2, 8),
+        ];
+        let start = [0.0, 0.5, 4.0];
+        let small = design(&axes, &start, 48);
+        let large = design(&axes, &start, 192);
+        assert_eq!(large[..48], small[..]);
+        // An objective whose minimum over the large design lies beyond the
+        // first 48 candidates.
+        let f = |v: &[f64]| -> Result<[f64; 2], String> {
+            let d = (v[1] / 0.0123).ln();
+            Ok([d * d + v[0], (v[2] - 7.0).abs()])
+        };
+        let s48 = search("x", axes.clone(), &start, 48, f);
+        let s192 = search("x", axes, &start, 192, f);
+        assert_eq!(s192.best_of_first(48), s48.best);
+        assert_eq!(s192.best_of_first(10_000), s192.best);
+        assert!(
+            s192.best >= 48,
+            "the example needs a later minimum: {}",
+            s192.best
+        );
+        assert!(s192.chosen().objective() < s48.chosen().objective());
+        assert_eq!(s192.best_of_first(1), 0);
     }
 
     #[test]

@@ -3,9 +3,10 @@
 
 use std::path::Path;
 
+use crate::check::{self, RmseTable};
 use crate::paper;
 use crate::parallel;
-use crate::reproduce::tuning_record_path;
+use crate::reproduce::{ranking_sentence, tuning_record_path};
 use crate::setup::{self, Error, Setup};
 use crate::tune::{self, Search, TuningRecord};
 
@@ -53,6 +54,7 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         );
         searches.push(search);
     }
+    print!("{}", summary(&searches, budget));
     let mut tuned = setup;
     for s in &searches {
         tuned = tuned.with_free_parameters(&s.controller, &s.chosen().values)?;
@@ -97,6 +99,51 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         tuning_record_path(root).display()
     );
     Ok(true)
+}
+
+/// The chosen candidate of every search, its RMSE per joint and the
+/// paper's-ranking verdict on those choices; when `budget` exceeds
+/// [`DEFAULT_BUDGET`], the same for the choice among the first
+/// `DEFAULT_BUDGET` candidates, which is what a search with the default
+/// budget from the same start chooses (the designs are nested:
+/// `tune::design`).
+fn summary(searches: &[Search], budget: usize) -> String {
+    let mut budgets = vec![budget];
+    if budget > DEFAULT_BUDGET {
+        budgets.insert(0, DEFAULT_BUDGET);
+    }
+    let mut out = String::new();
+    for n in budgets {
+        out.push_str(&format!("best of the first {n} runs per scheme:\n"));
+        let mut table = RmseTable::new();
+        for s in searches {
+            let k = s.best_of_first(n);
+            let c = &s.candidates[k];
+            let input = s
+                .axes
+                .iter()
+                .zip(&c.values)
+                .find_map(|(a, v)| a.choice(*v))
+                .unwrap_or("—");
+            let rmse = match c.rmse_q {
+                Some(r) => {
+                    table.insert(s.controller.clone(), r);
+                    format!("{:.5} / {:.5}", r[0], r[1])
+                }
+                None => "failed".to_owned(),
+            };
+            out.push_str(&format!(
+                "  {:<7} candidate {k:>3}  input {input:<5}  RMSE j1 / j2 {rmse}  objective {:.5}\n",
+                paper::label(&s.controller),
+                c.objective()
+            ));
+        }
+        out.push_str(&format!(
+            "  {}\n",
+            ranking_sentence(&check::ranking(&table))
+        ));
+    }
+    out
 }
 
 /// The scenario text `original` with every searched value of `searches`
@@ -260,6 +307,57 @@ mod tests {
         );
         let t = set_in_controller(&t, "b", "layers", "6").unwrap();
         assert!(t.ends_with("layers = 6\n"), "{t}");
+    }
+
+    #[test]
+    fn the_summary_reports_the_smaller_budgets_choice_and_the_ranking() {
+        use crate::tune::{Axis, Candidate};
+        let search = |name: &str, objectives: &[[f64; 2]]| Search {
+            controller: name.to_owned(),
+            axes: vec![Axis::categorical("input", &["lewis", "state"])],
+            candidates: objectives
+                .iter()
+                .enumerate()
+                .map(|(i, r)| Candidate {
+                    values: vec![(i % 2) as f64],
+                    rmse_q: Some(*r),
+                    failure: None,
+                })
+                .collect(),
+            best: 0,
+        };
+        // TFCMAC becomes best on both joints only after candidate 48.
+        let mut t = vec![[0.02, 0.02]; 60];
+        t[55] = [0.001, 0.001];
+        let searches = vec![
+            search("rbf", &vec![[0.01, 0.01]; 60]),
+            search("cmac", &vec![[0.003, 0.003]; 60]),
+            search("rcmac", &vec![[0.005, 0.005]; 60]),
+            search("tfcmac", &t),
+        ];
+        let s = summary(&searches, 60);
+        let (first, second) = s.split_once("best of the first 60").expect("two blocks");
+        assert!(first.starts_with("best of the first 48 runs"), "{s}");
+        assert!(
+            first.contains("TFCMAC  candidate   0  input lewis  RMSE j1 / j2 0.02000 / 0.02000"),
+            "{s}"
+        );
+        assert!(first.contains("joint 1 does NOT hold"), "{s}");
+        assert!(
+            second.contains("TFCMAC  candidate  55  input state  RMSE j1 / j2 0.00100 / 0.00100"),
+            "{s}"
+        );
+        assert!(
+            second.contains("joint 1 does NOT hold (ours: TFCMAC < CMAC"),
+            "{s}"
+        );
+        // At the default budget there is one block.
+        assert_eq!(
+            summary(&searches, DEFAULT_BUDGET)
+                .matches("best of the first")
+                .count(),
+            1
+        );
     }
 
     #[test]
