@@ -278,6 +278,35 @@ pub struct AdaptationLaw {
     consequent_start: usize,
     leakage: Leakage,
     grad: Vec<f64>,
+    /// Whether the groups cover θ in index order without gaps (then the
+    /// step pass sums `‖θ‖²` of the new parameters in index order).
+    tiles: bool,
+}
+
+/// The projection `Π` of [`AdaptOptions`] (box, then width floor).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Projection {
+    bound: Option<f64>,
+    floor: Option<f64>,
+}
+
+impl Projection {
+    /// No projection.
+    const NONE: Self = Self {
+        bound: None,
+        floor: None,
+    };
+
+    fn of(options: &AdaptOptions) -> Self {
+        Self {
+            bound: options.param_bound,
+            floor: options.width_floor,
+        }
+    }
+
+    fn is_active(&self) -> bool {
+        self.bound.is_some() || self.floor.is_some()
+    }
 }
 
 impl AdaptationLaw {
@@ -322,6 +351,13 @@ impl AdaptationLaw {
             });
         }
         let gamma = rates.gamma.clone().unwrap_or_else(|| vec![1.0; n_rules]);
+        let mut end = 0;
+        let mut tiles = true;
+        for g in &groups {
+            tiles &= g.start == end;
+            end = g.end;
+        }
+        tiles &= end == n_params;
         Ok(Self {
             groups,
             gamma,
@@ -330,6 +366,7 @@ impl AdaptationLaw {
             consequent_start,
             leakage,
             grad: vec![0.0; n_params],
+            tiles,
         })
     }
 
@@ -367,52 +404,136 @@ impl AdaptationLaw {
         scale: f64,
         theta_dot: &mut [f64],
     ) -> Result<(), ControlError> {
-        check_len("theta_dot", theta_dot.len(), self.grad.len())?;
+        self.step_into(approx, x, alpha, scale, Projection::NONE, theta_dot)
+            .map(|_| ())
+    }
+
+    /// The whole parameter step of one update in one pass over θ: `scale · θ̇`
+    /// (the forward-Euler step for `scale = T_s`), projected by `proj`
+    /// (`Π(θ + step) − θ`), into `step`; returns `Σ_k (θ_k + step_k)²` summed
+    /// in index order, i.e. `‖θ‖²` after [`Approximator::apply_step`] to the
+    /// last bit (that step is one IEEE addition per entry), when the groups
+    /// tile θ in order, else `None`.
+    ///
+    /// The sum is a chain of dependent additions; carried by the loop that
+    /// computes the step, its latency hides behind that work instead of
+    /// adding a pass of its own.
+    pub(crate) fn step_into<A: Approximator>(
+        &mut self,
+        approx: &mut A,
+        x: &[f64],
+        alpha: &[f64],
+        scale: f64,
+        proj: Projection,
+        step: &mut [f64],
+    ) -> Result<Option<f64>, ControlError> {
+        check_len("theta_dot", step.len(), self.grad.len())?;
         check_len("theta", approx.params().len(), self.grad.len())?;
         approx.vjp_into(x, alpha, &mut self.grad)?;
         let c = self.leakage.coefficient(alpha);
         let theta = approx.params();
+        let mut sq = -0.0f64;
         for g in &self.groups {
             let leaky = matches!(g.kind, ParamKind::Consequents | ParamKind::RecurrentWeights);
             let range = g.start..g.end;
             let (grad, th, out) = (
                 &self.grad[range.clone()],
                 &theta[range.clone()],
-                &mut theta_dot[range],
+                &mut step[range],
             );
-            if g.kind == ParamKind::Consequents {
-                // Blocks of `n_terms` entries share one rule `l` and one Γ_l
-                // (layout `(o · n_rules + l) · n_terms + t`).
-                // `l` = block index mod n_rules, kept by a wrapping counter
-                // (no integer division per block).
-                let mut l = 0;
-                for ((out, grad), th) in out
-                    .chunks_exact_mut(self.n_terms)
-                    .zip(grad.chunks_exact(self.n_terms))
-                    .zip(th.chunks_exact(self.n_terms))
-                {
-                    let gain = scale * g.rate * self.gamma[l];
-                    l += 1;
-                    if l == self.n_rules {
-                        l = 0;
-                    }
-                    for ((o, d), t) in out.iter_mut().zip(grad).zip(th) {
-                        *o = gain * (d - c * t);
-                    }
-                }
-            } else if leaky {
-                let gain = scale * g.rate;
-                for ((o, d), t) in out.iter_mut().zip(grad).zip(th) {
-                    *o = gain * (d - c * t);
-                }
+            let floor = if g.kind == ParamKind::Widths {
+                proj.floor
             } else {
-                let gain = scale * g.rate;
-                for (o, d) in out.iter_mut().zip(grad) {
-                    *o = gain * d;
+                None
+            };
+            // One monomorphic loop per (leakage, projection) case, so the
+            // per-entry work has no branch on the options. The projections
+            // are those of `Π`: the box, then the width floor, then the
+            // difference to θ (all of them are `(θ + s) − θ` when any
+            // projection is on, even for a group that neither bound moves).
+            match (proj.is_active(), proj.bound, floor) {
+                (false, _, _) => {
+                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |_, s| s)
+                }
+                (true, None, None) => {
+                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |t, s| {
+                        (t + s) - t
+                    })
+                }
+                (true, Some(b), None) => {
+                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |t, s| {
+                        (t + s).clamp(-b, b) - t
+                    })
+                }
+                (true, None, Some(f)) => {
+                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |t, s| {
+                        (t + s).max(f) - t
+                    })
+                }
+                (true, Some(b), Some(f)) => {
+                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |t, s| {
+                        (t + s).clamp(-b, b).max(f) - t
+                    })
                 }
             }
         }
-        Ok(())
+        Ok(self.tiles.then_some(sq))
+    }
+
+    /// One group of [`AdaptationLaw::step_into`]: `out_k = proj(θ_k, gain_k (d_k − c θ_k))`
+    /// (`gain_k d_k` for groups without leakage), `sq += (θ_k + out_k)²`.
+    #[inline(always)]
+    fn group_pass(
+        &self,
+        g: &Group,
+        leaky: bool,
+        c: f64,
+        scale: f64,
+        grad: &[f64],
+        th: &[f64],
+        out: &mut [f64],
+        sq: &mut f64,
+        proj: impl Fn(f64, f64) -> f64,
+    ) {
+        let mut acc = *sq;
+        let mut entry = |o: &mut f64, s: f64, t: f64| {
+            let s = proj(t, s);
+            *o = s;
+            let v = t + s;
+            acc += v * v;
+        };
+        if g.kind == ParamKind::Consequents {
+            // Blocks of `n_terms` entries share one rule `l` and one Γ_l
+            // (layout `(o · n_rules + l) · n_terms + t`).
+            // `l` = block index mod n_rules, kept by a wrapping counter
+            // (no integer division per block).
+            let mut l = 0;
+            for ((out, grad), th) in out
+                .chunks_exact_mut(self.n_terms)
+                .zip(grad.chunks_exact(self.n_terms))
+                .zip(th.chunks_exact(self.n_terms))
+            {
+                let gain = scale * g.rate * self.gamma[l];
+                l += 1;
+                if l == self.n_rules {
+                    l = 0;
+                }
+                for ((o, d), &t) in out.iter_mut().zip(grad).zip(th) {
+                    entry(o, gain * (d - c * t), t);
+                }
+            }
+        } else if leaky {
+            let gain = scale * g.rate;
+            for ((o, d), &t) in out.iter_mut().zip(grad).zip(th) {
+                entry(o, gain * (d - c * t), t);
+            }
+        } else {
+            let gain = scale * g.rate;
+            for ((o, d), &t) in out.iter_mut().zip(grad).zip(th) {
+                entry(o, gain * d, t);
+            }
+        }
+        *sq = acc;
     }
 
     /// The parameter part of the Lyapunov function (26):
@@ -627,30 +748,6 @@ impl<A: Approximator> NeuralController<A> {
         self.law
             .rate_into(&mut self.approx, &self.x, &self.sliding.alpha, theta_dot)
     }
-
-    /// Projection `Π` of [`AdaptOptions`] applied to the step in
-    /// `self.theta_dot` (scaled to a step in place).
-    fn project_step(&mut self) {
-        let theta = self.approx.params();
-        let bound = self.options.param_bound;
-        let floor = self.options.width_floor;
-        if bound.is_none() && floor.is_none() {
-            return;
-        }
-        for g in self.approx.param_groups() {
-            let is_width = g.kind == ParamKind::Widths;
-            for i in g.range.clone() {
-                let mut next = theta[i] + self.theta_dot[i];
-                if let Some(b) = bound {
-                    next = next.clamp(-b, b);
-                }
-                if is_width && let Some(f) = floor {
-                    next = next.max(f);
-                }
-                self.theta_dot[i] = next - theta[i];
-            }
-        }
-    }
 }
 
 fn norm(x: &[f64]) -> f64 {
@@ -707,18 +804,20 @@ impl<A: Approximator> Controller for NeuralController<A> {
             self.tau[i] = v;
         }
         if period > 0.0 && self.law.is_adaptive() {
-            self.law.scaled_rate_into(
+            // The step, its projection `Π` and `‖θ + step‖²` (same order,
+            // same bits as `norm` of the new θ) in one pass.
+            let sq = self.law.step_into(
                 &mut self.approx,
                 &self.x,
                 &self.sliding.alpha,
                 period,
+                Projection::of(&self.options),
                 &mut self.theta_dot,
             )?;
-            self.project_step();
             self.approx.apply_step(&self.theta_dot)?;
-            // ‖θ‖ for the telemetry: the sum of squares comes from the pass
-            // that applied the step (same order, same bits as `norm`).
-            self.param_norm = self.approx.param_norm_squared().sqrt();
+            self.param_norm = sq
+                .unwrap_or_else(|| self.approx.param_norm_squared())
+                .sqrt();
         }
         self.approx.advance();
         self.saturated = saturated;
@@ -749,6 +848,151 @@ impl<A: Approximator> Controller for NeuralController<A> {
             u_r: &self.u_r,
             saturated: self.saturated,
             param_norm: Some(self.param_norm),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use fcmac::{ConsequentForm, FcmacError, Init, ParamGroup, Tfcmac, TfcmacSpec};
+
+    use super::*;
+
+    fn net() -> Tfcmac {
+        Tfcmac::from_spec(&TfcmacSpec {
+            ranges: vec![[-0.5, 0.5]; 10],
+            layers: 2,
+            blocks: 3,
+            n_outputs: 2,
+            width_scale: 2.0,
+            consequent: ConsequentForm::PaperLinear,
+            init: Init::Uniform {
+                amplitude: 0.3,
+                seed: 7,
+            },
+        })
+        .unwrap()
+    }
+
+    /// A TFCMAC that lists its parameter groups in reverse order (a valid
+    /// layout that does not tile θ in index order).
+    struct Reversed {
+        net: Tfcmac,
+        groups: Vec<ParamGroup>,
+    }
+
+    impl Approximator for Reversed {
+        fn n_inputs(&self) -> usize {
+            self.net.n_inputs()
+        }
+        fn n_outputs(&self) -> usize {
+            self.net.n_outputs()
+        }
+        fn n_rules(&self) -> usize {
+            self.net.n_rules()
+        }
+        fn params(&self) -> &[f64] {
+            self.net.params()
+        }
+        fn param_groups(&self) -> &[ParamGroup] {
+            &self.groups
+        }
+        fn evaluate_into(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), FcmacError> {
+            self.net.evaluate_into(x, y)
+        }
+        fn vjp_into(&mut self, x: &[f64], c: &[f64], grad: &mut [f64]) -> Result<(), FcmacError> {
+            self.net.vjp_into(x, c, grad)
+        }
+        fn set_params(&mut self, theta: &[f64]) -> Result<(), FcmacError> {
+            self.net.set_params(theta)
+        }
+        fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError> {
+            self.net.apply_step(step)
+        }
+    }
+
+    fn drive<A: Approximator>(ctl: &mut NeuralController<A>, k: usize) {
+        let t = k as f64 * 1e-3;
+        let q = [0.1 * (3.0 * t).sin() + 0.05, -0.08 * t.cos()];
+        let qd = [0.3 * (3.0 * t).cos(), 0.08 * t.sin()];
+        let (qr, qdr, qddr) = ([0.1 * t.sin(); 2], [0.1 * t.cos(); 2], [-0.1 * t.sin(); 2]);
+        let mut tau = [0.0; 2];
+        ctl.update(
+            t,
+            1e-3,
+            Measurement { q: &q, qd: &qd },
+            ReferenceSample {
+                q: &qr,
+                qd: &qdr,
+                qdd: &qddr,
+            },
+            &mut tau,
+        )
+        .unwrap();
+    }
+
+    /// The telemetry ‖θ‖, summed in the step pass, is `norm(params())` of
+    /// the new θ to the last bit, with and without each projection and
+    /// leakage, and through the fallback when the groups do not tile θ.
+    #[test]
+    fn telemetry_norm_is_the_norm_of_the_new_parameters_bit_for_bit() {
+        let cases = [
+            AdaptOptions::default(),
+            AdaptOptions {
+                width_floor: Some(0.3),
+                ..AdaptOptions::default()
+            },
+            AdaptOptions {
+                param_bound: Some(0.31),
+                ..AdaptOptions::default()
+            },
+            AdaptOptions {
+                param_bound: Some(0.31),
+                width_floor: Some(0.3),
+                leakage: Leakage::Sigma { sigma: 0.5 },
+                ..AdaptOptions::default()
+            },
+        ];
+        let rates = LearningRates::ratfc(50.0, 0.5, 0.5);
+        for options in cases {
+            let mut tiled = NeuralController::new(
+                net(),
+                InputVector::Lewis,
+                Gains::paper(),
+                rates.clone(),
+                options.clone(),
+            )
+            .unwrap();
+            assert!(tiled.law().tiles);
+            let n = net();
+            let mut groups = n.param_groups().to_vec();
+            groups.reverse();
+            let mut reversed = NeuralController::new(
+                Reversed { net: n, groups },
+                InputVector::Lewis,
+                Gains::paper(),
+                rates.clone(),
+                options.clone(),
+            )
+            .unwrap();
+            assert!(!reversed.law().tiles);
+            let theta0 = tiled.approximator().params().to_vec();
+            for k in 0..200 {
+                drive(&mut tiled, k);
+                drive(&mut reversed, k);
+                let p = tiled.approximator().params();
+                let expected = norm(p).to_bits();
+                assert_eq!(
+                    tiled.telemetry().param_norm.map(f64::to_bits),
+                    Some(expected)
+                );
+                assert_eq!(
+                    reversed.telemetry().param_norm.map(f64::to_bits),
+                    Some(expected)
+                );
+                assert_eq!(reversed.approximator().params(), p);
+            }
+            assert_ne!(tiled.approximator().params(), &theta0[..], "{options:?}");
         }
     }
 }

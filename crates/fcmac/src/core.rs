@@ -93,9 +93,6 @@ pub(crate) struct Core {
     /// 1 / v_il, refreshed whenever the widths change (no division in the
     /// hot paths).
     inv_w: Vec<f64>,
-    /// `Σ θ_k²`, summed in index order (what `params().iter().map(|v| v * v)
-    /// .sum()` gives), kept current by every change of θ.
-    sq_norm: f64,
     s: Scratch,
 }
 
@@ -243,7 +240,6 @@ impl Core {
         let n_mem = n_l * p.n_i;
         let mem = if rec.is_some() { n_mem } else { 0 };
         let n_theta = theta.len();
-        let sq_norm = sq_norm(&theta);
         let n_cand_inv = if p.adaptive_widths { n_mem } else { 0 };
         let mut core = Core {
             n_i: p.n_i,
@@ -260,7 +256,6 @@ impl Core {
             prev: vec![0.0; mem],
             has_last: false,
             inv_w: vec![0.0; n_mem],
-            sq_norm,
             s: Scratch {
                 f: vec![0.0; n_mem],
                 r: vec![0.0; n_l],
@@ -304,9 +299,9 @@ impl Core {
     pub(crate) fn params(&self) -> &[f64] {
         &self.theta
     }
-    /// `Σ θ_k²` in index order (cached; see [`crate::Approximator::param_norm_squared`]).
+    /// `Σ θ_k²` in index order (see [`crate::Approximator::param_norm_squared`]).
     pub(crate) fn param_norm_squared(&self) -> f64 {
-        self.sq_norm
+        sq_norm(&self.theta)
     }
     pub(crate) fn param_groups(&self) -> &[ParamGroup] {
         &self.groups
@@ -454,12 +449,22 @@ impl Core {
         check_len("grad", self.theta.len(), grad.len())?;
         self.forward(x);
         let (n_i, n_l, n_t) = (self.n_i, self.n_l, self.n_t);
-        // Consequents: ∂y_o/∂p_olt = r_l φ_t.
+        // Finiteness of the gradient without a second pass over it: `bad`
+        // collects a sufficient condition for a non-finite entry, and only
+        // then is `grad` scanned (so the error, index and value are those of
+        // the full scan, and a false alarm costs one scan).
+        let mut bad = false;
+        // Consequents: ∂y_o/∂p_olt = r_l φ_t. φ is finite (x is checked), so
+        // an entry `c_o r_l · φ_t` is non-finite only if `c_o r_l` is or the
+        // product overflows; rounding is monotone, so
+        // `|c_o r_l| · max_t |φ_t|` finite rules both out for the block.
+        let phi_max = self.s.phi.iter().fold(0.0f64, |m, p| m.max(p.abs()));
         let cons = self.cons.clone();
         for o in 0..self.n_o {
             for l in 0..n_l {
                 let base = cons.start + (o * n_l + l) * n_t;
                 let cr = c[o] * self.s.r[l];
+                bad |= !(cr.abs() * phi_max).is_finite();
                 for (gt, ph) in grad[base..base + n_t].iter_mut().zip(&self.s.phi) {
                     *gt = cr * ph;
                 }
@@ -504,25 +509,35 @@ impl Core {
                 // ∂r_l/∂m_il = 2 r_l F_il / v_il
                 if has_m {
                     for ((g, f), q) in gm[span.clone()].iter_mut().zip(f).zip(q) {
-                        *g = sl * f * q;
+                        let v = sl * f * q;
+                        *g = v;
+                        bad |= !v.is_finite();
                     }
                 }
                 // ∂r_l/∂v_il = 2 r_l F_il² / v_il
                 if has_v {
                     for ((g, f), q) in gv[span.clone()].iter_mut().zip(f).zip(q) {
-                        *g = sl * f * f * q;
+                        let v = sl * f * f * q;
+                        *g = v;
+                        bad |= !v.is_finite();
                     }
                 }
                 // ∂r_l/∂wʳ_il = −2 r_l F_il μ_il(t−T) / v_il
                 if has_r {
                     let prev = &self.prev[span.clone()];
                     for (((g, f), q), m) in gw[span].iter_mut().zip(f).zip(q).zip(prev) {
-                        *g = -sl * f * q * m;
+                        let v = -sl * f * q * m;
+                        *g = v;
+                        bad |= !v.is_finite();
                     }
                 }
             }
         }
-        check_finite("grad", grad)
+        if bad {
+            check_finite("grad", grad)
+        } else {
+            Ok(())
+        }
     }
 
     /// r_l into `r` (length n_l).
@@ -578,19 +593,19 @@ impl Core {
         self.validate(theta)?;
         self.theta.copy_from_slice(theta);
         self.invalidate();
-        self.sq_norm = sq_norm(&self.theta);
         self.refresh_inv();
         Ok(())
     }
 
     pub(crate) fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError> {
         check_len("step", self.theta.len(), step.len())?;
-        // One pass: candidate θ + step, its finiteness, `Σ θ_k²` in index
-        // order and, over the adaptive widths, their positivity and 1 / v.
-        // θ itself is always finite (checked at construction and by every
-        // change), so the candidate is finite exactly when the step is and
-        // the sum does not overflow; on any failure the full checks below
-        // run again to report the same error as before.
+        // One pass: candidate θ + step (one IEEE addition per entry, as the
+        // trait documents), its finiteness and, over the adaptive widths,
+        // their positivity and 1 / v. θ itself is always finite (checked at
+        // construction and by every change), so the candidate is finite
+        // exactly when the step is and the sum does not overflow; on any
+        // failure the full checks below run again to report the same error
+        // as before. No reduction runs through the loop, so it vectorises.
         let mut cand = std::mem::take(&mut self.s.cand);
         let mut cand_inv = std::mem::take(&mut self.s.cand_inv);
         let n = self.theta.len();
@@ -599,7 +614,6 @@ impl Core {
             Store::Theta(r) => r.clone(),
             Store::Fixed(_) => n..n,
         };
-        let mut sq = -0.0f64;
         let mut bad = false;
         for ((c, t), s) in out[..wr.start]
             .iter_mut()
@@ -609,7 +623,6 @@ impl Core {
             let v = t + s;
             *c = v;
             bad |= !v.is_finite();
-            sq += v * v;
         }
         for (((c, q), t), s) in out[wr.clone()]
             .iter_mut()
@@ -622,7 +635,6 @@ impl Core {
             // Catches NaN too; +∞ is caught by the finiteness flag.
             bad |= !(v.is_finite() && v > 0.0);
             *q = 1.0 / v;
-            sq += v * v;
         }
         for ((c, t), s) in out[wr.end..]
             .iter_mut()
@@ -632,7 +644,6 @@ impl Core {
             let v = t + s;
             *c = v;
             bad |= !v.is_finite();
-            sq += v * v;
         }
         let res = if bad {
             check_finite("step", step).and_then(|()| self.validate(&cand))
@@ -644,7 +655,6 @@ impl Core {
             if !wr.is_empty() {
                 std::mem::swap(&mut self.inv_w, &mut cand_inv);
             }
-            self.sq_norm = sq;
             self.invalidate();
         }
         self.s.cand = cand;
@@ -682,5 +692,107 @@ impl Core {
         self.prev.copy_from_slice(mem);
         self.invalidate();
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn core(terms: Terms, means: &[f64], widths: &[f64], cons: &[f64], adaptive: bool) -> Core {
+        Core::new(CoreParts {
+            n_i: means.len(),
+            n_o: 1,
+            terms,
+            means: means.to_vec(),
+            widths: widths.to_vec(),
+            consequents: cons.to_vec(),
+            adaptive_means: adaptive,
+            adaptive_widths: adaptive,
+            recurrent: None,
+        })
+        .unwrap()
+    }
+
+    /// What the full scan of the gradient reports (the reference for the
+    /// shortcut in `vjp_into`).
+    fn full_scan(grad: &[f64]) -> Result<(), FcmacError> {
+        match grad.iter().position(|g| !g.is_finite()) {
+            Some(index) => Err(FcmacError::NonFinite {
+                what: "grad",
+                index,
+                value: grad[index],
+            }),
+            None => Ok(()),
+        }
+    }
+
+    #[test]
+    fn vjp_reports_an_overflowing_consequent_gradient() {
+        // One rule, r = exp(−0.01); ∂y/∂p_0 = c r x_0 = 1e10 · 0.99 · 1e300 = ∞.
+        let mut net = core(
+            Terms::Linear,
+            &[0.0, 0.0],
+            &[1e301, 1.0],
+            &[0.0, 0.0],
+            false,
+        );
+        let mut grad = [0.0; 2];
+        let err = net.vjp_into(&[1e300, 0.0], &[1e10], &mut grad).unwrap_err();
+        assert_eq!(Err(err), full_scan(&grad));
+        assert!(matches!(
+            full_scan(&grad),
+            Err(FcmacError::NonFinite { index: 0, value, .. }) if value == f64::INFINITY
+        ));
+        // The same network at a moderate cotangent: finite, no error.
+        net.vjp_into(&[1e300, 0.0], &[1e-10], &mut grad).unwrap();
+        assert!(grad.iter().all(|g| g.is_finite()) && grad[0] != 0.0);
+    }
+
+    #[test]
+    fn vjp_reports_an_overflowing_antecedent_gradient() {
+        // Finite consequent gradient (c r = e⁻¹), but ∂y/∂m = 2 p r F / v
+        // = 2 · 1e10 · e⁻¹ · 1 · 1e300 = ∞ (and ∂y/∂v likewise).
+        let mut net = core(Terms::Constant, &[0.0], &[1e-300], &[1e10], true);
+        let mut grad = [0.0; 3];
+        let err = net.vjp_into(&[1e-300], &[1.0], &mut grad).unwrap_err();
+        assert!(grad[0].is_finite());
+        assert_eq!(Err(err), full_scan(&grad));
+        assert!(matches!(
+            full_scan(&grad),
+            Err(FcmacError::NonFinite { index: 1, .. })
+        ));
+    }
+
+    #[test]
+    fn param_norm_squared_is_the_in_order_sum_after_steps() {
+        let mut net = core(
+            Terms::Affine,
+            &[0.1, -0.2],
+            &[0.5, 0.7],
+            &[0.3, -1.0, 2.5],
+            true,
+        );
+        let in_order = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
+        let step: Vec<f64> = (0..net.params().len())
+            .map(|k| 1e-3 * (k as f64 + 0.5).sin())
+            .collect();
+        for _ in 0..5 {
+            net.apply_step(&step).unwrap();
+            assert_eq!(
+                net.param_norm_squared().to_bits(),
+                in_order(net.params()).to_bits()
+            );
+        }
+        // A rejected step (a width would turn negative) leaves θ and the norm.
+        let before = net.params().to_vec();
+        let mut bad = vec![0.0; before.len()];
+        bad[net.cons.end + 2] = -10.0;
+        assert!(net.apply_step(&bad).is_err());
+        assert_eq!(net.params(), &before[..]);
+        assert_eq!(
+            net.param_norm_squared().to_bits(),
+            in_order(&before).to_bits()
+        );
     }
 }
