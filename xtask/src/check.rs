@@ -10,6 +10,9 @@ use crate::paper;
 /// Per-controller RMSE of joint positions (rad), joint 1 and joint 2.
 pub(crate) type RmseTable = BTreeMap<String, [f64; 2]>;
 
+/// The errata diagnostic's RMSE tables, per printed-Eq. (29) variant label.
+pub(crate) type ErrataTables = BTreeMap<String, RmseTable>;
+
 /// The committed expected-results file (`xtask/expected-results.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -28,6 +31,12 @@ pub(crate) struct ExpectedResults {
     /// `--check-regression` refuses: bless it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) verdicts: Option<Verdicts>,
+    /// RMSE of the report's errata diagnostic (non-physical plants of Eq. (29)
+    /// as printed, not part of Table 1), per variant, guarded with the same
+    /// tolerances. `None` in a file blessed before the diagnostic existed
+    /// (which the guard refuses while the diagnostic runs: bless it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) errata: Option<ErrataTables>,
 }
 
 /// The two scientific verdicts of a run, as recorded by `--bless`.
@@ -72,7 +81,14 @@ impl ExpectedResults {
             abs_tol: DEFAULT_ABS_TOL,
             rmse_q: rmse_q.clone(),
             verdicts: Some(Verdicts::of(rmse_q)),
+            errata: None,
         }
+    }
+
+    /// The same file, also recording the errata diagnostic `errata`.
+    pub(crate) fn with_errata(mut self, errata: &ErrataTables) -> Self {
+        self.errata = Some(errata.clone());
+        self
     }
 }
 
@@ -135,6 +151,9 @@ pub(crate) enum Failure {
         /// What this run gives.
         now: String,
     },
+    /// The errata diagnostic ran, but the expected-results file records no
+    /// values for it.
+    ErrataNotRecorded,
     /// A stated parameter in the scenario differs from the paper's.
     NotPaperSetting {
         /// Which parameter.
@@ -206,6 +225,10 @@ impl std::fmt::Display for Failure {
                 "verdict not recorded: {verdict} is `{now}`, the expected results record no \
                  verdicts (bless the file)"
             ),
+            Failure::ErrataNotRecorded => write!(
+                f,
+                "regression: the expected results record no errata diagnostic (bless the file)"
+            ),
             Failure::NotPaperSetting {
                 parameter,
                 found,
@@ -230,17 +253,70 @@ pub(crate) fn regression(expected: &ExpectedResults, actual: &RmseTable) -> Vec<
     if !failures.is_empty() {
         return failures;
     }
-    for (controller, exp) in &expected.rmse_q {
+    table_regression(expected, &expected.rmse_q, actual, "", &mut failures);
+    failures
+}
+
+/// The regression guard of the errata diagnostic: every variant in either
+/// `expected.errata` or `actual` must be in both, with every controller's RMSE
+/// within the file's tolerances (failures name `variant / controller`). An
+/// empty `actual` (the diagnostic did not run) passes only when the file
+/// records none.
+pub(crate) fn errata_regression(expected: &ExpectedResults, actual: &ErrataTables) -> Vec<Failure> {
+    let Some(recorded) = &expected.errata else {
+        return if actual.is_empty() {
+            Vec::new()
+        } else {
+            vec![Failure::ErrataNotRecorded]
+        };
+    };
+    let mut failures = Vec::new();
+    for (which, value) in [("rel_tol", expected.rel_tol), ("abs_tol", expected.abs_tol)] {
+        if !(value.is_finite() && value >= 0.0) {
+            failures.push(Failure::BadTolerance { which, value });
+        }
+    }
+    if !failures.is_empty() {
+        return failures;
+    }
+    let empty = RmseTable::new();
+    for (variant, exp) in recorded {
+        let prefix = format!("{variant} / ");
+        match actual.get(variant) {
+            Some(act) => table_regression(expected, exp, act, &prefix, &mut failures),
+            None => table_regression(expected, exp, &empty, &prefix, &mut failures),
+        }
+    }
+    for (variant, act) in actual {
+        if !recorded.contains_key(variant) {
+            let prefix = format!("{variant} / ");
+            table_regression(expected, &empty, act, &prefix, &mut failures);
+        }
+    }
+    failures
+}
+
+/// Appends the failures of `actual` against `expected_table` with the
+/// tolerances of `expected`, naming each controller `prefix` + name.
+fn table_regression(
+    expected: &ExpectedResults,
+    expected_table: &RmseTable,
+    actual: &RmseTable,
+    prefix: &str,
+    failures: &mut Vec<Failure>,
+) {
+    let named = |c: &str| format!("{prefix}{c}");
+    for (controller, exp) in expected_table {
         let Some(act) = actual.get(controller) else {
             failures.push(Failure::MissingController {
-                controller: controller.clone(),
+                controller: named(controller),
             });
             continue;
         };
         for j in 0..2 {
             if !act[j].is_finite() || !exp[j].is_finite() {
                 failures.push(Failure::NotFinite {
-                    controller: controller.clone(),
+                    controller: named(controller),
                     joint: j + 1,
                 });
                 continue;
@@ -248,7 +324,7 @@ pub(crate) fn regression(expected: &ExpectedResults, actual: &RmseTable) -> Vec<
             let allowed = expected.abs_tol + expected.rel_tol * exp[j].abs();
             if (act[j] - exp[j]).abs() > allowed {
                 failures.push(Failure::Regression {
-                    controller: controller.clone(),
+                    controller: named(controller),
                     joint: j + 1,
                     expected: exp[j],
                     actual: act[j],
@@ -258,13 +334,12 @@ pub(crate) fn regression(expected: &ExpectedResults, actual: &RmseTable) -> Vec<
         }
     }
     for controller in actual.keys() {
-        if !expected.rmse_q.contains_key(controller) {
+        if !expected_table.contains_key(controller) {
             failures.push(Failure::UnexpectedController {
-                controller: controller.clone(),
+                controller: named(controller),
             });
         }
     }
-    failures
 }
 
 /// Compares the verdicts of `actual` with those `expected` records: one
@@ -588,6 +663,98 @@ mod tests {
         );
     }
 
+    fn errata_like() -> ErrataTables {
+        let mut shifted = paper_like();
+        shifted.get_mut("tfcmac").unwrap()[0] = 0.0051;
+        [
+            ("printed G1 only".to_owned(), shifted),
+            ("printed V21 only".to_owned(), paper_like()),
+        ]
+        .into_iter()
+        .collect()
+    }
+
+    #[test]
+    fn the_errata_guard_passes_on_the_blessed_values_and_fails_on_each_kind_of_change() {
+        let errata = errata_like();
+        let e = ExpectedResults::from_results(&paper_like()).with_errata(&errata);
+        assert_eq!(errata_regression(&e, &errata), vec![]);
+        // A value moved beyond the tolerance, named by variant and controller.
+        let mut moved = errata.clone();
+        moved
+            .get_mut("printed V21 only")
+            .unwrap()
+            .get_mut("cmac")
+            .unwrap()[1] *= 1.0 + 1e-5;
+        let f = errata_regression(&e, &moved);
+        assert!(
+            matches!(&f[..], [Failure::Regression { controller, joint: 2, .. }]
+                if controller == "printed V21 only / cmac"),
+            "{f:?}"
+        );
+        // Within the tolerance passes.
+        let mut noise = errata.clone();
+        noise
+            .get_mut("printed G1 only")
+            .unwrap()
+            .get_mut("rbf")
+            .unwrap()[0] *= 1.0 + 1e-8;
+        assert_eq!(errata_regression(&e, &noise), vec![]);
+        // A failed run (missing controller), a missing and an extra variant.
+        let mut missing = errata.clone();
+        missing.get_mut("printed G1 only").unwrap().remove("pd");
+        assert!(matches!(
+            &errata_regression(&e, &missing)[..],
+            [Failure::MissingController { controller }] if controller == "printed G1 only / pd"
+        ));
+        let mut fewer = errata.clone();
+        fewer.remove("printed V21 only");
+        let f = errata_regression(&e, &fewer);
+        assert_eq!(f.len(), paper_like().len(), "{f:?}");
+        let mut more = errata.clone();
+        more.insert("all three printed".to_owned(), paper_like());
+        let f = errata_regression(&e, &more);
+        assert!(
+            f.iter()
+                .all(|x| matches!(x, Failure::UnexpectedController { controller }
+                if controller.starts_with("all three printed / "))),
+            "{f:?}"
+        );
+        assert_eq!(f.len(), paper_like().len());
+        // NaN and a bad tolerance.
+        let mut nan = errata.clone();
+        nan.get_mut("printed G1 only")
+            .unwrap()
+            .get_mut("tfcmac")
+            .unwrap()[1] = f64::NAN;
+        assert!(matches!(
+            &errata_regression(&e, &nan)[..],
+            [Failure::NotFinite { joint: 2, .. }]
+        ));
+        let mut bad = e.clone();
+        bad.rel_tol = -1.0;
+        assert!(matches!(
+            &errata_regression(&bad, &errata)[..],
+            [Failure::BadTolerance {
+                which: "rel_tol",
+                ..
+            }]
+        ));
+        // A file blessed before the diagnostic: refused while it runs, passes
+        // when it does not run.
+        let old = ExpectedResults::from_results(&paper_like());
+        assert_eq!(
+            errata_regression(&old, &errata),
+            vec![Failure::ErrataNotRecorded]
+        );
+        assert_eq!(errata_regression(&old, &ErrataTables::new()), vec![]);
+        // The Table 1 guard ignores the diagnostic, and the JSON round-trips.
+        assert_eq!(regression(&e, &paper_like()), vec![]);
+        let back: ExpectedResults =
+            serde_json::from_str(&serde_json::to_string_pretty(&e).unwrap()).unwrap();
+        assert_eq!(back, e);
+    }
+
     #[test]
     fn the_committed_expected_file_parses_and_records_verdicts() {
         let path = crate::project_root().join("xtask/expected-results.json");
@@ -600,6 +767,19 @@ mod tests {
             "recorded verdicts match its own RMSE"
         );
         assert_eq!(check_regression(&e, &e.rmse_q, &[]), vec![]);
+        let errata = e
+            .errata
+            .as_ref()
+            .expect("bless records the errata diagnostic");
+        let labels: Vec<&str> = crate::errata::VARIANTS.iter().map(|(_, l)| *l).collect();
+        assert_eq!(
+            errata.keys().map(String::as_str).collect::<Vec<_>>().len(),
+            labels.len()
+        );
+        for l in labels {
+            assert_eq!(errata[l].len(), e.rmse_q.len(), "{l}: every controller");
+        }
+        assert_eq!(errata_regression(&e, errata), vec![]);
     }
 
     #[test]

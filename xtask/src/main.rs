@@ -6,7 +6,8 @@
 //!   extra figures, and writes `report.md` and a self-contained
 //!   `report.html`. `--check` exits non-zero on a regression against
 //!   `xtask/expected-results.json` or when TFCMAC's RMSE is above the
-//!   paper's under the paper's stated settings. `--check-regression` (CI)
+//!   paper's under the paper's stated settings (the regression guard
+//!   covers Table 1 and the report's errata diagnostic). `--check-regression` (CI)
 //!   exits non-zero on a regression, a departure from the paper's stated
 //!   settings, or a paper-bound or ranking verdict that differs from the one
 //!   the expected results record; it prints both verdicts either way.
@@ -66,8 +67,8 @@ enum Command {
         /// paper's bound alone does not fail it; both verdicts are printed.
         #[arg(long)]
         check_regression: bool,
-        /// Overwrite `xtask/expected-results.json` with this run's results and
-        /// verdicts (paper bound, ranking).
+        /// Overwrite `xtask/expected-results.json` with this run's results,
+        /// verdicts (paper bound, ranking) and errata-diagnostic results.
         #[arg(long)]
         bless: bool,
         /// Output directory (default `target/reproduce-paper`).

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use sim::plot::{self, Labelled};
 
-use crate::check::{self, ExpectedResults, Failure, Ranking, RmseTable};
+use crate::check::{self, ErrataTables, ExpectedResults, Failure, Ranking, RmseTable};
 use crate::doc::{self, Block};
 use crate::errata;
 use crate::paper;
@@ -263,9 +263,13 @@ pub(crate) fn reproduce(
     let mut bound = stated.clone();
     bound.extend(check::paper_bound(&table));
 
+    let errata_tables: ErrataTables = errata_runs
+        .iter()
+        .map(|r| (r.label.to_owned(), r.table.clone()))
+        .collect();
     let expected_file = expected_path(root);
     if bless {
-        let e = ExpectedResults::from_results(&table);
+        let e = ExpectedResults::from_results(&table).with_errata(&errata_tables);
         let json = serde_json::to_string_pretty(&e).expect("expected results serialise");
         setup::write(&expected_file, &(json + "\n"))?;
         println!("blessed {}", expected_file.display());
@@ -278,11 +282,9 @@ pub(crate) fn reproduce(
                     source,
                 })?;
             let verdicts = check::verdict_changes(&expected, &table);
-            Some((
-                expected.clone(),
-                check::regression(&expected, &table),
-                verdicts,
-            ))
+            let mut failures = check::regression(&expected, &table);
+            failures.extend(check::errata_regression(&expected, &errata_tables));
+            Some((expected.clone(), failures, verdicts))
         }
         Err(_) => None,
     };
@@ -919,8 +921,8 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
     }
     match r.regression {
         Some((e, [], _)) => verdicts.push(format!(
-            "**Regression guard.** Matches `xtask/expected-results.json` within |Δ| ≤ {:.0e} + \
-             {:.0e}·|expected|: pass.",
+            "**Regression guard.** Table 1 and the errata diagnostic match \
+             `xtask/expected-results.json` within |Δ| ≤ {:.0e} + {:.0e}·|expected|: pass.",
             e.abs_tol, e.rel_tol
         )),
         Some((_, f, _)) => {
