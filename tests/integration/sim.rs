@@ -547,17 +547,37 @@ fn cli_exit_codes_distinguish_bad_input_failed_runs_and_io() {
         ]),
         3
     );
-    // Other i/o: 1 (missing scenario file; output directory is a file).
+    // A missing input file is bad input too: 2 (scenario, trace, shard).
+    let absent = dir.join("absent.toml");
+    let absent = absent.to_str().unwrap();
+    assert_eq!(cli(&["check", absent]), 2);
+    assert_eq!(cli(&["run", absent, "--out", dir.to_str().unwrap()]), 2);
+    assert_eq!(cli(&["compare", absent]), 2);
     assert_eq!(
-        cli(&["check", dir.join("absent.toml").to_str().unwrap()]),
-        1
+        cli(&["sweep", absent, "-n", "1", "--out", dir.to_str().unwrap()]),
+        2
     );
+    let absent_csv = dir.join("absent.csv");
+    assert_eq!(
+        cli(&[
+            "plot",
+            absent_csv.to_str().unwrap(),
+            "--out",
+            dir.join("g").to_str().unwrap()
+        ]),
+        2
+    );
+    assert_eq!(cli(&["merge", absent_csv.to_str().unwrap()]), 2);
+    let err = Scenario::load(Path::new(absent)).unwrap_err();
+    assert!(matches!(err, SimError::Input { .. }), "{err:?}");
+    // An output that cannot be written: 1 (the output directory is a file).
     assert_eq!(
         cli(&["run", p.to_str().unwrap(), "-c", "pd", "--out", &bad_csv]),
         1
     );
+    assert_eq!(cli(&["compare", p.to_str().unwrap(), "--out", &bad_csv]), 1);
     // Help on every subcommand: 0.
-    for sub in ["run", "compare", "plot", "check"] {
+    for sub in ["run", "compare", "plot", "check", "sweep", "merge"] {
         assert_eq!(sim::cli::main_with_args(["sim", sub, "--help"]), 0, "{sub}");
     }
 }

@@ -1,28 +1,48 @@
 //! The `sim` command line, as a library function so that tests can drive it
 //! in-process; `src/bin/sim.rs` is a thin wrapper.
 //!
-//! Exit codes: `0` success, `2` bad input (command line, scenario file,
-//! trace file), `3` a run failed (divergence, integrator or controller
-//! error), `1` other i/o.
+//! Exit codes:
+//!
+//! | code | meaning |
+//! |---|---|
+//! | `0` | success |
+//! | `2` | bad input: a command-line error, or an input file (scenario, trace CSV, sweep shard) that is missing, unreadable or malformed |
+//! | `3` | a run failed (divergence, integrator or controller error); `sim run` and `sim compare` run every controller and exit `3` if any failed |
+//! | `1` | an output could not be written (an `--out` directory that cannot be created, a full disk), or another i/o error |
+//!
+//! Progress bars (`--progress auto|always|never`): `auto` draws on a
+//! terminal once the work has taken more than a second; `always` draws from
+//! the start, in place on a terminal and otherwise as one plain line per
+//! second (for logs and tests); `--quiet` implies `never`.
 
-use std::cell::RefCell;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::{RunOutput, Scenario, SimError};
-use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use clap::{Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle, TermLike};
 
 /// Closed-loop simulation of manipulator controllers (Guan, Lin et al. 2018).
 ///
-/// Exit codes: 0 success, 2 bad input (command line, scenario, trace file),
-/// 3 a run failed (divergence, integrator or controller error), 1 other i/o.
+/// Exit codes: 0 success; 2 bad input (command line, or a scenario, trace or
+/// shard file that is missing, unreadable or malformed); 3 a run failed
+/// (divergence, integrator or controller error; `run` and `compare` run every
+/// controller and exit 3 if any failed); 1 an output could not be written
+/// (e.g. an --out directory that cannot be created) or other i/o.
 #[derive(Debug, Parser)]
 #[command(name = "sim", version, propagate_version = true)]
 struct Cli {
     /// No progress bars and no informational output on stderr.
     #[arg(long, short, global = true)]
     quiet: bool,
+    /// When to draw progress bars on stderr: `auto` (on a terminal, for work
+    /// taking over a second), `always` (from the start; plain lines when
+    /// stderr is not a terminal), `never`.
+    #[arg(long, global = true, value_name = "WHEN", conflicts_with = "quiet")]
+    progress: Option<ProgressMode>,
     #[command(subcommand)]
     command: Command,
 }
@@ -119,42 +139,152 @@ where
     }
 }
 
-/// A progress bar shown only once the work has taken more than a second,
-/// and never with `--quiet`.
-struct Progress {
+/// When the `sim` command draws progress bars (`--progress`).
+///
+/// ```
+/// use clap::ValueEnum;
+/// use sim::cli::ProgressMode;
+///
+/// assert_eq!(ProgressMode::from_str("always", false), Ok(ProgressMode::Always));
+/// assert_eq!(ProgressMode::default(), ProgressMode::Auto);
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ValueEnum)]
+pub enum ProgressMode {
+    /// On a terminal (stderr), once the work has taken more than a second.
+    #[default]
+    Auto,
+    /// From the start: redrawn in place on a terminal, otherwise one plain
+    /// line per second (for logs).
+    Always,
+    /// Never.
+    Never,
+}
+
+/// A progress bar on stderr, drawn according to a [`ProgressMode`]. Safe to
+/// advance from several threads.
+pub(crate) struct Progress {
     bar: ProgressBar,
     start: Instant,
-    quiet: bool,
-    shown: bool,
+    /// `auto` on a terminal: not drawn yet, waiting for the first second.
+    pending: AtomicBool,
 }
 
 impl Progress {
-    fn new(quiet: bool, total: u64, label: &str) -> Self {
+    /// A bar of `total` steps with an indicatif `template`.
+    pub(crate) fn new(mode: ProgressMode, total: u64, template: &str) -> Self {
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
         bar.set_style(
-            ProgressStyle::with_template("{prefix:>16} [{bar:40}] {pos}/{len} samples ({eta})")
+            ProgressStyle::with_template(template)
                 .expect("static template")
                 .progress_chars("=> "),
         );
-        bar.set_prefix(label.to_owned());
+        let pending = match mode {
+            ProgressMode::Never => false,
+            ProgressMode::Auto => std::io::stderr().is_terminal(),
+            ProgressMode::Always => {
+                bar.set_draw_target(forced_target());
+                false
+            }
+        };
         Self {
             bar,
             start: Instant::now(),
-            quiet,
-            shown: false,
+            pending: AtomicBool::new(pending),
         }
     }
 
-    fn set(&mut self, pos: u64) {
-        if !self.quiet && !self.shown && self.start.elapsed() > Duration::from_secs(1) {
+    /// Shows a pending `auto` bar once the work has taken over a second.
+    fn reveal(&self) {
+        if self.pending.load(Ordering::Relaxed)
+            && self.start.elapsed() > Duration::from_secs(1)
+            && self.pending.swap(false, Ordering::Relaxed)
+        {
             self.bar.set_draw_target(ProgressDrawTarget::stderr());
-            self.shown = true;
         }
+    }
+
+    pub(crate) fn set_prefix(&self, prefix: &str) {
+        self.bar.set_prefix(prefix.to_owned());
+    }
+
+    pub(crate) fn set_position(&self, pos: u64) {
+        self.reveal();
         self.bar.set_position(pos);
     }
 
-    fn finish(self) {
+    pub(crate) fn inc(&self) {
+        self.reveal();
+        self.bar.inc(1);
+    }
+
+    pub(crate) fn finish(&self) {
         self.bar.finish_and_clear();
+    }
+}
+
+/// `--progress always`: the terminal when stderr is one, else plain lines.
+fn forced_target() -> ProgressDrawTarget {
+    let term = ProgressDrawTarget::stderr();
+    if term.is_hidden() {
+        ProgressDrawTarget::term_like_with_hz(Box::new(PlainLines::default()), 20)
+    } else {
+        term
+    }
+}
+
+/// A [`TermLike`] for a stderr that is not a terminal: each drawn frame
+/// becomes one line (no cursor movement), at most one a second, so that a
+/// log shows the progress without escape codes.
+#[derive(Debug, Default)]
+struct PlainLines {
+    state: Mutex<(String, Option<Instant>)>,
+}
+
+impl TermLike for PlainLines {
+    fn width(&self) -> u16 {
+        120
+    }
+    fn move_cursor_up(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_down(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_right(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_left(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn write_line(&self, s: &str) -> std::io::Result<()> {
+        self.write_str(s)
+    }
+    fn write_str(&self, s: &str) -> std::io::Result<()> {
+        let mut st = self
+            .state
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        st.0.push_str(s);
+        Ok(())
+    }
+    fn clear_line(&self) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn flush(&self) -> std::io::Result<()> {
+        let mut st = self
+            .state
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let frame = std::mem::take(&mut st.0);
+        let line = frame.trim_matches(|c: char| c.is_whitespace());
+        let due = st.1.is_none_or(|t| t.elapsed() >= Duration::from_secs(1));
+        if !line.is_empty() && due {
+            st.1 = Some(Instant::now());
+            let mut err = std::io::stderr().lock();
+            writeln!(err, "{line}")?;
+            err.flush()?;
+        }
+        Ok(())
     }
 }
 
@@ -162,31 +292,54 @@ fn samples(s: &Scenario) -> u64 {
     (s.duration / s.sample_time).round() as u64 + 1
 }
 
+/// The outcome of one controller's run.
+type Outcome = (String, Result<RunOutput, SimError>);
+
+/// Runs `names` one after the other with one progress bar over all of them.
+/// Every controller is run, also after one has failed; a run that stops
+/// early keeps its partial trace in `partial_dir`.
 fn run_all(
     scn: &Scenario,
     names: &[String],
-    quiet: bool,
+    mode: ProgressMode,
     partial_dir: Option<&Path>,
-) -> Result<Vec<RunOutput>, SimError> {
+) -> Vec<Outcome> {
     let per = samples(scn);
     let total = per * names.len() as u64;
-    let progress = RefCell::new(Progress::new(quiet, total, "simulating"));
+    let progress = Progress::new(
+        mode,
+        total,
+        "{prefix:>16} [{bar:40}] {pos}/{len} samples ({eta})",
+    );
     let mut out = Vec::with_capacity(names.len());
     for (i, name) in names.iter().enumerate() {
-        progress.borrow().bar.set_prefix(name.clone());
+        progress.set_prefix(name);
         let base = per * i as u64;
-        // Fail-safe: a run that stops early keeps its partial trace.
-        out.push(crate::faults::run_checked(
-            scn,
-            name,
-            partial_dir,
-            &mut |k, _| {
-                progress.borrow_mut().set(base + k as u64);
-            },
-        )?);
+        let r = crate::faults::run_checked(scn, name, partial_dir, &mut |k, _| {
+            progress.set_position(base + k as u64);
+        });
+        out.push((name.clone(), r));
     }
-    progress.into_inner().finish();
-    Ok(out)
+    progress.finish();
+    out
+}
+
+/// The error to exit with after `outcomes`: `None` when every run
+/// succeeded; an error that is not a failed run (an output that could not
+/// be written) first; otherwise [`SimError::RunsFailed`] (exit code 3).
+fn outcome_error(outcomes: Vec<Outcome>) -> Option<SimError> {
+    let total = outcomes.len();
+    let mut failed = Vec::new();
+    let mut other = None;
+    for (name, r) in outcomes {
+        if let Err(e) = r {
+            if e.exit_code() != 3 && other.is_none() {
+                other = Some(e);
+            }
+            failed.push(name);
+        }
+    }
+    other.or_else(|| (!failed.is_empty()).then_some(SimError::RunsFailed { failed, total }))
 }
 
 fn create_dir(dir: &Path) -> Result<(), SimError> {
@@ -196,9 +349,10 @@ fn create_dir(dir: &Path) -> Result<(), SimError> {
     })
 }
 
-fn write_outputs(outputs: &[RunOutput], dir: &Path, quiet: bool) -> Result<(), SimError> {
+/// Writes the trace and summary of every successful run into `dir`.
+fn write_outputs(outcomes: &[Outcome], dir: &Path, quiet: bool) -> Result<(), SimError> {
     create_dir(dir)?;
-    for o in outputs {
+    for o in outcomes.iter().filter_map(|(_, r)| r.as_ref().ok()) {
         let (csv, json) = o.write_files(dir)?;
         if !quiet {
             eprintln!("wrote {} and {}", csv.display(), json.display());
@@ -207,12 +361,28 @@ fn write_outputs(outputs: &[RunOutput], dir: &Path, quiet: bool) -> Result<(), S
     Ok(())
 }
 
+/// One entry of `compare.json`: the [`crate::Summary`] of a run, or the
+/// reason it failed.
+#[derive(Debug, serde::Serialize)]
+struct CompareEntry<'a> {
+    controller: &'a str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    metrics: Option<&'a crate::Metrics>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    failure: Option<String>,
+}
+
 fn fmt_opt(v: Option<f64>) -> String {
     v.map_or_else(|| "never".to_owned(), |x| format!("{x:.3}"))
 }
 
-fn print_table(outputs: &[RunOutput]) {
-    let n = outputs.first().map_or(0, |o| o.metrics.rmse_q.len());
+/// The comparison table on stdout: a row of metrics per successful run and
+/// `FAILED: reason` for each failed one, in scenario order.
+fn print_table(outcomes: &[Outcome]) {
+    let n = outcomes
+        .iter()
+        .find_map(|(_, r)| r.as_ref().ok())
+        .map_or(0, |o| o.metrics.rmse_q.len());
     let mut header = format!("{:<16}", "controller");
     for j in 1..=n {
         header += &format!(" {:>11}", format!("rmse_q{j}"));
@@ -231,7 +401,14 @@ fn print_table(outputs: &[RunOutput]) {
     }
     header += &format!(" {:>8}", "t_conv");
     println!("{header}");
-    for o in outputs {
+    for (name, r) in outcomes {
+        let o = match r {
+            Ok(o) => o,
+            Err(e) => {
+                println!("{name:<16} FAILED: {e}");
+                continue;
+            }
+        };
         let m = &o.metrics;
         let mut line = format!("{:<16}", o.controller);
         for v in &m.rmse_q {
@@ -255,6 +432,11 @@ fn print_table(outputs: &[RunOutput]) {
 }
 
 fn execute(cli: &Cli) -> Result<(), SimError> {
+    let mode = if cli.quiet {
+        ProgressMode::Never
+    } else {
+        cli.progress.unwrap_or_default()
+    };
     match &cli.command {
         Command::Check { scenario } => {
             let scn = Scenario::load(scenario)?;
@@ -279,23 +461,41 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
                 Some(name) => vec![scn.controller(name)?.name.clone()],
                 None => scn.controller_names(),
             };
-            let outputs = run_all(&scn, &names, cli.quiet, Some(out))?;
-            write_outputs(&outputs, out, cli.quiet)
+            // Fail fast on an unusable output directory, before any run.
+            create_dir(out)?;
+            let outcomes = run_all(&scn, &names, mode, Some(out));
+            for (name, r) in &outcomes {
+                if let Err(e) = r {
+                    eprintln!("sim: {name}: {e}");
+                }
+            }
+            write_outputs(&outcomes, out, cli.quiet)?;
+            outcome_error(outcomes).map_or(Ok(()), Err)
         }
         Command::Compare { scenario, out } => {
             let scn = Scenario::load(scenario)?;
-            let outputs = run_all(&scn, &scn.controller_names(), cli.quiet, out.as_deref())?;
-            print_table(&outputs);
             if let Some(dir) = out {
-                write_outputs(&outputs, dir, cli.quiet)?;
-                let summary: Vec<_> = outputs.iter().map(crate::Summary::from).collect();
+                create_dir(dir)?;
+            }
+            let outcomes = run_all(&scn, &scn.controller_names(), mode, out.as_deref());
+            print_table(&outcomes);
+            if let Some(dir) = out {
+                write_outputs(&outcomes, dir, cli.quiet)?;
+                let entries: Vec<CompareEntry<'_>> = outcomes
+                    .iter()
+                    .map(|(name, r)| CompareEntry {
+                        controller: name,
+                        metrics: r.as_ref().ok().map(|o| &o.metrics),
+                        failure: r.as_ref().err().map(ToString::to_string),
+                    })
+                    .collect();
                 let path = dir.join("compare.json");
-                crate::write_json(&path, &summary)?;
+                crate::write_json(&path, &entries)?;
                 if !cli.quiet {
                     eprintln!("wrote {}", path.display());
                 }
             }
-            Ok(())
+            outcome_error(outcomes).map_or(Ok(()), Err)
         }
         Command::Sweep {
             scenario,
@@ -314,12 +514,20 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
                 seed: *seed,
                 shard,
             };
-            crate::sweep::cli_sweep(scenario, &opts, *threads, out, cli.quiet)
+            crate::sweep::cli_sweep(scenario, &opts, *threads, out, cli.quiet, mode)
         }
         Command::Merge { files, out } => crate::sweep::cli_merge(files, out.as_deref()),
         Command::Plot { trace, out } => {
+            // Read the input first: a missing trace is bad input and
+            // creates no output directory.
+            let tr = crate::Trace::read_csv(trace).map_err(|e| e.reading(trace))?;
+            let stem = trace
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("trace")
+                .to_owned();
             create_dir(out)?;
-            let files = crate::plot::plot_trace_file(trace, out)?;
+            let files = crate::plot::run_figures(&tr, &stem, &stem, out)?;
             if !cli.quiet {
                 for f in files {
                     eprintln!("wrote {}", f.display());

@@ -6,7 +6,8 @@ use robot_dynamics::DynamicsError;
 /// Everything that can go wrong when loading a scenario or running it.
 ///
 /// [`SimError::exit_code`] maps each variant onto the `sim` command's exit
-/// codes: `2` bad input, `3` failed run, `1` other i/o.
+/// codes: `2` bad input (including an input file that is missing or cannot
+/// be read), `3` failed run, `1` other i/o (writing an output).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
@@ -16,7 +17,17 @@ pub enum SimError {
     /// Error from a controller.
     #[error(transparent)]
     Control(#[from] ControlError),
-    /// Reading or writing a file failed.
+    /// An input file (scenario, trace CSV, sweep shard) is missing or cannot
+    /// be read: bad input, like a malformed file.
+    #[error("cannot read input file `{path}`: {source}")]
+    Input {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// Writing a file (or creating an output directory) failed, or another
+    /// i/o error.
     #[error("i/o error on `{path}`: {source}")]
     Io {
         /// The file.
@@ -79,6 +90,15 @@ pub enum SimError {
     /// trace was kept.
     #[error("{0}")]
     Stopped(Box<crate::faults::Failure>),
+    /// Some of several runs failed (`sim compare`); each failure was
+    /// reported with its run, and the other runs completed.
+    #[error("{} of {total} runs failed: {}", failed.len(), failed.join(", "))]
+    RunsFailed {
+        /// The names of the failed runs, in scenario order.
+        failed: Vec<String>,
+        /// How many runs there were.
+        total: usize,
+    },
     /// The error-controlled integrator could not meet its tolerance.
     #[error("integrator failed at t = {t} s: {reason}")]
     Integrator {
@@ -107,12 +127,21 @@ pub enum SimError {
 
 impl SimError {
     /// Exit code of the `sim` command for this error: `2` for bad input (a
-    /// scenario, a trace file or a command-line value), `3` for a run that
-    /// failed (divergence, integrator, plant or controller error during the
-    /// run), `1` for other i/o and serialisation failures.
+    /// scenario, a trace file, a sweep shard or a command-line value that is
+    /// malformed, or an input file that is missing or unreadable), `3` for a
+    /// run that failed (divergence, integrator, plant or controller error
+    /// during the run; any failed run of `sim compare`), `1` for other i/o
+    /// (an output that cannot be written) and serialisation failures.
+    ///
+    /// ```
+    /// let missing = sim::Scenario::load(std::path::Path::new("/no/such/file.toml")).unwrap_err();
+    /// assert!(matches!(missing, sim::SimError::Input { .. }));
+    /// assert_eq!(missing.exit_code(), 2);
+    /// ```
     pub fn exit_code(&self) -> u8 {
         match self {
-            Self::ScenarioParse { .. }
+            Self::Input { .. }
+            | Self::ScenarioParse { .. }
             | Self::InvalidScenario { .. }
             | Self::UnknownController { .. }
             | Self::TraceFormat { .. } => 2,
@@ -120,6 +149,7 @@ impl SimError {
             | Self::Control(_)
             | Self::Diverged { .. }
             | Self::Stopped(_)
+            | Self::RunsFailed { .. }
             | Self::Integrator { .. } => 3,
             Self::Io { .. } | Self::Plot { .. } | Self::Json(_) | Self::TomlSer(_) => 1,
         }
@@ -130,6 +160,24 @@ impl SimError {
         Self::InvalidScenario {
             key: key.into(),
             reason: reason.into(),
+        }
+    }
+
+    /// Shorthand for [`SimError::Input`].
+    pub(crate) fn input(path: &std::path::Path, source: std::io::Error) -> Self {
+        Self::Input {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    /// This error with an i/o error on reading `input` reclassified as
+    /// [`SimError::Input`]: for readers outside this crate's control that
+    /// report every i/o error as [`SimError::Io`].
+    pub(crate) fn reading(self, input: &std::path::Path) -> Self {
+        match self {
+            Self::Io { path, source } if path == input => Self::Input { path, source },
+            other => other,
         }
     }
 

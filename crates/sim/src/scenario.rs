@@ -2,7 +2,8 @@
 //!
 //! Unknown keys are errors, wrong types are errors, and every value is
 //! range-checked by [`Scenario::validate`]; each error names the dotted key
-//! path (`controllers[5].rates.consequents`) and the reason.
+//! path (`controllers[5].rates.consequents`, `integrator.rtol`,
+//! `plant.friction.coulomb.c[1]`) and the reason.
 //!
 //! # Schema and defaults
 //!
@@ -14,9 +15,10 @@
 //! | `description` | free text | `""` |
 //! | `duration` | simulated time `t_end` (s), a multiple of `sample_time` | `10.0` |
 //! | `sample_time` | controller period `T_s` (s) | `0.001` |
-//! | `integrator.method` | `"rk4"` or `"dormand-prince"` | `"rk4"` |
-//! | `integrator.substeps` | RK4 steps per `T_s` | `1` |
-//! | `integrator.rtol`, `.atol`, `.max_steps` | Dormand–Prince tolerances and step cap | required with that method |
+//! | `integrator` | the plant integrator; without the table, `{ method = "rk4", substeps = 1 }` | RK4, 1 substep |
+//! | `integrator.method` | `"rk4"` or `"dormand-prince"` | required in the table |
+//! | `integrator.substeps` | RK4 steps per `T_s` (≥ 1) | required with `"rk4"` |
+//! | `integrator.rtol`, `.atol`, `.max_steps` | Dormand–Prince tolerances (> 0) and step cap (≥ 1) | required with `"dormand-prince"` |
 //! | `plant.model` | `{ two_link = { l1, l2, m1, m2, g } }` or `{ chain = { joints, links, gravity } }` (`robot_dynamics::ChainSpec`) | required |
 //! | `plant.friction` | `robot_dynamics::FrictionModel`: `"none"`, `{ coulomb = { c = [...] } }`, `{ viscous = { b = [...] } }`, `{ smooth_coulomb = {...} }`, `{ sum = [...] }` | `"none"` |
 //! | `plant.disturbance` | `"none"` or `{ sine = { amplitude, frequency, phase?, offset? } }` | `"none"` |
@@ -219,9 +221,11 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// Reads, parses and validates a scenario file.
+    /// Reads, parses and validates a scenario file. A file that is missing
+    /// or cannot be read is [`SimError::Input`] (bad input, like a malformed
+    /// file).
     pub fn load(path: &Path) -> Result<Self, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::input(path, e))?;
         Self::from_toml_str(&text)
     }
 
@@ -305,6 +309,7 @@ impl Scenario {
             // Validated by its constructor when parsed; fields are private.
             ModelSpec::Chain(_) => {}
         }
+        friction_lengths(&self.plant.friction, "plant.friction", n)?;
         let fr = vec![0.0; n];
         let mut out = vec![0.0; n];
         {
@@ -401,6 +406,32 @@ impl Scenario {
     }
 }
 
+/// Checks that every coefficient vector of a friction model has one entry
+/// per joint, naming its key (`plant.friction.sum[1].viscous.b`).
+fn friction_lengths(f: &FrictionModel, key: &str, n: usize) -> Result<(), SimError> {
+    let check = |what: &str, len: usize| {
+        if len == n {
+            Ok(())
+        } else {
+            Err(SimError::invalid(
+                format!("{key}.{what}"),
+                format!("needs {n} entries (one per joint), got {len}"),
+            ))
+        }
+    };
+    match f {
+        FrictionModel::Coulomb(c) => check("coulomb.c", c.coefficients().len()),
+        FrictionModel::Viscous(v) => check("viscous.b", v.coefficients().len()),
+        FrictionModel::SmoothCoulomb(c) => check("smooth_coulomb.c", c.coefficients().len()),
+        FrictionModel::Sum(terms) => terms
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, t)| friction_lengths(t, &format!("{key}.sum[{i}]"), n)),
+        // `None`, and any model added upstream later: checked by evaluation.
+        _ => Ok(()),
+    }
+}
+
 fn positive_finite(key: &str, v: f64) -> Result<(), SimError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
@@ -471,12 +502,25 @@ pub(crate) fn approximator_key(prefix: &str, e: FcmacError) -> SimError {
 }
 
 /// Turns a TOML error into [`SimError::ScenarioParse`] with the key path at
-/// the error's position.
+/// the error's position, refined to the offending key inside the table when
+/// the parser could only point at the table (see [`refine`]).
 fn parse_error(text: &str, e: &toml::de::Error) -> SimError {
+    let message = e.message().trim().to_owned();
     let (line, column, key) = match e.span() {
         Some(span) => {
-            let (l, c) = line_column(text, span.start);
-            (l, c, key_path_at(text, span.start))
+            let entries = entries(text).unwrap_or_default();
+            match key_path_at(&entries, span.start) {
+                Some(key) => {
+                    let (key, at) = refine(&entries, &key, &message)
+                        .map_or((key, span.start), |(k, at)| (k, at));
+                    let (l, c) = line_column(text, at);
+                    (l, c, Some(key))
+                }
+                None => {
+                    let (l, c) = line_column(text, span.start);
+                    (l, c, None)
+                }
+            }
         }
         None => (0, 0, None),
     };
@@ -484,7 +528,7 @@ fn parse_error(text: &str, e: &toml::de::Error) -> SimError {
         key,
         line,
         column,
-        message: e.message().trim().to_owned(),
+        message,
     }
 }
 
@@ -498,50 +542,182 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// The dotted key path of the innermost key or value whose source span
-/// contains `offset` (or, failing that, the last one that starts before it).
-fn key_path_at(text: &str, offset: usize) -> Option<String> {
-    let doc = toml::de::DeTable::parse(text).ok()?;
-    let mut spans: Vec<(std::ops::Range<usize>, String)> = Vec::new();
-    collect_table(doc.get_ref(), "", &mut spans);
-    let containing = spans
-        .iter()
-        .filter(|(s, _)| s.start <= offset && offset < s.end.max(s.start + 1))
-        .min_by_key(|(s, _)| s.end - s.start);
-    let chosen = containing.or_else(|| {
-        spans
-            .iter()
-            .filter(|(s, _)| s.start <= offset)
-            .max_by_key(|(s, _)| (s.start, std::cmp::Reverse(s.end)))
-    })?;
-    Some(chosen.1.clone())
+/// What a key or value of the document is, as far as error messages need.
+#[derive(Debug, Clone, PartialEq)]
+enum Leaf {
+    /// A key (its span is the key's text).
+    Key,
+    Str(String),
+    Int(Option<i128>),
+    Float(Option<f64>),
+    Bool(bool),
+    Array,
+    Table,
+    Other,
 }
 
-fn collect_table(
-    table: &toml::de::DeTable<'_>,
-    prefix: &str,
-    out: &mut Vec<(std::ops::Range<usize>, String)>,
-) {
+/// One key or value of the document: its span, dotted path and kind.
+#[derive(Debug, Clone)]
+struct Entry {
+    span: std::ops::Range<usize>,
+    path: String,
+    leaf: Leaf,
+}
+
+/// Every key and value of the document, in document order (`None` when
+/// the text is not TOML at all).
+fn entries(text: &str) -> Option<Vec<Entry>> {
+    let doc = toml::de::DeTable::parse(text).ok()?;
+    let mut out = Vec::new();
+    collect_table(doc.get_ref(), "", &mut out);
+    Some(out)
+}
+
+/// The dotted key path of the innermost key or value whose source span
+/// contains `offset` (or, failing that, the last one that starts before it).
+fn key_path_at(entries: &[Entry], offset: usize) -> Option<String> {
+    let containing = entries
+        .iter()
+        .filter(|e| e.span.start <= offset && offset < e.span.end.max(e.span.start + 1))
+        .min_by_key(|e| e.span.end - e.span.start);
+    let chosen = containing.or_else(|| {
+        entries
+            .iter()
+            .filter(|e| e.span.start <= offset)
+            .max_by_key(|e| (e.span.start, std::cmp::Reverse(e.span.end)))
+    })?;
+    Some(chosen.path.clone())
+}
+
+/// The first `` `quoted` `` word of a message.
+fn first_quoted(message: &str) -> Option<&str> {
+    let rest = &message[message.find('`')? + 1..];
+    Some(&rest[..rest.find('`')?])
+}
+
+/// Does `leaf` render as serde's `Unexpected` text `what` (`string "x"`,
+/// ``integer `-1` ``, ``floating point `1.5` ``, ``boolean `true` ``,
+/// `sequence`, `map`)?
+fn renders_as(leaf: &Leaf, what: &str) -> bool {
+    let quoted = || first_quoted(what).unwrap_or_default();
+    match leaf {
+        Leaf::Str(s) => what == format!("string {s:?}"),
+        Leaf::Int(i) => {
+            what.starts_with("integer ") && i.is_some() && quoted().parse::<i128>().ok() == *i
+        }
+        Leaf::Float(f) => {
+            what.starts_with("floating point ")
+                && match (f, quoted().parse::<f64>()) {
+                    (Some(a), Ok(b)) => a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                    _ => false,
+                }
+        }
+        Leaf::Bool(b) => what == format!("boolean `{b}`"),
+        Leaf::Array => what == "sequence",
+        Leaf::Table => what == "map",
+        Leaf::Key | Leaf::Other => false,
+    }
+}
+
+/// Refines an error reported at the table `key` to the key inside it that
+/// the message is about, with that key's position. Tables the TOML
+/// deserialiser only sees as a whole (internally tagged enums such as
+/// `[integrator]`, upstream types validated while they are deserialised such
+/// as `plant.friction`) report their errors at the table; the message then
+/// names the key (`unknown field`, `missing field`, a parameter name in
+/// backquotes) or shows the offending value (`invalid type: string "x"`),
+/// which identifies it when exactly one key under the table fits.
+fn refine(entries: &[Entry], key: &str, message: &str) -> Option<(String, usize)> {
+    let under = |e: &&Entry| {
+        e.path.len() > key.len()
+            && e.path.starts_with(key)
+            && matches!(e.path.as_bytes()[key.len()], b'.' | b'[')
+    };
+    let unique = |matches: &mut dyn Iterator<Item = &Entry>| -> Option<(String, usize)> {
+        let mut found: Option<&Entry> = None;
+        for e in matches {
+            match found {
+                Some(f) if f.path != e.path => return None,
+                Some(_) => {}
+                None => found = Some(e),
+            }
+        }
+        found.map(|e| (e.path.clone(), e.span.start))
+    };
+    if let Some(rest) = message.strip_prefix("unknown field ") {
+        let name = first_quoted(rest)?;
+        let last = |p: &str| p.rsplit('.').next().map(str::to_owned);
+        return unique(
+            &mut entries
+                .iter()
+                .filter(under)
+                .filter(|e| last(&e.path).as_deref() == Some(name)),
+        );
+    }
+    if let Some(rest) = message.strip_prefix("missing field ") {
+        let name = first_quoted(rest)?;
+        let table = entries
+            .iter()
+            .find(|e| e.path == key && e.leaf == Leaf::Table)?;
+        return Some((format!("{key}.{name}"), table.span.start));
+    }
+    for prefix in ["invalid type: ", "invalid value: "] {
+        if let Some(rest) = message.strip_prefix(prefix) {
+            let what = rest.split(", expected").next().unwrap_or(rest);
+            return unique(
+                &mut entries
+                    .iter()
+                    .filter(under)
+                    .filter(|e| renders_as(&e.leaf, what)),
+            );
+        }
+    }
+    // A validating deserialiser names the parameter: `c[1]`, `links[0].mass`.
+    let name = first_quoted(message)?;
+    let tail = format!(".{name}");
+    unique(
+        &mut entries
+            .iter()
+            .filter(under)
+            .filter(|e| e.path.ends_with(&tail)),
+    )
+}
+
+fn collect_table(table: &toml::de::DeTable<'_>, prefix: &str, out: &mut Vec<Entry>) {
     for (k, v) in table.iter() {
         let path = if prefix.is_empty() {
             k.get_ref().to_string()
         } else {
             format!("{prefix}.{}", k.get_ref())
         };
-        out.push((k.span(), path.clone()));
+        out.push(Entry {
+            span: k.span(),
+            path: path.clone(),
+            leaf: Leaf::Key,
+        });
         collect_value(v, &path, out);
     }
 }
 
-fn collect_value(
-    v: &toml::Spanned<toml::de::DeValue<'_>>,
-    path: &str,
-    out: &mut Vec<(std::ops::Range<usize>, String)>,
-) {
-    out.push((v.span(), path.to_owned()));
+fn collect_value(v: &toml::Spanned<toml::de::DeValue<'_>>, path: &str, out: &mut Vec<Entry>) {
+    use toml::de::DeValue;
+    let leaf = match v.get_ref() {
+        DeValue::String(s) => Leaf::Str(s.to_string()),
+        DeValue::Integer(i) => Leaf::Int(i128::from_str_radix(i.as_str(), i.radix()).ok()),
+        DeValue::Float(f) => Leaf::Float(f.as_str().parse().ok()),
+        DeValue::Boolean(b) => Leaf::Bool(*b),
+        DeValue::Array(_) => Leaf::Array,
+        DeValue::Table(_) => Leaf::Table,
+        _ => Leaf::Other,
+    };
+    out.push(Entry {
+        span: v.span(),
+        path: path.to_owned(),
+        leaf,
+    });
     match v.get_ref() {
-        toml::de::DeValue::Table(t) => collect_table(t, path, out),
-        toml::de::DeValue::Array(a) => {
+        DeValue::Table(t) => collect_table(t, path, out),
+        DeValue::Array(a) => {
             for (i, item) in a.iter().enumerate() {
                 collect_value(item, &format!("{path}[{i}]"), out);
             }
@@ -873,6 +1049,308 @@ gains = { kv = [20.0, 20.0], lambda = [40.0, 40.0], mu = 0.3 }
         );
     }
 
+    /// Asserts that `text` is rejected naming exactly `key`, with `reason`
+    /// in the message, and (for parse errors) at the line of `line_of`.
+    #[track_caller]
+    fn assert_key(text: &str, key: &str, reason: &str, line_of: Option<&str>) {
+        let err = parse_err(text);
+        let (k, msg, line) = match &err {
+            SimError::ScenarioParse {
+                key, message, line, ..
+            } => (
+                key.clone().unwrap_or_default(),
+                message.clone(),
+                Some(*line),
+            ),
+            SimError::InvalidScenario { key, reason } => (key.clone(), reason.clone(), None),
+            other => panic!("unexpected error kind: {other:?}"),
+        };
+        assert_eq!(k, key, "{err}");
+        assert!(msg.contains(reason), "message `{msg}` lacks `{reason}`");
+        if let (Some(needle), Some(line)) = (line_of, line) {
+            let want = text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+            assert_eq!(line, want, "{err}");
+        }
+        assert_eq!(err.exit_code(), 2);
+    }
+
+    const RK4: &str = "method = \"rk4\"\nsubsteps = 1\n";
+
+    /// The paper's scenario with its `[integrator]` body replaced.
+    fn with_integrator(body: &str) -> String {
+        assert!(PAPER.contains(RK4));
+        PAPER.replacen(RK4, body, 1)
+    }
+
+    #[test]
+    fn every_integrator_error_names_its_key() {
+        let dp = |rtol: &str, atol: &str, max_steps: &str| {
+            with_integrator(&format!(
+                "method = \"dormand-prince\"\nrtol = {rtol}\natol = {atol}\nmax_steps = {max_steps}\n"
+            ))
+        };
+        // Parse errors: the internally tagged table used to be reported as
+        // a whole (`integrator`, at its header line).
+        let rk4 = |line: &str| with_integrator(&format!("method = \"rk4\"\n{line}\n"));
+        let cases: Vec<(String, &str, &str, Option<&str>)> = vec![
+            (
+                rk4("substeps = \"one\""),
+                "integrator.substeps",
+                "invalid type: string",
+                Some("substeps"),
+            ),
+            (
+                rk4("substeps = -1"),
+                "integrator.substeps",
+                "integer `-1`",
+                Some("substeps"),
+            ),
+            (
+                rk4("substeps = 1.5"),
+                "integrator.substeps",
+                "floating point `1.5`",
+                Some("substeps"),
+            ),
+            (
+                rk4("substepz = 1"),
+                "integrator.substepz",
+                "unknown field",
+                Some("substepz"),
+            ),
+            (
+                rk4("substeps = 1\nrtol = 1e-6"),
+                "integrator.rtol",
+                "unknown field `rtol`, expected `substeps`",
+                Some("rtol"),
+            ),
+            (
+                with_integrator("method = \"dormand-prince\"\natol = 1e-9\nmax_steps = 10\n"),
+                "integrator.rtol",
+                "missing field `rtol`",
+                None,
+            ),
+            (
+                with_integrator("method = \"dormand-prince\"\nsubsteps = 1\n"),
+                "integrator.substeps",
+                "unknown field `substeps`",
+                Some("substeps"),
+            ),
+            (
+                dp("1e-6", "\"tiny\"", "10"),
+                "integrator.atol",
+                "expected f64",
+                Some("atol"),
+            ),
+            (
+                dp("1e-6", "1e-9", "-10"),
+                "integrator.max_steps",
+                "integer `-10`",
+                Some("max_steps"),
+            ),
+            (
+                dp("1e-6", "1e-9", "true"),
+                "integrator.max_steps",
+                "boolean `true`",
+                Some("max_steps"),
+            ),
+            (
+                dp("[1e-6]", "1e-9", "10"),
+                "integrator.rtol",
+                "sequence",
+                Some("rtol"),
+            ),
+            (
+                with_integrator("substeps = 1\n"),
+                "integrator.method",
+                "missing field `method`",
+                None,
+            ),
+            (
+                with_integrator("method = \"euler\"\nsubsteps = 1\n"),
+                "integrator.method",
+                "unknown variant `euler`",
+                Some("euler"),
+            ),
+            // Validation errors: key and why.
+            (
+                rk4("substeps = 0"),
+                "integrator.substeps",
+                "at least 1",
+                None,
+            ),
+            (
+                dp("-1e-6", "1e-9", "10"),
+                "integrator.rtol",
+                "must be finite and positive, got -0.000001",
+                None,
+            ),
+            (
+                dp("nan", "1e-9", "10"),
+                "integrator.rtol",
+                "finite and positive, got NaN",
+                None,
+            ),
+            (
+                dp("1e-6", "0.0", "10"),
+                "integrator.atol",
+                "finite and positive, got 0",
+                None,
+            ),
+            (
+                dp("1e-6", "inf", "10"),
+                "integrator.atol",
+                "finite and positive, got inf",
+                None,
+            ),
+            (
+                dp("1e-6", "1e-9", "0"),
+                "integrator.max_steps",
+                "at least 1",
+                None,
+            ),
+        ];
+        for (text, key, reason, line_of) in &cases {
+            assert_key(text, key, reason, *line_of);
+        }
+        // The well-formed Dormand–Prince table is accepted.
+        let ok = Scenario::from_toml_str(&dp("1e-6", "1e-9", "10")).unwrap();
+        assert_eq!(
+            ok.integrator,
+            Integrator::DormandPrince {
+                rtol: 1e-6,
+                atol: 1e-9,
+                max_steps: 10
+            }
+        );
+    }
+
+    #[test]
+    fn friction_errors_name_the_coefficient() {
+        let coulomb = "c = [0.02, 0.02]";
+        assert!(PAPER.contains(coulomb));
+        // Validated while deserialised upstream: used to be `plant.friction`.
+        assert_key(
+            &PAPER.replacen(coulomb, "c = [0.02, -1.0]", 1),
+            "plant.friction.coulomb.c[1]",
+            "non-negative",
+            Some("c = [0.02, -1.0]"),
+        );
+        // One entry per joint: used to be a `qd` dimension mismatch at `plant.friction`.
+        assert_key(
+            &PAPER.replacen(coulomb, "c = [0.02]", 1),
+            "plant.friction.coulomb.c",
+            "needs 2 entries (one per joint), got 1",
+            None,
+        );
+        let header =
+            "[plant.friction.coulomb] # Eq. (31): F(q') = 0.02 sgn(q')\nc = [0.02, 0.02]\n";
+        assert!(PAPER.contains(header));
+        let sum = |b: &str| {
+            PAPER.replacen(
+                header,
+                &format!(
+                    "[plant.friction]\nsum = [{{ coulomb = {{ c = [0.02, 0.02] }} }}, {{ viscous = {{ b = {b} }} }}]\n"
+                ),
+                1,
+            )
+        };
+        assert!(Scenario::from_toml_str(&sum("[0.1, 0.1]")).is_ok());
+        assert_key(
+            &sum("[0.1]"),
+            "plant.friction.sum[1].viscous.b",
+            "needs 2 entries",
+            None,
+        );
+        assert_key(
+            &sum("[0.1, -0.1]"),
+            "plant.friction.sum[1].viscous.b[1]",
+            "non-negative",
+            None,
+        );
+    }
+
+    #[test]
+    fn tagged_approximator_tables_name_the_inner_key() {
+        let centres = "centres = { kind = \"diagonal\", count = 9 }";
+        let init = "init = { kind = \"zeros\" }";
+        assert!(PAPER.contains(centres) && PAPER.contains(init));
+        let rbf = "controllers[2].approximator.rbf";
+        let cases = [
+            (
+                PAPER.replacen(
+                    centres,
+                    "centres = { kind = \"diagonal\", count = \"x\" }",
+                    1,
+                ),
+                format!("{rbf}.centres.count"),
+                "invalid type",
+            ),
+            (
+                PAPER.replacen(centres, "centres = { kind = \"diagonal\", cont = 9 }", 1),
+                format!("{rbf}.centres.cont"),
+                "unknown field",
+            ),
+            (
+                PAPER.replacen(init, "init = { kind = \"constant\", value = \"x\" }", 1),
+                format!("{rbf}.init.value"),
+                "expected f64",
+            ),
+            (
+                PAPER.replacen(init, "init = { kind = \"constant\" }", 1),
+                format!("{rbf}.init.value"),
+                "missing field `value`",
+            ),
+        ];
+        for (text, key, reason) in &cases {
+            assert_key(text, key, reason, None);
+        }
+        // A huge diagonal count is an error, not an overflow panic in fcmac.
+        assert_key(
+            &PAPER.replacen(
+                centres,
+                "centres = { kind = \"diagonal\", count = 9223372036854775807 }",
+                1,
+            ),
+            &format!("{rbf}.centres.count"),
+            "at most",
+            None,
+        );
+    }
+
+    #[test]
+    fn refinement_needs_exactly_one_fitting_key() {
+        let text = "[t]\nkind = \"k\"\na = \"x\"\nb = \"x\"\nc = 1.5\n[u]\nd = 2\n";
+        let all = entries(text).unwrap();
+        // Two keys hold the string "x": ambiguous, the table is kept.
+        assert_eq!(
+            refine(&all, "t", "invalid type: string \"x\", expected f64"),
+            None
+        );
+        let line = |p: Option<(String, usize)>| p.map(|(k, at)| (k, line_column(text, at).0));
+        assert_eq!(
+            line(refine(
+                &all,
+                "t",
+                "invalid type: floating point `1.5`, expected usize"
+            )),
+            Some(("t.c".to_owned(), 5))
+        );
+        // Only keys under the table count (`u.d` is not under `t`).
+        assert_eq!(
+            refine(&all, "t", "invalid value: integer `2`, expected u8"),
+            None
+        );
+        assert_eq!(
+            line(refine(&all, "t", "unknown field `b`, expected `a`")),
+            Some(("t.b".to_owned(), 4))
+        );
+        assert_eq!(
+            refine(&all, "t", "missing field `e`").map(|r| r.0),
+            Some("t.e".to_owned())
+        );
+        assert_eq!(refine(&all, "t", "something else entirely"), None);
+    }
+
     #[test]
     fn unknown_controller_lists_the_available_ones() {
         let s = Scenario::from_toml_str(PAPER).unwrap();
@@ -888,7 +1366,8 @@ gains = { kv = [20.0, 20.0], lambda = [40.0, 40.0], mu = 0.3 }
     #[test]
     fn key_path_lookup_is_exact_on_known_offsets() {
         let text = "a = 1\n[b]\nc = [1, 2]\n[[d]]\ne = 3\n[[d]]\nf = { g = 4 }\n";
-        let at = |needle: &str| key_path_at(text, text.find(needle).unwrap()).unwrap();
+        let all = entries(text).unwrap();
+        let at = |needle: &str| key_path_at(&all, text.find(needle).unwrap()).unwrap();
         assert_eq!(at("a ="), "a");
         assert_eq!(at("c ="), "b.c");
         assert_eq!(at("2]"), "b.c[1]");

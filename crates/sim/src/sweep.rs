@@ -557,9 +557,11 @@ pub fn write_records_csv(
     crate::write_atomic(path, |w| w.write_all(text.as_bytes()))
 }
 
-/// Per-sample CSV read back: `(seed, samples, params, records)`.
+/// Per-sample CSV read back: `(seed, samples, params, records)`. A file
+/// that is missing or unreadable is [`SimError::Input`]; a malformed one
+/// [`SimError::TraceFormat`] with its line.
 pub fn read_records_csv(path: &Path) -> Result<(u64, usize, Vec<String>, Vec<Record>), SimError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+    let text = std::fs::read_to_string(path).map_err(|e| SimError::input(path, e))?;
     let bad = |line: usize, reason: String| SimError::TraceFormat {
         path: path.to_path_buf(),
         line,
@@ -738,14 +740,16 @@ impl Counter {
     }
 }
 
-/// `sim sweep`: runs the sweep with a progress bar on `threads` threads (all
-/// cores when `None`) and writes its files into `out`.
+/// `sim sweep`: runs the sweep with a progress bar (drawn as `progress`
+/// says; never with `quiet`) on `threads` threads (all cores when `None`)
+/// and writes its files into `out`.
 pub fn cli_sweep(
     scenario: &Path,
     opts: &SweepOptions,
     threads: Option<usize>,
     out: &Path,
     quiet: bool,
+    progress: crate::cli::ProgressMode,
 ) -> Result<(), SimError> {
     let scn = Scenario::load(scenario)?;
     let sw = scn
@@ -753,20 +757,17 @@ pub fn cli_sweep(
         .as_ref()
         .ok_or_else(|| SimError::invalid("sweep", "the scenario has no [sweep] table"))?;
     let jobs = opts.shard.range(opts.samples).len() * controllers(&scn, sw).len();
-    let bar = indicatif::ProgressBar::with_draw_target(
-        Some(jobs as u64),
-        if quiet {
-            indicatif::ProgressDrawTarget::hidden()
-        } else {
-            indicatif::ProgressDrawTarget::stderr()
-        },
+    let mode = if quiet {
+        crate::cli::ProgressMode::Never
+    } else {
+        progress
+    };
+    let bar = crate::cli::Progress::new(
+        mode,
+        jobs as u64,
+        "sweep [{bar:40}] {pos}/{len} runs ({eta})",
     );
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs ({eta})")
-            .expect("static template")
-            .progress_chars("=> "),
-    );
-    let tick = || bar.inc(1);
+    let tick = || bar.inc();
     let work = || run_sweep_to_dir(&scn, opts, out, &tick);
     let (summary, csv) = match threads {
         Some(0) => return Err(SimError::invalid("--threads", "must be at least 1")),
@@ -777,7 +778,7 @@ pub fn cli_sweep(
             .install(work)?,
         None => work()?,
     };
-    bar.finish_and_clear();
+    bar.finish();
     if !quiet {
         eprintln!("wrote {}", csv.display());
     }

@@ -91,23 +91,306 @@ fn bad_input_exits_2_with_the_key_path_on_stderr() {
     assert_eq!(sim(&["nonsense"]).status.code(), Some(2));
 }
 
-#[test]
-fn io_failure_exits_1() {
-    let out = sim(&["check", "/nonexistent/scenario.toml"]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(text(&out.stderr).contains("/nonexistent/scenario.toml"));
+/// A scenario file with the paper's controllers, shortened to `duration`.
+fn short_scenario(dir: &Path, duration: f64) -> PathBuf {
+    let mut s = sim::Scenario::load(&paper()).unwrap();
+    s.duration = duration;
+    let f = dir.join("short.toml");
+    std::fs::write(&f, s.to_toml_string().unwrap()).unwrap();
+    f
 }
 
 #[test]
-fn every_subcommand_has_help() {
-    for sub in ["run", "compare", "plot", "check"] {
-        let out = sim(&[sub, "--help"]);
-        assert_eq!(out.status.code(), Some(0), "{sub}");
-        assert!(text(&out.stdout).contains("Usage: sim "), "{sub}");
+fn missing_or_unreadable_inputs_are_bad_input_and_exit_2() {
+    let dir = scratch("inputs");
+    let missing = dir.join("absent.toml");
+    let m = missing.to_str().unwrap();
+    let o = dir.join("o");
+    let o = o.to_str().unwrap();
+    // A missing scenario, for every subcommand that reads one.
+    for args in [
+        vec!["check", m],
+        vec!["run", m, "-o", o],
+        vec!["compare", m],
+        vec!["sweep", m, "-n", "1", "-o", o],
+    ] {
+        let out = sim(&args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = text(&out.stderr);
+        assert!(
+            err.contains("cannot read input file") && err.contains("absent.toml"),
+            "{err}"
+        );
     }
+    // Unreadable: a directory, and a file that is not UTF-8.
+    assert_eq!(
+        sim(&["check", dir.to_str().unwrap()]).status.code(),
+        Some(2)
+    );
+    let binary = dir.join("binary.toml");
+    std::fs::write(&binary, [0xff, 0xfe, 0x00, 0x80]).unwrap();
+    assert_eq!(
+        sim(&["check", binary.to_str().unwrap()]).status.code(),
+        Some(2)
+    );
+    // A missing trace for `plot`: bad input, and no output directory made.
+    let figs = dir.join("figs");
+    let out = sim(&[
+        "plot",
+        dir.join("absent.csv").to_str().unwrap(),
+        "-o",
+        figs.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("absent.csv"));
+    assert!(!figs.exists());
+    // A missing shard for `merge`.
+    let out = sim(&["merge", dir.join("samples-absent.csv").to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("samples-absent.csv"));
+    // Nothing was created for the failed commands.
+    assert!(!dir.join("o").exists());
+}
+
+#[test]
+fn an_unwritable_output_directory_exits_1() {
+    let dir = scratch("outputs");
+    let scn = short_scenario(&dir, 0.05);
+    let scn = scn.to_str().unwrap();
+    // `--out` names a regular file: the directory cannot be created.
+    let file = dir.join("a-file");
+    std::fs::write(&file, b"not a directory").unwrap();
+    let below = file.join("sub");
+    for out_dir in [file.to_str().unwrap(), below.to_str().unwrap()] {
+        for args in [
+            vec!["run", scn, "-c", "pd", "-o", out_dir],
+            vec!["compare", scn, "-o", out_dir],
+        ] {
+            let out = sim(&args);
+            assert_eq!(
+                out.status.code(),
+                Some(1),
+                "{args:?}: {}",
+                text(&out.stderr)
+            );
+            assert!(
+                text(&out.stderr).contains("i/o error"),
+                "{}",
+                text(&out.stderr)
+            );
+        }
+    }
+    // `plot` of a good trace into an unwritable directory.
+    let good = dir.join("good");
+    assert_eq!(
+        sim(&["run", scn, "-c", "pd", "-o", good.to_str().unwrap(), "-q"])
+            .status
+            .code(),
+        Some(0)
+    );
+    let trace = good.join("pd.csv");
+    let out = sim(&[
+        "plot",
+        trace.to_str().unwrap(),
+        "-o",
+        below.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+}
+
+#[test]
+fn help_documents_the_exit_codes() {
     let out = sim(&["--help"]);
     assert_eq!(out.status.code(), Some(0));
-    assert!(text(&out.stdout).contains("Exit codes"));
+    let help = text(&out.stdout);
+    for needle in [
+        "Exit codes",
+        "2 bad input",
+        "missing, unreadable or malformed",
+        "3 a run failed",
+        "1 an output could not be written",
+        "--progress",
+    ] {
+        assert!(help.contains(needle), "`{needle}` not in --help:\n{help}");
+    }
+}
+
+/// The stderr of `sim run` of the pd controller (10 s, 10001 samples) with
+/// `flags`; stderr is a pipe here, not a terminal.
+fn run_pd_stderr(dir: &Path, flags: &[&str]) -> (Option<i32>, String) {
+    let p = paper();
+    let mut args = vec![
+        "run",
+        p.to_str().unwrap(),
+        "-c",
+        "pd",
+        "-o",
+        dir.to_str().unwrap(),
+    ];
+    args.extend_from_slice(flags);
+    let out = sim(&args);
+    (out.status.code(), text(&out.stderr))
+}
+
+#[test]
+fn progress_bar_is_drawn_when_forced_and_never_with_quiet() {
+    let dir = scratch("progress");
+    // Forced: the bar (controller, bar, sample count) is on stderr, as
+    // plain lines since stderr is not a terminal.
+    let (code, err) = run_pd_stderr(&dir, &["--progress", "always"]);
+    assert_eq!(code, Some(0), "{err}");
+    let bar = err
+        .lines()
+        .find(|l| l.contains("/10001 samples"))
+        .unwrap_or_else(|| panic!("no progress line in {err:?}"));
+    assert!(
+        bar.trim_start().starts_with("pd [") && bar.contains(']'),
+        "{bar:?}"
+    );
+    assert!(
+        !err.contains('\u{1b}'),
+        "escape codes in a plain log: {err:?}"
+    );
+    // Automatic on a non-terminal, never, and quiet: no bar.
+    for flags in [
+        &[][..],
+        &["--progress", "never"][..],
+        &["--progress", "auto"][..],
+    ] {
+        let (code, err) = run_pd_stderr(&dir, flags);
+        assert_eq!(code, Some(0), "{err}");
+        assert!(!err.contains("samples"), "{flags:?}: {err}");
+        assert!(err.contains("wrote"), "{flags:?}: {err}");
+    }
+    let (code, err) = run_pd_stderr(&dir, &["--quiet"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.is_empty(), "{err}");
+    // `--quiet` contradicts a forced bar: a usage error.
+    let (code, _) = run_pd_stderr(&dir, &["--quiet", "--progress", "always"]);
+    assert_eq!(code, Some(2));
+    let (code, _) = run_pd_stderr(&dir, &["--progress", "sometimes"]);
+    assert_eq!(code, Some(2));
+}
+
+#[test]
+fn sweep_progress_bar_is_drawn_when_forced() {
+    let dir = scratch("sweep-progress");
+    let mut s = sim::Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweep-paper.toml"),
+    )
+    .unwrap();
+    s.duration = 0.05;
+    s.controllers.retain(|c| c.name == "pd");
+    let f = dir.join("s.toml");
+    std::fs::write(&f, s.to_toml_string().unwrap()).unwrap();
+    let o = dir.join("o");
+    let args = |extra: &str| {
+        let mut v = vec![
+            "sweep".to_owned(),
+            f.to_str().unwrap().to_owned(),
+            "-n".to_owned(),
+            "3".to_owned(),
+            "-o".to_owned(),
+            o.to_str().unwrap().to_owned(),
+        ];
+        v.extend(extra.split_whitespace().map(str::to_owned));
+        v
+    };
+    let run = |extra: &str| {
+        let a = args(extra);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        sim(&a)
+    };
+    let out = run("--progress always");
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("sweep [") && l.contains("/3 runs")),
+        "{err}"
+    );
+    let out = run("--quiet");
+    assert_eq!(out.status.code(), Some(0));
+    assert!(out.stderr.is_empty(), "{}", text(&out.stderr));
+    let out = run("");
+    assert!(!text(&out.stderr).contains("runs"), "{}", text(&out.stderr));
+}
+
+#[test]
+fn compare_runs_every_controller_and_reports_each_failure() {
+    let dir = scratch("compare-fail");
+    // The tfcmac diverges (absurd learning rate); it is moved to the front
+    // so that the controllers after it must still be run.
+    let mut s = sim::Scenario::load(&paper()).unwrap();
+    let c = s
+        .controllers
+        .iter_mut()
+        .find(|c| c.name == "tfcmac")
+        .unwrap();
+    c.rates.as_mut().unwrap().consequents = 1e12;
+    c.options.width_floor = None;
+    s.controllers.rotate_right(1);
+    let f = dir.join("diverge.toml");
+    std::fs::write(&f, s.to_toml_string().unwrap()).unwrap();
+    let o = dir.join("o");
+    let out = sim(&[
+        "compare",
+        f.to_str().unwrap(),
+        "-o",
+        o.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
+    let table = text(&out.stdout);
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(lines.len(), 7, "{table}");
+    assert!(lines[0].starts_with("controller"), "{table}");
+    let names = ["tfcmac", "pd", "computed-torque", "rbf", "cmac", "rcmac"];
+    for (line, name) in lines[1..].iter().zip(names) {
+        assert!(line.starts_with(name), "{line}");
+    }
+    assert!(
+        lines[1].contains("FAILED: run stopped at t = "),
+        "{}",
+        lines[1]
+    );
+    for line in &lines[2..] {
+        assert!(!line.contains("FAILED") && line.contains('e'), "{line}");
+    }
+    let err = text(&out.stderr);
+    assert!(err.contains("1 of 6 runs failed: tfcmac"), "{err}");
+    // What could be written was: five traces and summaries, the failed
+    // run's partial trace, and compare.json with an entry for each.
+    for name in &names[1..] {
+        assert!(o.join(format!("{name}.csv")).is_file(), "{name}");
+        assert!(o.join(format!("{name}.json")).is_file(), "{name}");
+    }
+    assert!(!o.join("tfcmac.csv").exists());
+    assert!(o.join("tfcmac.partial.csv").is_file());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("compare.json")).unwrap()).unwrap();
+    let entries = json.as_array().unwrap();
+    assert_eq!(entries.len(), 6);
+    assert_eq!(entries[0]["controller"], "tfcmac");
+    assert!(
+        entries[0]["failure"]
+            .as_str()
+            .unwrap()
+            .contains("run stopped")
+    );
+    assert!(entries[0].get("metrics").is_none());
+    for (e, name) in entries[1..].iter().zip(&names[1..]) {
+        assert_eq!(e["controller"], *name);
+        assert!(e["metrics"]["rmse_q"].is_array() && e.get("failure").is_none());
+    }
+    // `run` of every controller behaves the same way.
+    let r = dir.join("r");
+    let out = sim(&["run", f.to_str().unwrap(), "-o", r.to_str().unwrap(), "-q"]);
+    assert_eq!(out.status.code(), Some(3));
+    assert!(text(&out.stderr).contains("tfcmac: run stopped"));
+    for name in &names[1..] {
+        assert!(r.join(format!("{name}.csv")).is_file(), "{name}");
+    }
 }
 
 #[test]
