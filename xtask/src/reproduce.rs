@@ -1112,3 +1112,96 @@ fn report_blocks(r: &ReportInput<'_>) -> Result<Vec<Block>, Error> {
     ));
     Ok(b)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(values: &[(&str, [f64; 2])]) -> RmseTable {
+        values.iter().map(|(n, v)| ((*n).to_owned(), *v)).collect()
+    }
+
+    fn corrected() -> RmseTable {
+        table(&[
+            ("rbf", [0.011, 0.006]),
+            ("cmac", [0.0048, 0.0035]),
+            ("rcmac", [0.0050, 0.0039]),
+            ("tfcmac", [0.0055, 0.0037]),
+            ("pd", [0.068, 0.029]),
+            ("computed-torque", [0.0078, 0.0044]),
+        ])
+    }
+
+    /// The summary table's rows of `errata_section`.
+    fn summary_rows(runs: &[ErrataRun]) -> Vec<Vec<String>> {
+        let mut b = Vec::new();
+        errata_section(&mut b, &corrected(), runs);
+        let Some(Block::Table { rows, .. }) = b.iter().find(|x| matches!(x, Block::Table { .. }))
+        else {
+            panic!("no summary table: {b:?}");
+        };
+        rows.clone()
+    }
+
+    #[test]
+    fn the_errata_summary_names_exactly_what_changed() {
+        let run = |label: &'static str, t: RmseTable| ErrataRun {
+            label,
+            table: t,
+            failures: Vec::new(),
+        };
+        let mut swapped = corrected();
+        swapped.insert("rcmac".to_owned(), [0.0047, 0.0039]);
+        let mut within = corrected();
+        within.insert("tfcmac".to_owned(), [0.0046, 0.0031]);
+        let mut paper = corrected();
+        for (n, v) in [
+            ("tfcmac", [0.0040, 0.0030]),
+            ("rcmac", [0.0041, 0.0031]),
+            ("cmac", [0.0042, 0.0032]),
+        ] {
+            paper.insert(n.to_owned(), v);
+        }
+        let rows = summary_rows(&[
+            run("same", corrected()),
+            run("swapped", swapped),
+            run("within", within),
+            run("paper", paper),
+        ]);
+        let change = |i: usize| rows[i].last().unwrap().clone();
+        assert_eq!(rows[0][0], "corrected (Table 1)");
+        assert_eq!(change(1), "none");
+        assert_eq!(rows[2][1], "RCMAC < CMAC < TFCMAC < RBF");
+        assert_eq!(change(2), "order of the schemes");
+        assert_eq!(rows[3][4], "0.00460 / 0.00310: j1 within, j2 within");
+        assert_eq!(change(3), "order of the schemes, TFCMAC bound verdict");
+        assert_eq!(rows[4][3], "j1 holds, j2 holds");
+        assert_eq!(
+            change(4),
+            "order of the schemes, paper's ranking verdict, TFCMAC bound verdict"
+        );
+    }
+
+    #[test]
+    fn failed_errata_runs_are_reported_and_a_non_two_link_plant_skips_the_section() {
+        let mut t = corrected();
+        t.remove("pd");
+        let runs = [ErrataRun {
+            label: "printed G1 only",
+            table: t,
+            failures: vec!["PD: diverged".to_owned()],
+        }];
+        let mut b = Vec::new();
+        errata_section(&mut b, &corrected(), &runs);
+        let md = doc::markdown(&b);
+        assert!(
+            md.contains("| PD | failed | — | — | failed | — | — |"),
+            "{md}"
+        );
+        assert!(md.contains("Failed runs: PD: diverged."), "{md}");
+        assert!(md.contains("not physical"), "{md}");
+        let mut none = Vec::new();
+        errata_section(&mut none, &corrected(), &[]);
+        assert!(doc::markdown(&none).contains("Not run"));
+    }
+}
