@@ -5,16 +5,21 @@
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::SimError;
 
-/// The temporary name used while writing `path`: `.NAME.tmp-PID` beside it.
+/// The temporary name used while writing `path`: `.NAME.tmp-PID-N` beside
+/// it, `N` counting the writes of this process, so that two threads writing
+/// the same target never share a temporary file.
 fn temp_path(path: &Path) -> PathBuf {
+    static WRITES: AtomicU64 = AtomicU64::new(0);
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".to_owned());
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    let n = WRITES.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".{name}.tmp-{}-{n}", std::process::id()))
 }
 
 /// Writes a file atomically: `fill` writes the content into a buffered
@@ -79,6 +84,29 @@ mod tests {
         .unwrap_err();
         assert!(matches!(err, SimError::Io { .. }));
         assert_eq!(fs::read_to_string(&p).unwrap(), "good");
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
+    }
+
+    #[test]
+    fn concurrent_writes_of_one_target_do_not_collide() {
+        let dir = scratch("concurrent");
+        let p = dir.join("a.txt");
+        let bodies: Vec<String> = (0..8)
+            .map(|t| format!("writer {t}: {}\n", "x".repeat(4096 + t)))
+            .collect();
+        std::thread::scope(|s| {
+            for body in &bodies {
+                let p = &p;
+                s.spawn(move || {
+                    for _ in 0..20 {
+                        write_atomic(p, |w| w.write_all(body.as_bytes())).unwrap();
+                    }
+                });
+            }
+        });
+        // One whole write won, and no temporary is left behind.
+        let got = fs::read_to_string(&p).unwrap();
+        assert!(bodies.contains(&got), "mixed content");
         assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
     }
 

@@ -432,6 +432,14 @@ fn print_table(outcomes: &[Outcome]) {
 }
 
 fn execute(cli: &Cli) -> Result<(), SimError> {
+    // clap misses the conflict when `--quiet` comes before the subcommand
+    // and `--progress` after it.
+    if cli.quiet && cli.progress.is_some() {
+        return Err(SimError::invalid(
+            "--progress",
+            "cannot be combined with --quiet",
+        ));
+    }
     let mode = if cli.quiet {
         ProgressMode::Never
     } else {
@@ -535,5 +543,41 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
             }
             Ok(())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn progress_modes_choose_their_draw_target() {
+        // Under the test harness stderr is captured or piped: not a terminal.
+        let terminal = std::io::stderr().is_terminal();
+        let never = Progress::new(ProgressMode::Never, 10, "{pos}");
+        assert!(never.bar.is_hidden());
+        assert!(!never.pending.load(Ordering::Relaxed));
+        let always = Progress::new(ProgressMode::Always, 10, "{pos}");
+        assert!(!always.bar.is_hidden(), "a forced bar must draw");
+        let auto = Progress::new(ProgressMode::Auto, 10, "{pos}");
+        assert!(auto.bar.is_hidden(), "auto starts hidden");
+        assert_eq!(auto.pending.load(Ordering::Relaxed), terminal);
+        auto.set_position(3);
+        assert_eq!(auto.bar.position(), 3);
+        always.finish();
+    }
+
+    #[test]
+    fn quiet_conflicts_with_progress_and_implies_never() {
+        let parse = |args: &[&str]| Cli::try_parse_from(args);
+        let c = parse(&["sim", "check", "x.toml", "--progress", "always"]).unwrap();
+        assert_eq!(c.progress, Some(ProgressMode::Always));
+        let c = parse(&["sim", "--quiet", "check", "x.toml"]).unwrap();
+        assert!(c.quiet && c.progress.is_none());
+        assert!(parse(&["sim", "check", "x.toml", "-q", "--progress", "never"]).is_err());
+        // Split around the subcommand, clap lets it through; execute refuses.
+        let c = parse(&["sim", "-q", "check", "x.toml", "--progress", "never"]).unwrap();
+        assert_eq!(execute(&c).map_err(|e| e.exit_code()).unwrap_err(), 2);
+        assert!(parse(&["sim", "check", "x.toml", "--progress", "often"]).is_err());
     }
 }

@@ -27,6 +27,37 @@ fn paper() -> Scenario {
     Scenario::load(&scenario_path("paper.toml")).unwrap()
 }
 
+/// A fresh temporary directory of one test, removed when dropped (also when
+/// the test fails). The name carries the test's name, the process id and
+/// the time, so that no other test, no other test process and no leftover
+/// of an earlier process with the same (reused) pid shares it.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Self {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let dir =
+            std::env::temp_dir().join(format!("sim-robust-{name}-{}-{nanos}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// The paper scenario, shortened to `duration`, with only the named
 /// controllers.
 fn short(duration: f64, keep: &[&str]) -> Scenario {
@@ -266,14 +297,13 @@ fn torque_limits_are_respected_and_counted() {
         }
     }
     // Reported beside the trace by `run_checked` (used by `sim run`).
-    let dir = std::env::temp_dir().join(format!("sim-sat-{}", std::process::id()));
+    let dir = Scratch::new("saturation");
     sim::faults::run_checked(&s, "pd", Some(&dir), &mut |_, _| {}).unwrap();
     let rep: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("pd.saturation.json")).unwrap())
             .unwrap();
     let want = sim::run_robust(&s, "pd").unwrap().saturated_samples;
     assert_eq!(rep["saturated_samples"], serde_json::json!(want));
-    let _ = std::fs::remove_dir_all(&dir);
     // Without the limit the same controller exceeds it (so the check can fail).
     let free = sim::run_robust(&short(1.0, &["pd"]), "pd").unwrap();
     assert!(free.trace.tau.iter().step_by(2).any(|t| t.abs() > lim[0]));
@@ -452,13 +482,12 @@ fn a_non_finite_run_stops_with_time_signal_and_last_finite_values() {
         FailureKind::ErrorBound { .. } => panic!("no bound configured"),
     }
     // Through `run_checked` (used by `sim run`): exit code 3 and a partial trace file.
-    let dir = std::env::temp_dir().join(format!("sim-robust-{}", std::process::id()));
+    let dir = Scratch::new("non-finite");
     let err = sim::faults::run_checked(&s, "tfcmac", Some(&dir), &mut |_, _| {}).unwrap_err();
     assert_eq!(err.exit_code(), 3);
     assert!(err.to_string().contains("run stopped at t = "), "{err}");
     let back = sim::Trace::read_csv(&dir.join("tfcmac.partial.csv")).unwrap();
     assert_eq!(back, r.trace);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 // ------------------------------------------------------------ sweeps
@@ -546,7 +575,7 @@ fn shards_merge_into_the_unsharded_summary() {
     let mut s = sweep_scenario();
     // Tight enough that some runs are stopped: failures must merge too.
     s.faults.as_mut().unwrap().error_bound = Some(0.095);
-    let dir = std::env::temp_dir().join(format!("sim-sweep-{}", std::process::id()));
+    let dir = Scratch::new("shards");
     let all = SweepOptions {
         samples: 7,
         seed: 5,
@@ -589,7 +618,6 @@ fn shards_merge_into_the_unsharded_summary() {
     // Missing or duplicated shards are refused.
     assert!(sweep::merge(&paths[..2]).is_err());
     assert!(sweep::merge(&[paths[0], paths[0], paths[1], paths[2]]).is_err());
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -668,12 +696,11 @@ fn summary_statistics_match_their_definitions() {
 
 #[test]
 fn the_shipped_sweep_runs_through_the_command_line() {
-    let dir = std::env::temp_dir().join(format!("sim-sweep-cli-{}", std::process::id()));
+    let dir = Scratch::new("sweep-cli");
     let mut s = Scenario::load(&scenario_path("sweep-paper.toml")).unwrap();
     s.duration = 0.1;
     s.controllers
         .retain(|c| c.name == "pd" || c.name == "tfcmac");
-    std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("s.toml");
     std::fs::write(&f, s.to_toml_string().unwrap()).unwrap();
     let f = f.to_str().unwrap();
@@ -720,5 +747,4 @@ fn the_shipped_sweep_runs_through_the_command_line() {
     // A scenario without [sweep]: bad input.
     let p = scenario_path("paper.toml");
     assert_eq!(code(&["sweep", p.to_str().unwrap(), "-n", "1", "-o", o]), 2);
-    let _ = std::fs::remove_dir_all(&dir);
 }
