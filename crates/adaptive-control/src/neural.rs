@@ -278,9 +278,6 @@ pub struct AdaptationLaw {
     consequent_start: usize,
     leakage: Leakage,
     grad: Vec<f64>,
-    /// Whether the groups cover θ in index order without gaps (then the
-    /// step pass sums `‖θ‖²` of the new parameters in index order).
-    tiles: bool,
 }
 
 /// The projection `Π` of [`AdaptOptions`] (box, then width floor).
@@ -351,13 +348,6 @@ impl AdaptationLaw {
             });
         }
         let gamma = rates.gamma.clone().unwrap_or_else(|| vec![1.0; n_rules]);
-        let mut end = 0;
-        let mut tiles = true;
-        for g in &groups {
-            tiles &= g.start == end;
-            end = g.end;
-        }
-        tiles &= end == n_params;
         Ok(Self {
             groups,
             gamma,
@@ -366,7 +356,6 @@ impl AdaptationLaw {
             consequent_start,
             leakage,
             grad: vec![0.0; n_params],
-            tiles,
         })
     }
 
@@ -405,19 +394,11 @@ impl AdaptationLaw {
         theta_dot: &mut [f64],
     ) -> Result<(), ControlError> {
         self.step_into(approx, x, alpha, scale, Projection::NONE, theta_dot)
-            .map(|_| ())
     }
 
     /// The whole parameter step of one update in one pass over θ: `scale · θ̇`
     /// (the forward-Euler step for `scale = T_s`), projected by `proj`
-    /// (`Π(θ + step) − θ`), into `step`; returns `Σ_k (θ_k + step_k)²` summed
-    /// in index order, i.e. `‖θ‖²` after [`Approximator::apply_step`] to the
-    /// last bit (that step is one IEEE addition per entry), when the groups
-    /// tile θ in order, else `None`.
-    ///
-    /// The sum is a chain of dependent additions; carried by the loop that
-    /// computes the step, its latency hides behind that work instead of
-    /// adding a pass of its own.
+    /// (`Π(θ + step) − θ`), into `step`.
     pub(crate) fn step_into<A: Approximator>(
         &mut self,
         approx: &mut A,
@@ -426,13 +407,12 @@ impl AdaptationLaw {
         scale: f64,
         proj: Projection,
         step: &mut [f64],
-    ) -> Result<Option<f64>, ControlError> {
+    ) -> Result<(), ControlError> {
         check_len("theta_dot", step.len(), self.grad.len())?;
         check_len("theta", approx.params().len(), self.grad.len())?;
         approx.vjp_into(x, alpha, &mut self.grad)?;
         let c = self.leakage.coefficient(alpha);
         let theta = approx.params();
-        let mut sq = -0.0f64;
         for g in &self.groups {
             let leaky = matches!(g.kind, ParamKind::Consequents | ParamKind::RecurrentWeights);
             let range = g.start..g.end;
@@ -452,36 +432,30 @@ impl AdaptationLaw {
             // difference to θ (all of them are `(θ + s) − θ` when any
             // projection is on, even for a group that neither bound moves).
             match (proj.is_active(), proj.bound, floor) {
-                (false, _, _) => {
-                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |_, s| s)
-                }
+                (false, _, _) => self.group_pass(g, leaky, c, scale, grad, th, out, |_, s| s),
                 (true, None, None) => {
-                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |t, s| {
-                        (t + s) - t
-                    })
+                    self.group_pass(g, leaky, c, scale, grad, th, out, |t, s| (t + s) - t)
                 }
                 (true, Some(b), None) => {
-                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |t, s| {
+                    self.group_pass(g, leaky, c, scale, grad, th, out, |t, s| {
                         (t + s).clamp(-b, b) - t
                     })
                 }
                 (true, None, Some(f)) => {
-                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |t, s| {
-                        (t + s).max(f) - t
-                    })
+                    self.group_pass(g, leaky, c, scale, grad, th, out, |t, s| (t + s).max(f) - t)
                 }
                 (true, Some(b), Some(f)) => {
-                    self.group_pass(g, leaky, c, scale, grad, th, out, &mut sq, |t, s| {
+                    self.group_pass(g, leaky, c, scale, grad, th, out, |t, s| {
                         (t + s).clamp(-b, b).max(f) - t
                     })
                 }
             }
         }
-        Ok(self.tiles.then_some(sq))
+        Ok(())
     }
 
     /// One group of [`AdaptationLaw::step_into`]: `out_k = proj(θ_k, gain_k (d_k − c θ_k))`
-    /// (`gain_k d_k` for groups without leakage), `sq += (θ_k + out_k)²`.
+    /// (`gain_k d_k` for groups without leakage).
     #[inline(always)]
     fn group_pass(
         &self,
@@ -492,16 +466,9 @@ impl AdaptationLaw {
         grad: &[f64],
         th: &[f64],
         out: &mut [f64],
-        sq: &mut f64,
         proj: impl Fn(f64, f64) -> f64,
     ) {
-        let mut acc = *sq;
-        let mut entry = |o: &mut f64, s: f64, t: f64| {
-            let s = proj(t, s);
-            *o = s;
-            let v = t + s;
-            acc += v * v;
-        };
+        let entry = |o: &mut f64, s: f64, t: f64| *o = proj(t, s);
         if g.kind == ParamKind::Consequents {
             // Blocks of `n_terms` entries share one rule `l` and one Γ_l
             // (layout `(o · n_rules + l) · n_terms + t`).
@@ -533,7 +500,6 @@ impl AdaptationLaw {
                 entry(o, gain * d, t);
             }
         }
-        *sq = acc;
     }
 
     /// The parameter part of the Lyapunov function (26):
@@ -804,9 +770,8 @@ impl<A: Approximator> Controller for NeuralController<A> {
             self.tau[i] = v;
         }
         if period > 0.0 && self.law.is_adaptive() {
-            // The step, its projection `Π` and `‖θ + step‖²` (same order,
-            // same bits as `norm` of the new θ) in one pass.
-            let sq = self.law.step_into(
+            // The step and its projection `Π` in one pass.
+            self.law.step_into(
                 &mut self.approx,
                 &self.x,
                 &self.sliding.alpha,
@@ -815,9 +780,9 @@ impl<A: Approximator> Controller for NeuralController<A> {
                 &mut self.theta_dot,
             )?;
             self.approx.apply_step(&self.theta_dot)?;
-            self.param_norm = sq
-                .unwrap_or_else(|| self.approx.param_norm_squared())
-                .sqrt();
+            // ‖θ‖ for the telemetry: the sum of squares comes from the pass
+            // that applied the step (same order, same bits as `norm`).
+            self.param_norm = self.approx.param_norm_squared().sqrt();
         }
         self.approx.advance();
         self.saturated = saturated;
@@ -931,9 +896,10 @@ mod tests {
         .unwrap();
     }
 
-    /// The telemetry ‖θ‖, summed in the step pass, is `norm(params())` of
-    /// the new θ to the last bit, with and without each projection and
-    /// leakage, and through the fallback when the groups do not tile θ.
+    /// The one-pass step (law and projection fused) gives the same θ
+    /// whatever the order of the parameter groups, and the telemetry ‖θ‖ is
+    /// `norm(params())` of the new θ to the last bit, with and without each
+    /// projection and leakage.
     #[test]
     fn telemetry_norm_is_the_norm_of_the_new_parameters_bit_for_bit() {
         let cases = [
@@ -963,7 +929,6 @@ mod tests {
                 options.clone(),
             )
             .unwrap();
-            assert!(tiled.law().tiles);
             let n = net();
             let mut groups = n.param_groups().to_vec();
             groups.reverse();
@@ -975,7 +940,6 @@ mod tests {
                 options.clone(),
             )
             .unwrap();
-            assert!(!reversed.law().tiles);
             let theta0 = tiled.approximator().params().to_vec();
             for k in 0..200 {
                 drive(&mut tiled, k);

@@ -93,6 +93,9 @@ pub(crate) struct Core {
     /// 1 / v_il, refreshed whenever the widths change (no division in the
     /// hot paths).
     inv_w: Vec<f64>,
+    /// `Σ θ_k²`, summed in index order (what `params().iter().map(|v| v * v)
+    /// .sum()` gives), kept current by every change of θ.
+    sq_norm: f64,
     s: Scratch,
 }
 
@@ -240,6 +243,7 @@ impl Core {
         let n_mem = n_l * p.n_i;
         let mem = if rec.is_some() { n_mem } else { 0 };
         let n_theta = theta.len();
+        let sq_norm = sq_norm(&theta);
         let n_cand_inv = if p.adaptive_widths { n_mem } else { 0 };
         let mut core = Core {
             n_i: p.n_i,
@@ -256,6 +260,7 @@ impl Core {
             prev: vec![0.0; mem],
             has_last: false,
             inv_w: vec![0.0; n_mem],
+            sq_norm,
             s: Scratch {
                 f: vec![0.0; n_mem],
                 r: vec![0.0; n_l],
@@ -299,9 +304,9 @@ impl Core {
     pub(crate) fn params(&self) -> &[f64] {
         &self.theta
     }
-    /// `Σ θ_k²` in index order (see [`crate::Approximator::param_norm_squared`]).
+    /// `Σ θ_k²` in index order (cached; see [`crate::Approximator::param_norm_squared`]).
     pub(crate) fn param_norm_squared(&self) -> f64 {
-        sq_norm(&self.theta)
+        self.sq_norm
     }
     pub(crate) fn param_groups(&self) -> &[ParamGroup] {
         &self.groups
@@ -593,19 +598,25 @@ impl Core {
         self.validate(theta)?;
         self.theta.copy_from_slice(theta);
         self.invalidate();
+        self.sq_norm = sq_norm(&self.theta);
         self.refresh_inv();
         Ok(())
     }
 
     pub(crate) fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError> {
         check_len("step", self.theta.len(), step.len())?;
-        // One pass: candidate θ + step (one IEEE addition per entry, as the
-        // trait documents), its finiteness and, over the adaptive widths,
-        // their positivity and 1 / v. θ itself is always finite (checked at
-        // construction and by every change), so the candidate is finite
-        // exactly when the step is and the sum does not overflow; on any
-        // failure the full checks below run again to report the same error
-        // as before. No reduction runs through the loop, so it vectorises.
+        // One pass in blocks of `BLOCK` entries: candidate θ + step, its
+        // finiteness and, over the adaptive widths, their positivity and
+        // 1 / v (no reduction, so this part vectorises); then `Σ θ_k²` in
+        // index order over the previous block. The sum is a chain of
+        // dependent additions, bound by the addition latency; software-
+        // pipelined one block behind, it runs in the shadow of the next
+        // block's candidate work instead of after all of it.
+        // θ itself is always finite (checked at construction and by every
+        // change), so the candidate is finite exactly when the step is and
+        // the sum does not overflow; on any failure the full checks below
+        // run again to report the same error as before.
+        const BLOCK: usize = 16;
         let mut cand = std::mem::take(&mut self.s.cand);
         let mut cand_inv = std::mem::take(&mut self.s.cand_inv);
         let n = self.theta.len();
@@ -614,36 +625,36 @@ impl Core {
             Store::Theta(r) => r.clone(),
             Store::Fixed(_) => n..n,
         };
+        let mut sq = -0.0f64;
         let mut bad = false;
-        for ((c, t), s) in out[..wr.start]
-            .iter_mut()
-            .zip(&theta[..wr.start])
-            .zip(&step[..wr.start])
-        {
-            let v = t + s;
-            *c = v;
-            bad |= !v.is_finite();
-        }
-        for (((c, q), t), s) in out[wr.clone()]
-            .iter_mut()
-            .zip(cand_inv.iter_mut())
-            .zip(&theta[wr.clone()])
-            .zip(&step[wr.clone()])
-        {
-            let v = t + s;
-            *c = v;
-            // Catches NaN too; +∞ is caught by the finiteness flag.
-            bad |= !(v.is_finite() && v > 0.0);
-            *q = 1.0 / v;
-        }
-        for ((c, t), s) in out[wr.end..]
-            .iter_mut()
-            .zip(&theta[wr.end..])
-            .zip(&step[wr.end..])
-        {
-            let v = t + s;
-            *c = v;
-            bad |= !v.is_finite();
+        let blocks = n.div_ceil(BLOCK);
+        for b in 0..=blocks {
+            if b < blocks {
+                let r = b * BLOCK..((b + 1) * BLOCK).min(n);
+                for ((c, t), s) in out[r.clone()]
+                    .iter_mut()
+                    .zip(&theta[r.clone()])
+                    .zip(&step[r.clone()])
+                {
+                    let v = t + s;
+                    *c = v;
+                    bad |= !v.is_finite();
+                }
+                let w = r.start.max(wr.start)..r.end.min(wr.end);
+                if !w.is_empty() {
+                    let q = w.start - wr.start..w.end - wr.start;
+                    for (q, &v) in cand_inv[q].iter_mut().zip(&out[w]) {
+                        // +∞ is caught by the finiteness flag.
+                        bad |= v.is_nan() | (v <= 0.0);
+                        *q = 1.0 / v;
+                    }
+                }
+            }
+            if b > 0 {
+                for v in &out[(b - 1) * BLOCK..(b * BLOCK).min(n)] {
+                    sq += v * v;
+                }
+            }
         }
         let res = if bad {
             check_finite("step", step).and_then(|()| self.validate(&cand))
@@ -655,6 +666,7 @@ impl Core {
             if !wr.is_empty() {
                 std::mem::swap(&mut self.inv_w, &mut cand_inv);
             }
+            self.sq_norm = sq;
             self.invalidate();
         }
         self.s.cand = cand;

@@ -103,11 +103,6 @@ pub trait Approximator {
     /// Replaces θ after validation (finite; widths positive).
     fn set_params(&mut self, theta: &[f64]) -> Result<(), FcmacError>;
     /// `θ ← θ + step`, validated like [`Approximator::set_params`]; on error θ is unchanged.
-    ///
-    /// Each entry is one IEEE addition `θ_k + step_k` (round to nearest),
-    /// so a caller that forms `θ_k + step_k` itself knows the new θ to the
-    /// last bit before the call (an adaptive law can, for instance, sum
-    /// `‖θ‖²` of the new parameters in the pass that computes the step).
     fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError>;
     /// Shifts the firing computed by the last evaluation into the recurrent
     /// memory (no-op for static approximators).
@@ -117,9 +112,8 @@ pub trait Approximator {
 
     /// `Σ θ_k²`, summed in index order exactly as
     /// `params().iter().map(|v| v * v).sum::<f64>()` (so `.sqrt()` is ‖θ‖
-    /// to the last bit). The networks of this crate compute it on call (one
-    /// pass over θ): a per-step cache would put a chain of `params().len()`
-    /// dependent additions into every [`Approximator::apply_step`].
+    /// to the last bit). The networks of this crate keep it cached,
+    /// computed in the same pass that applies a step.
     fn param_norm_squared(&self) -> f64 {
         self.params().iter().map(|v| v * v).sum::<f64>()
     }
