@@ -191,20 +191,33 @@ pub(crate) fn validate(sw: &SweepSpec, scn: &Scenario) -> Result<(), SimError> {
     let mut value = toml::Value::try_from(&base)?;
     for (i, p) in sw.params.iter().enumerate() {
         let key = format!("sweep.params[{i}]");
+        let finite = |which: &str, i: usize, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(SimError::invalid(
+                    format!("{key}.dist.{which}[{i}]"),
+                    format!("must be finite, got {v}"),
+                ))
+            }
+        };
         match p.dist {
             Distribution::Uniform([lo, hi]) => {
-                if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                finite("uniform", 0, lo)?;
+                finite("uniform", 1, hi)?;
+                if lo >= hi {
                     return Err(SimError::invalid(
                         format!("{key}.dist.uniform"),
-                        format!("needs finite lo < hi, got [{lo}, {hi}] (an empty range)"),
+                        format!("needs lo < hi, got [{lo}, {hi}] (an empty range)"),
                     ));
                 }
             }
             Distribution::Normal([m, s]) => {
-                if !(m.is_finite() && s.is_finite() && s > 0.0) {
+                finite("normal", 0, m)?;
+                if !(s.is_finite() && s > 0.0) {
                     return Err(SimError::invalid(
-                        format!("{key}.dist.normal"),
-                        format!("needs a finite mean and std > 0, got [{m}, {s}]"),
+                        format!("{key}.dist.normal[1]"),
+                        format!("needs a finite std > 0, got {s}"),
                     ));
                 }
             }

@@ -101,8 +101,18 @@ fn bad_sweep_tables_name_their_key() {
     );
     rejected(
         &p("plant.model.two_link.m2", "{ normal = [1.0, 0.0] }"),
-        "sweep.params[0].dist.normal",
+        "sweep.params[0].dist.normal[1]",
         "std > 0",
+    );
+    rejected(
+        &p("plant.model.two_link.m2", "{ uniform = [1.0, nan] }"),
+        "sweep.params[0].dist.uniform[1]",
+        "must be finite",
+    );
+    rejected(
+        &p("plant.model.two_link.m2", "{ normal = [-inf, 1.0] }"),
+        "sweep.params[0].dist.normal[0]",
+        "must be finite",
     );
     rejected(
         &p("plant.model.two_link.m9", "{ uniform = [1.0, 2.0] }"),

@@ -1,0 +1,128 @@
+//! Every value of every shipped scenario, replaced by one of the wrong type,
+//! is rejected with exactly its own dotted key path: no error names only
+//! the enclosing table.
+
+use std::path::Path;
+
+use sim::{Scenario, SimError};
+
+/// `(path, byte span)` of every scalar value of a TOML document.
+fn leaves(text: &str) -> Vec<(String, std::ops::Range<usize>, bool)> {
+    fn table(
+        t: &toml::de::DeTable<'_>,
+        prefix: &str,
+        out: &mut Vec<(String, std::ops::Range<usize>, bool)>,
+    ) {
+        for (k, v) in t.iter() {
+            let path = if prefix.is_empty() {
+                k.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", k.get_ref())
+            };
+            value(v, &path, out);
+        }
+    }
+    fn value(
+        v: &toml::Spanned<toml::de::DeValue<'_>>,
+        path: &str,
+        out: &mut Vec<(String, std::ops::Range<usize>, bool)>,
+    ) {
+        use toml::de::DeValue;
+        match v.get_ref() {
+            DeValue::Table(t) => table(t, path, out),
+            DeValue::Array(a) => {
+                for (i, item) in a.iter().enumerate() {
+                    value(item, &format!("{path}[{i}]"), out);
+                }
+            }
+            DeValue::String(_) => out.push((path.to_owned(), v.span(), true)),
+            _ => out.push((path.to_owned(), v.span(), false)),
+        }
+    }
+    let doc = toml::de::DeTable::parse(text).expect("shipped scenarios are TOML");
+    let mut out = Vec::new();
+    table(doc.get_ref(), "", &mut out);
+    out
+}
+
+#[test]
+fn a_wrong_type_anywhere_names_its_exact_key() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 2);
+    let mut checked = 0;
+    let mut wrong = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        Scenario::from_toml_str(&text).unwrap();
+        for (path, span, is_str) in leaves(&text) {
+            let bad = if is_str { "1.5" } else { "\"x\"" };
+            let edited = format!("{}{bad}{}", &text[..span.start], &text[span.end..]);
+            checked += 1;
+            match Scenario::from_toml_str(&edited) {
+                Err(SimError::ScenarioParse { key: Some(k), .. }) if k == path => {}
+                other => wrong.push(format!(
+                    "{}: {path} = {bad}: {}",
+                    f.file_name().unwrap().to_string_lossy(),
+                    match other {
+                        Ok(_) => "accepted".to_owned(),
+                        Err(e) => e.to_string(),
+                    }
+                )),
+            }
+        }
+    }
+    assert!(checked > 100, "{checked}");
+    assert!(
+        wrong.is_empty(),
+        "{} of {checked}:\n{}",
+        wrong.len(),
+        wrong.join("\n")
+    );
+}
+
+#[test]
+fn a_non_finite_number_anywhere_is_rejected_at_its_exact_key() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut wrong = Vec::new();
+    let mut checked = 0;
+    for f in std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()) {
+        if f.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&f).unwrap();
+        for (path, span, is_str) in leaves(&text) {
+            // Only floating-point values (integers cannot be NaN).
+            if is_str || !text[span.clone()].contains(['.', 'e']) {
+                continue;
+            }
+            let edited = format!("{}nan{}", &text[..span.start], &text[span.end..]);
+            checked += 1;
+            match Scenario::from_toml_str(&edited) {
+                Err(SimError::ScenarioParse { key: Some(k), .. })
+                | Err(SimError::InvalidScenario { key: k, .. })
+                    if k == path => {}
+                other => wrong.push(format!(
+                    "{}: {path} = nan: {}",
+                    f.file_name().unwrap().to_string_lossy(),
+                    match other {
+                        Ok(_) => "accepted".to_owned(),
+                        Err(e) => e.to_string(),
+                    }
+                )),
+            }
+        }
+    }
+    assert!(checked > 50, "{checked}");
+    assert!(
+        wrong.is_empty(),
+        "{} of {checked}:\n{}",
+        wrong.len(),
+        wrong.join("\n")
+    );
+}
