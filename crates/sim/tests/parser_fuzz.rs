@@ -120,3 +120,20 @@ proptest! {
         parse(&text);
     }
 }
+
+/// Deterministic companion of `one_hostile_value_never_panics`: every
+/// hostile value at every number of both files (the proptest samples 256 of
+/// these; a huge rbf `centres.count` once panicked inside `fcmac`).
+#[test]
+fn every_hostile_value_at_every_number_never_panics() {
+    let mut tried = 0;
+    for text in [PAPER, SWEEP] {
+        for (a, b) in number_spans(text) {
+            for v in HOSTILE {
+                parse(&format!("{}{v}{}", &text[..a], &text[b..]));
+                tried += 1;
+            }
+        }
+    }
+    assert!(tried > 1000, "{tried}");
+}
