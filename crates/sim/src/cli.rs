@@ -50,7 +50,8 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Run one controller (or every controller) of a scenario and write its
-    /// trace (`NAME.csv`) and metrics summary (`NAME.json`).
+    /// trace (`NAME.csv`) and metrics summary (`NAME.json`); a run that fails
+    /// keeps `NAME.partial.csv`, the others still run (exit 3 if any failed).
     Run {
         /// Scenario file (TOML).
         scenario: PathBuf,
@@ -61,11 +62,14 @@ enum Command {
         #[arg(long, short, default_value = "sim-out")]
         out: PathBuf,
     },
-    /// Run every controller of a scenario and print one table of metrics.
+    /// Run every controller of a scenario and print one table of metrics; a
+    /// controller that fails gets a `FAILED: reason` row, the others still
+    /// run (exit 3 if any failed).
     Compare {
         /// Scenario file (TOML).
         scenario: PathBuf,
-        /// Also write every trace and summary, and `compare.json`, here.
+        /// Also write every trace and summary (the partial trace of a failed
+        /// run), and `compare.json` (an entry per controller), here.
         #[arg(long, short)]
         out: Option<PathBuf>,
     },
