@@ -511,16 +511,30 @@ impl Core {
                 .enumerate();
             for (l, ((f, q), &sl)) in rows {
                 let span = l * n_i..(l + 1) * n_i;
-                // ∂r_l/∂m_il = 2 r_l F_il / v_il
-                if has_m {
+                // ∂r_l/∂m_il = 2 r_l F_il / v_il and ∂r_l/∂v_il = 2 r_l F_il² / v_il
+                // in one loop when both adapt (the shared `s_l F_il` is the
+                // first product of either formula, so the bits are the same).
+                if has_m && has_v {
+                    for (((gm, gv), &f), q) in gm[span.clone()]
+                        .iter_mut()
+                        .zip(&mut gv[span.clone()])
+                        .zip(f)
+                        .zip(q)
+                    {
+                        let a = sl * f;
+                        let (m, v) = (a * q, a * f * q);
+                        *gm = m;
+                        *gv = v;
+                        bad |= !(m.is_finite() & v.is_finite());
+                    }
+                } else if has_m {
                     for ((g, f), q) in gm[span.clone()].iter_mut().zip(f).zip(q) {
                         let v = sl * f * q;
                         *g = v;
                         bad |= !v.is_finite();
                     }
-                }
-                // ∂r_l/∂v_il = 2 r_l F_il² / v_il
-                if has_v {
+                } else if has_v {
+                    // ∂r_l/∂v_il = 2 r_l F_il² / v_il
                     for ((g, f), q) in gv[span.clone()].iter_mut().zip(f).zip(q) {
                         let v = sl * f * f * q;
                         *g = v;
