@@ -85,9 +85,20 @@ impl ReferenceTrajectory for SineReference {
             q.len() == n && qd.len() == n && qdd.len() == n,
             "SineReference::sample_into: buffers must have length {n}"
         );
+        // Joints with the same angle (the paper's reference is the same on
+        // every joint) share one `sin_cos`: same argument bits, same values.
+        let mut last: Option<(u64, (f64, f64))> = None;
         for i in 0..n {
             let (a, w) = (self.amplitude[i], self.frequency[i]);
-            let (s, c) = (w * t + self.phase[i]).sin_cos();
+            let arg = w * t + self.phase[i];
+            let (s, c) = match last {
+                Some((bits, sc)) if bits == arg.to_bits() => sc,
+                _ => {
+                    let sc = arg.sin_cos();
+                    last = Some((arg.to_bits(), sc));
+                    sc
+                }
+            };
             q[i] = self.offset[i] + a * s;
             qd[i] = a * w * c;
             qdd[i] = -a * w * w * s;
@@ -177,6 +188,30 @@ impl Sliding {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// Joints that share an angle share one `sin_cos`; every joint still gets
+    /// exactly the value of its own formula.
+    #[test]
+    fn shared_angles_give_each_joints_own_values_bit_for_bit() {
+        let r = SineReference::new(
+            vec![0.1, 0.1, -0.3, 0.1],
+            vec![1.0, 1.0, 1.0, 2.0],
+            vec![0.0, 0.0, 0.0, 0.0],
+            vec![0.0, 0.5, 0.0, 0.0],
+        )
+        .unwrap();
+        let (mut q, mut qd, mut qdd) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        for t in [0.0, 0.37, 2.0, 9.999] {
+            r.sample_into(t, &mut q, &mut qd, &mut qdd);
+            for i in 0..4 {
+                let (a, w) = (r.amplitude[i], r.frequency[i]);
+                let (s, c) = (w * t + r.phase[i]).sin_cos();
+                assert_eq!(q[i].to_bits(), (r.offset[i] + a * s).to_bits());
+                assert_eq!(qd[i].to_bits(), (a * w * c).to_bits());
+                assert_eq!(qdd[i].to_bits(), (-a * w * w * s).to_bits());
+            }
+        }
+    }
 
     #[test]
     fn sine_derivatives_match_central_differences() {

@@ -93,10 +93,22 @@ impl Disturbance for SineDisturbance {
     #[track_caller]
     fn torque_into(&self, t: f64, tau: &mut [f64]) {
         assert_eq!(tau.len(), self.amplitude.len(), "disturbance dimension");
+        // Joints with the same angle (the paper's disturbance is the same on
+        // both joints) share one `sin`: same argument bits, same value.
+        let mut last: Option<(u64, f64)> = None;
         for (j, out) in tau.iter_mut().enumerate() {
             let phase = self.phase.get(j).copied().unwrap_or(0.0);
             let offset = self.offset.get(j).copied().unwrap_or(0.0);
-            *out = self.amplitude[j] * (self.frequency[j] * t + phase).sin() + offset;
+            let arg = self.frequency[j] * t + phase;
+            let s = match last {
+                Some((bits, s)) if bits == arg.to_bits() => s,
+                _ => {
+                    let s = arg.sin();
+                    last = Some((arg.to_bits(), s));
+                    s
+                }
+            };
+            *out = self.amplitude[j] * s + offset;
         }
     }
 }
@@ -297,6 +309,26 @@ mod tests {
             body: TwoLinkArm::paper(),
             friction: CoulombFriction::paper(),
             disturbance: SineDisturbance::paper(),
+        }
+    }
+
+    /// Joints that share an angle share one `sin`; every joint still gets
+    /// exactly the value of its own formula.
+    #[test]
+    fn disturbance_with_shared_angles_is_each_joints_own_formula() {
+        let d = SineDisturbance {
+            amplitude: vec![0.2, 0.3, 0.2],
+            frequency: vec![1.0, 1.0, 3.0],
+            phase: vec![0.0, 0.0, 0.1],
+            offset: vec![0.0, 0.5, 0.0],
+        };
+        let mut tau = [0.0; 3];
+        for t in [0.0, 0.0005, 1.25, 9.9995] {
+            d.torque_into(t, &mut tau);
+            for j in 0..3 {
+                let ex = d.amplitude[j] * (d.frequency[j] * t + d.phase[j]).sin() + d.offset[j];
+                assert_eq!(tau[j].to_bits(), ex.to_bits());
+            }
         }
     }
 
