@@ -135,6 +135,16 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
+/// A sufficient flag for `x` or `y` not finite, in two floating-point
+/// operations and a compare (`(x + y) · 0` is `±0` when the sum is finite, NaN
+/// otherwise; a non-finite `x` or `y` makes the sum non-finite, and a false
+/// alarm from an overflowing sum only costs the full scan). It vectorises
+/// without the 64-bit integer compares of `is_finite` (SSE2 has none).
+#[inline(always)]
+fn either_non_finite(x: f64, y: f64) -> bool {
+    (x + y) * 0.0 != 0.0
+}
+
 fn check_finite(what: &'static str, v: &[f64]) -> Result<(), FcmacError> {
     // Branch-free scan first (vectorises); locate the entry only on failure.
     if !v.iter().fold(false, |bad, x| bad | !x.is_finite()) {
@@ -525,7 +535,7 @@ impl Core {
                         let (m, v) = (a * q, a * f * q);
                         *gm = m;
                         *gv = v;
-                        bad |= !(m.is_finite() & v.is_finite());
+                        bad |= either_non_finite(m, v);
                     }
                 } else if has_m {
                     for ((g, f), q) in gm[span.clone()].iter_mut().zip(f).zip(q) {
