@@ -21,7 +21,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use crate::{RunOutput, Scenario, SimError};
+use crate::{Outcome, Scenario, SimError};
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle, TermLike};
 
@@ -295,9 +295,6 @@ impl TermLike for PlainLines {
 fn samples(s: &Scenario) -> u64 {
     (s.duration / s.sample_time).round() as u64 + 1
 }
-
-/// The outcome of one controller's run.
-type Outcome = (String, Result<RunOutput, SimError>);
 
 /// Runs `names` one after the other with one progress bar over all of them.
 /// Every controller is run, also after one has failed; a run that stops

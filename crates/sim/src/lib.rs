@@ -19,6 +19,9 @@ pub use closed_loop::{Integrator, LoopConfig, simulate};
 pub use error::SimError;
 pub use faults::{Failure, FaultSpec, RobustRun, run_robust};
 pub use metrics::{Metrics, MetricsSpec};
-pub use runner::{RunOutput, Summary, compare, run, run_with_progress, write_json};
+pub use runner::{
+    Outcome, RunOutput, Summary, compare, compare_each, run, run_on_body,
+    run_on_body_with_progress, run_with_progress, write_json,
+};
 pub use scenario::Scenario;
 pub use trace::Trace;

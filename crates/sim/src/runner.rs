@@ -196,28 +196,21 @@ pub(crate) fn check_controller(scn: &Scenario, i: usize) -> Result<(), SimError>
     }
 }
 
-/// Builds the plant on `body` and controller `i`, and simulates.
-fn simulate_body<R: RigidBody + Clone + Send + 'static>(
-    scenario: &Scenario,
-    i: usize,
-    body: &R,
-    cfg: &LoopConfig,
-    progress: &mut dyn FnMut(usize, usize),
-) -> Result<Trace, SimError>
-where
-    R::Workspace: Send,
-{
-    let ReferenceSpec::Sine(reference) = &scenario.reference;
-    let plant = Plant {
-        body: body.clone(),
-        friction: scenario.plant.friction.clone(),
-        disturbance: scenario.plant.disturbance.clone(),
-    };
-    let mut c = build_controller(scenario, i, body, &scenario.plant.friction)?;
-    simulate(&plant, c.as_mut(), reference, cfg, progress)
-}
-
-/// Runs the controller called `controller` on the scenario.
+/// Runs the controller called `controller` of `scenario` (nominal: the
+/// `[faults]` table is not applied; [`crate::run_robust`] applies it).
+///
+/// ```
+/// # fn main() -> Result<(), sim::SimError> {
+/// let mut scenario = sim::Scenario::load(std::path::Path::new(concat!(
+///     env!("CARGO_MANIFEST_DIR"),
+///     "/scenarios/paper.toml"
+/// )))?;
+/// scenario.duration = 0.2;
+/// let out = sim::run(&scenario, "pd")?;
+/// assert_eq!((out.controller.as_str(), out.trace.len()), ("pd", 201));
+/// # Ok(())
+/// # }
+/// ```
 pub fn run(scenario: &Scenario, controller: &str) -> Result<RunOutput, SimError> {
     run_with_progress(scenario, controller, &mut |_, _| {})
 }
@@ -229,7 +222,115 @@ pub fn run_with_progress(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<RunOutput, SimError> {
     scenario.validate()?;
+    run_own_body(scenario, controller, progress)
+}
+
+/// Runs the controller called `controller` of `scenario` on the rigid body
+/// `body` instead of the scenario's `plant.model`.
+///
+/// Everything else comes from the scenario, exactly as in [`run`]: the
+/// friction and disturbance of the plant, the reference, the initial state,
+/// the duration, sample time and integrator, the controller and the
+/// metrics. The `computed-torque` controller uses `body` (with the
+/// scenario's friction) as its exact model, so it stays the "model known"
+/// upper bracket on the given plant. The `[faults]` table is not applied (as
+/// in [`run`]). The controller is built by the same code as in [`run`]:
+/// with the scenario's own body this *is* [`run`], bit for bit.
+///
+/// `body` may be any [`RigidBody`], for instance a model that is not in
+/// `robot-dynamics` (a deliberately wrong one, to measure what a modelling
+/// error does). The bounds come from the controller being a
+/// `Box<dyn Controller + Send>`.
+///
+/// # Errors
+///
+/// Everything [`run`] reports (an invalid scenario, an unknown controller,
+/// a failed run), and [`SimError::InvalidScenario`] with key `plant.model`
+/// when `body` does not have the scenario's number of joints.
+///
+/// ```
+/// # fn main() -> Result<(), sim::SimError> {
+/// use robot_dynamics::TwoLinkArm;
+/// use sim::scenario::ModelSpec;
+///
+/// let mut scenario = sim::Scenario::load(std::path::Path::new(concat!(
+///     env!("CARGO_MANIFEST_DIR"),
+///     "/scenarios/paper.toml"
+/// )))?;
+/// scenario.duration = 0.2;
+/// let ModelSpec::TwoLink(arm) = scenario.plant.model.clone() else {
+///     panic!("the paper's plant is the two-link arm");
+/// };
+/// // The scenario's own arm: `sim::run` exactly.
+/// let own = sim::run_on_body(&scenario, "tfcmac", arm)?;
+/// assert_eq!(own, sim::run(&scenario, "tfcmac")?);
+/// // A heavier second link changes the run (and computed torque's model).
+/// let heavier = TwoLinkArm { m2: 1.5 * arm.m2, ..arm };
+/// let other = sim::run_on_body(&scenario, "tfcmac", heavier)?;
+/// assert_ne!(other.trace, own.trace);
+/// # Ok(())
+/// # }
+/// ```
+pub fn run_on_body<R>(scenario: &Scenario, controller: &str, body: R) -> Result<RunOutput, SimError>
+where
+    R: RigidBody + Clone + Send + 'static,
+    R::Workspace: Send,
+{
+    run_on_body_with_progress(scenario, controller, body, &mut |_, _| {})
+}
+
+/// [`run_on_body`] with a progress callback `progress(samples_done,
+/// samples_total)`.
+pub fn run_on_body_with_progress<R>(
+    scenario: &Scenario,
+    controller: &str,
+    body: R,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunOutput, SimError>
+where
+    R: RigidBody + Clone + Send + 'static,
+    R::Workspace: Send,
+{
+    scenario.validate()?;
+    run_validated(scenario, controller, body, progress)
+}
+
+/// [`run`] of an already validated scenario, on its own body.
+fn run_own_body(
+    scenario: &Scenario,
+    controller: &str,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunOutput, SimError> {
+    match &scenario.plant.model {
+        ModelSpec::TwoLink(arm) => run_validated(scenario, controller, *arm, progress),
+        ModelSpec::Chain(chain) => run_validated(scenario, controller, chain.clone(), progress),
+    }
+}
+
+/// The one run path: the plant on `body`, controller `controller` built by
+/// [`build_controller`] for `body`, simulated and summarised. `scenario`
+/// must be validated.
+fn run_validated<R>(
+    scenario: &Scenario,
+    controller: &str,
+    body: R,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<RunOutput, SimError>
+where
+    R: RigidBody + Clone + Send + 'static,
+    R::Workspace: Send,
+{
     let spec = scenario.controller(controller)?;
+    let n = scenario.dof();
+    if body.dof() != n {
+        return Err(SimError::invalid(
+            "plant.model",
+            format!(
+                "the given rigid body has {} joints, the scenario {n}",
+                body.dof()
+            ),
+        ));
+    }
     let i = scenario
         .controllers
         .iter()
@@ -243,10 +344,14 @@ pub fn run_with_progress(
         qd0: scenario.initial_state.qd.clone(),
         lambda: spec.gains.lambda.clone(),
     };
-    let trace = match &scenario.plant.model {
-        ModelSpec::TwoLink(arm) => simulate_body(scenario, i, arm, &cfg, progress)?,
-        ModelSpec::Chain(chain) => simulate_body(scenario, i, chain, &cfg, progress)?,
+    let ReferenceSpec::Sine(reference) = &scenario.reference;
+    let mut c = build_controller(scenario, i, &body, &scenario.plant.friction)?;
+    let plant = Plant {
+        body,
+        friction: scenario.plant.friction.clone(),
+        disturbance: scenario.plant.disturbance.clone(),
     };
+    let trace = simulate(&plant, c.as_mut(), reference, &cfg, progress)?;
     let metrics = Metrics::from_trace(&trace, &scenario.metrics);
     Ok(RunOutput {
         controller: spec.name.clone(),
@@ -255,14 +360,52 @@ pub fn run_with_progress(
     })
 }
 
-/// Runs every controller of the scenario (in parallel; each run is
-/// deterministic on its own), in file order.
-pub fn compare(scenario: &Scenario) -> Result<Vec<RunOutput>, SimError> {
+/// The outcome of one controller's run among several ([`compare_each`]):
+/// its name, and its output or why it failed.
+pub type Outcome = (String, Result<RunOutput, SimError>);
+
+/// Runs every controller of the scenario as [`run`] does (in parallel;
+/// each run is deterministic on its own) and returns each outcome, in file
+/// order, with the controller's name: a controller that fails (diverges,
+/// say) is an `Err` in its entry and does not stop the others.
+///
+/// # Errors
+///
+/// The outer error is for a scenario that is not valid (nothing is run).
+///
+/// ```
+/// # fn main() -> Result<(), sim::SimError> {
+/// let mut scenario = sim::Scenario::load(std::path::Path::new(concat!(
+///     env!("CARGO_MANIFEST_DIR"),
+///     "/scenarios/paper.toml"
+/// )))?;
+/// scenario.duration = 0.1;
+/// let each = sim::compare_each(&scenario)?;
+/// let names: Vec<&str> = each.iter().map(|(name, _)| name.as_str()).collect();
+/// assert_eq!(names, ["pd", "computed-torque", "rbf", "cmac", "rcmac", "tfcmac"]);
+/// assert!(each.iter().all(|(_, r)| r.is_ok()));
+/// # Ok(())
+/// # }
+/// ```
+pub fn compare_each(scenario: &Scenario) -> Result<Vec<Outcome>, SimError> {
     scenario.validate()?;
-    scenario
+    Ok(scenario
         .controller_names()
-        .par_iter()
-        .map(|name| run(scenario, name))
+        .into_par_iter()
+        .map(|name| {
+            let r = run_own_body(scenario, &name, &mut |_, _| {});
+            (name, r)
+        })
+        .collect())
+}
+
+/// Runs every controller of the scenario ([`compare_each`]) and returns the
+/// outputs in file order, or the first failure in file order. Every
+/// controller is run either way; use [`compare_each`] to see every outcome.
+pub fn compare(scenario: &Scenario) -> Result<Vec<RunOutput>, SimError> {
+    compare_each(scenario)?
+        .into_iter()
+        .map(|(_, r)| r)
         .collect()
 }
 
