@@ -4,14 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
-use adaptive_control::{
-    ComputedTorque, Controller, InputVector, LearningRates, NeuralController, Pd,
-};
-use fcmac::{Approximator, Cmac, Rbf, RbfCentres, RecurrentCmac, Tfcmac};
+use adaptive_control::InputVector;
+use fcmac::RbfCentres;
 use robot_dynamics::{RigidBody, TwoLinkArm};
-use sim::LoopConfig;
-use sim::plant::{DisturbanceModel, Plant};
-use sim::scenario::{ApproximatorSpec, ControllerKind, ControllerSpec, ModelSpec, ReferenceSpec};
+use sim::plant::DisturbanceModel;
+use sim::scenario::{ApproximatorSpec, ControllerKind, ControllerSpec, ModelSpec};
 use sim::{Scenario, SimError, Trace};
 
 use crate::check::Failure;
@@ -225,19 +222,7 @@ impl Setup {
 
     /// Runs `controller`.
     pub(crate) fn run(&self, controller: &str) -> Result<Outcome, Error> {
-        let out = sim::run(&self.scenario, controller)?;
-        let two = |v: &[f64]| {
-            [
-                v.first().copied().unwrap_or(f64::NAN),
-                v.get(1).copied().unwrap_or(f64::NAN),
-            ]
-        };
-        Ok(Outcome {
-            controller: out.controller,
-            rmse_q: two(&out.metrics.rmse_q),
-            rmse_qd: two(&out.metrics.rmse_qd),
-            trace: out.trace,
-        })
+        Ok(outcome(sim::run(&self.scenario, controller)?))
     }
 
     /// The shipped plant's two-link arm (`None` for another plant model).
@@ -249,91 +234,17 @@ impl Setup {
     }
 
     /// Runs `controller` on the scenario with the plant's rigid body replaced
-    /// by `body`: friction, disturbance, reference, initial state, timing and
-    /// the controller as in the scenario, and `computed-torque` given `body`
-    /// (with the scenario's friction) as its model. The loop is
-    /// `sim::closed_loop::simulate`, the metrics `sim::Metrics`; with the
-    /// shipped arm as `body` this is [`Setup::run`] bit for bit (tested).
-    pub(crate) fn run_on_body<R: RigidBody + Clone>(
-        &self,
-        controller: &str,
-        body: R,
-    ) -> Result<Outcome, Error> {
-        let sc = &self.scenario;
-        let spec = sc.controller(controller)?;
-        let failed = |reason: String| Error::RunFailed {
-            controller: controller.to_owned(),
-            reason,
-        };
-        let ReferenceSpec::Sine(reference) = &sc.reference else {
-            return Err(failed("the reference is not a sine".into()));
-        };
-        let cfg = LoopConfig {
-            duration: sc.duration,
-            sample_time: sc.sample_time,
-            integrator: sc.integrator,
-            q0: sc.initial_state.q.clone(),
-            qd0: sc.initial_state.qd.clone(),
-            lambda: spec.gains.lambda.clone(),
-        };
-        let friction = sc.plant.friction.clone();
-        let mut c: Box<dyn Controller> = match spec.kind {
-            ControllerKind::Pd => {
-                Box::new(Pd::new(spec.gains.clone()).map_err(|e| failed(e.to_string()))?)
-            }
-            ControllerKind::ComputedTorque => Box::new(
-                ComputedTorque::new(body.clone(), friction.clone(), spec.gains.clone())
-                    .and_then(|c| c.with_robust(spec.options.robust))
-                    .map_err(|e| failed(e.to_string()))?,
-            ),
-            ControllerKind::Neural => {
-                let input = spec.input.unwrap_or_default();
-                let (Some(approx), Some(rates)) = (&spec.approximator, &spec.rates) else {
-                    return Err(failed(
-                        "a neural controller without approximator or rates".into(),
-                    ));
-                };
-                fn neural<A: Approximator + 'static>(
-                    a: Result<A, fcmac::FcmacError>,
-                    input: InputVector,
-                    spec: &ControllerSpec,
-                    rates: &LearningRates,
-                ) -> Result<Box<dyn Controller>, String> {
-                    let a = a.map_err(|e| e.to_string())?;
-                    let c = NeuralController::new(
-                        a,
-                        input,
-                        spec.gains.clone(),
-                        rates.clone(),
-                        spec.options.clone(),
-                    )
-                    .map_err(|e| e.to_string())?;
-                    Ok(Box::new(c))
-                }
-                match approx {
-                    ApproximatorSpec::Tfcmac(s) => neural(Tfcmac::from_spec(s), input, spec, rates),
-                    ApproximatorSpec::Cmac(s) => neural(Cmac::from_spec(s), input, spec, rates),
-                    ApproximatorSpec::Rcmac(s) => {
-                        neural(RecurrentCmac::from_spec(s), input, spec, rates)
-                    }
-                    ApproximatorSpec::Rbf(s) => neural(Rbf::from_spec(s), input, spec, rates),
-                }
-                .map_err(failed)?
-            }
-        };
-        let plant = Plant {
-            body,
-            friction,
-            disturbance: sc.plant.disturbance.clone(),
-        };
-        let trace = sim::simulate(&plant, c.as_mut(), reference, &cfg, &mut |_, _| {})?;
-        let m = sim::Metrics::from_trace(&trace, &sc.metrics);
-        Ok(Outcome {
-            controller: spec.name.clone(),
-            rmse_q: two(&m.rmse_q),
-            rmse_qd: two(&m.rmse_qd),
-            trace,
-        })
+    /// by `body`, through `sim::run_on_body`: friction, disturbance,
+    /// reference, initial state, timing and the controller as in the
+    /// scenario, and `computed-torque` given `body` (with the scenario's
+    /// friction) as its model. With the shipped arm as `body` this is
+    /// [`Setup::run`] bit for bit (tested).
+    pub(crate) fn run_on_body<R>(&self, controller: &str, body: R) -> Result<Outcome, Error>
+    where
+        R: RigidBody + Clone + Send + 'static,
+        R::Workspace: Send,
+    {
+        Ok(outcome(sim::run_on_body(&self.scenario, controller, body)?))
     }
 
     /// The simulated duration (s).
@@ -754,6 +665,16 @@ impl Setup {
     }
 }
 
+/// The [`Outcome`] of a `sim` run: its trace and the first two joints' RMSE.
+fn outcome(out: sim::RunOutput) -> Outcome {
+    Outcome {
+        controller: out.controller,
+        rmse_q: two(&out.metrics.rmse_q),
+        rmse_qd: two(&out.metrics.rmse_qd),
+        trace: out.trace,
+    }
+}
+
 /// The first two entries of a per-joint vector (NaN where missing).
 fn two(v: &[f64]) -> [f64; 2] {
     [
@@ -907,7 +828,7 @@ mod tests {
     }
 
     #[test]
-    fn a_run_on_the_shipped_arm_through_the_generic_loop_is_sim_run_bit_for_bit() {
+    fn a_run_on_the_shipped_arm_through_run_on_body_is_sim_run_bit_for_bit() {
         let base = shipped().with_duration(1.0);
         let arm = base
             .two_link_arm()
@@ -917,6 +838,10 @@ mod tests {
             let sims = base.run(&name).unwrap();
             assert_eq!(ours.trace, sims.trace, "{name}");
             assert_eq!(ours.rmse_q.map(f64::to_bits), sims.rmse_q.map(f64::to_bits));
+            assert_eq!(
+                ours.rmse_qd.map(f64::to_bits),
+                sims.rmse_qd.map(f64::to_bits)
+            );
             assert_eq!(ours.controller, name);
         }
         // A different body gives a different run (the body is used).
