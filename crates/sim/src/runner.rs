@@ -239,8 +239,9 @@ pub fn run_with_progress(
 ///
 /// `body` may be any [`RigidBody`], for instance a model that is not in
 /// `robot-dynamics` (a deliberately wrong one, to measure what a modelling
-/// error does). The bounds come from the controller being a
-/// `Box<dyn Controller + Send>`.
+/// error does). The bounds are those of the shared controller
+/// construction: `Clone` (computed torque keeps its own copy of the model)
+/// and `Send + 'static` (the controller is a `Box<dyn Controller + Send>`).
 ///
 /// # Errors
 ///
