@@ -716,8 +716,10 @@ impl<A: Approximator> NeuralController<A> {
     }
 }
 
+/// ‖x‖ with the workspace's one sum of squares (so it equals the
+/// approximators' cached `param_norm_squared().sqrt()` bit for bit).
 fn norm(x: &[f64]) -> f64 {
-    x.iter().map(|v| v * v).sum::<f64>().sqrt()
+    fcmac::sum_of_squares(x).sqrt()
 }
 
 impl<A: Approximator> Controller for NeuralController<A> {
@@ -781,7 +783,7 @@ impl<A: Approximator> Controller for NeuralController<A> {
             )?;
             self.approx.apply_step(&self.theta_dot)?;
             // ‖θ‖ for the telemetry: the sum of squares comes from the pass
-            // that applied the step (same order, same bits as `norm`).
+            // that applied the step (`fcmac::sum_of_squares`, the same bits as `norm`).
             self.param_norm = self.approx.param_norm_squared().sqrt();
         }
         self.approx.advance();

@@ -185,7 +185,10 @@ fn ratfc_torque_is_eq_19() {
     assert!(!tel.saturated);
     assert_relative_eq!(
         tel.param_norm.unwrap(),
-        net.params().iter().map(|v| v * v).sum::<f64>().sqrt()
+        net.params().iter().map(|v| v * v).sum::<f64>().sqrt(),
+        // An in-order sum: a different rounding order than the lanes of
+        // `fcmac::sum_of_squares`, so equal only to rounding.
+        max_relative = 1e-14
     );
 }
 

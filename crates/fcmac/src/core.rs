@@ -171,9 +171,9 @@ fn check_widths(v: &[f64]) -> Result<(), FcmacError> {
     }
 }
 
-/// `Σ v_k²` in index order (one accumulator, like `iter().sum()`).
+/// `Σ v_k²` by [`crate::sum_of_squares`] (lanes by index mod 8).
 fn sq_norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>()
+    crate::sum_of_squares(v)
 }
 
 fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), FcmacError> {
@@ -629,57 +629,34 @@ impl Core {
 
     pub(crate) fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError> {
         check_len("step", self.theta.len(), step.len())?;
-        // One pass in blocks of `BLOCK` entries: candidate θ + step, its
-        // finiteness and, over the adaptive widths, their positivity and
-        // 1 / v (no reduction, so this part vectorises); then `Σ θ_k²` in
-        // index order over the previous block. The sum is a chain of
-        // dependent additions, bound by the addition latency; software-
-        // pipelined one block behind, it runs in the shadow of the next
-        // block's candidate work instead of after all of it.
+        // Three branch-free passes that vectorise: the candidate θ + step;
+        // over the adaptive widths, their positivity and 1 / v; and
+        // `Σ θ_k²` by `sum_of_squares` (eight independent accumulators).
         // θ itself is always finite (checked at construction and by every
-        // change), so the candidate is finite exactly when the step is and
-        // the sum does not overflow; on any failure the full checks below
-        // run again to report the same error as before.
-        const BLOCK: usize = 16;
+        // change), and a non-finite candidate makes the sum non-finite
+        // (∞² = ∞, NaN stays NaN), so the sum doubles as the finiteness flag;
+        // a sum that overflows with every entry finite only sends the step
+        // through the full checks, which then accept it. On any failure the
+        // full checks below run to report the same error as before.
         let mut cand = std::mem::take(&mut self.s.cand);
         let mut cand_inv = std::mem::take(&mut self.s.cand_inv);
         let n = self.theta.len();
         let (theta, step, out) = (&self.theta[..n], &step[..n], &mut cand[..n]);
+        for ((c, t), s) in out.iter_mut().zip(theta).zip(step) {
+            *c = t + s;
+        }
         let wr = match &self.widths {
             Store::Theta(r) => r.clone(),
             Store::Fixed(_) => n..n,
         };
-        let mut sq = -0.0f64;
         let mut bad = false;
-        let blocks = n.div_ceil(BLOCK);
-        for b in 0..=blocks {
-            if b < blocks {
-                let r = b * BLOCK..((b + 1) * BLOCK).min(n);
-                for ((c, t), s) in out[r.clone()]
-                    .iter_mut()
-                    .zip(&theta[r.clone()])
-                    .zip(&step[r.clone()])
-                {
-                    let v = t + s;
-                    *c = v;
-                    bad |= !v.is_finite();
-                }
-                let w = r.start.max(wr.start)..r.end.min(wr.end);
-                if !w.is_empty() {
-                    let q = w.start - wr.start..w.end - wr.start;
-                    for (q, &v) in cand_inv[q].iter_mut().zip(&out[w]) {
-                        // +∞ is caught by the finiteness flag.
-                        bad |= v.is_nan() | (v <= 0.0);
-                        *q = 1.0 / v;
-                    }
-                }
-            }
-            if b > 0 {
-                for v in &out[(b - 1) * BLOCK..(b * BLOCK).min(n)] {
-                    sq += v * v;
-                }
-            }
+        for (q, &v) in cand_inv[..wr.len()].iter_mut().zip(&out[wr.clone()]) {
+            // Not positive, or NaN.
+            bad |= v.is_nan() | (v <= 0.0);
+            *q = 1.0 / v;
         }
+        let sq = crate::sum_of_squares(out);
+        bad |= !sq.is_finite();
         let res = if bad {
             check_finite("step", step).and_then(|()| self.validate(&cand))
         } else {
@@ -801,7 +778,7 @@ mod tests {
     }
 
     #[test]
-    fn param_norm_squared_is_the_in_order_sum_after_steps() {
+    fn param_norm_squared_is_sum_of_squares_after_steps() {
         let mut net = core(
             Terms::Affine,
             &[0.1, -0.2],
@@ -809,7 +786,7 @@ mod tests {
             &[0.3, -1.0, 2.5],
             true,
         );
-        let in_order = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>();
+        let in_order = crate::sum_of_squares;
         let step: Vec<f64> = (0..net.params().len())
             .map(|k| 1e-3 * (k as f64 + 0.5).sin())
             .collect();

@@ -3,6 +3,7 @@
 mod cmac;
 mod core;
 mod error;
+mod norm;
 mod rbf;
 mod rcmac;
 mod spec;
@@ -10,6 +11,7 @@ mod tfcmac;
 
 pub use cmac::{Cmac, CmacParts, CmacSpec};
 pub use error::FcmacError;
+pub use norm::sum_of_squares;
 pub use rbf::{MAX_GRID_CENTRES, Rbf, RbfCentres, RbfParts, RbfSpec};
 pub use rcmac::{RecurrentCmac, RecurrentCmacParts, RecurrentCmacSpec};
 pub use spec::{DEFAULT_WIDTH_SCALE, Init};
@@ -110,12 +112,12 @@ pub trait Approximator {
     /// Clears recurrent memory (no-op for static approximators).
     fn reset_state(&mut self) {}
 
-    /// `Σ θ_k²`, summed in index order exactly as
-    /// `params().iter().map(|v| v * v).sum::<f64>()` (so `.sqrt()` is ‖θ‖
-    /// to the last bit). The networks of this crate keep it cached,
-    /// computed in the same pass that applies a step.
+    /// `Σ θ_k²`, equal bit for bit to [`sum_of_squares`]`(self.params())`
+    /// (so every ‖θ‖ in the workspace is the same number). The networks of
+    /// this crate keep it cached, computed in the same pass that applies a
+    /// step.
     fn param_norm_squared(&self) -> f64 {
-        self.params().iter().map(|v| v * v).sum::<f64>()
+        sum_of_squares(self.params())
     }
 
     /// Length of θ.

@@ -352,6 +352,27 @@ fn rejected_step_leaves_theta_unchanged() {
         })
     ));
     assert_eq!(net.params(), &before[..]);
+    // A finite step whose sum with θ overflows to ∞ is rejected as well
+    // (the fast path reads non-finiteness off Σθ²).
+    let cons = net.group(ParamKind::Consequents).unwrap();
+    let mut big = before.clone();
+    big[cons.start] = 1e308;
+    net.set_params(&big).unwrap();
+    let mut step = vec![0.0; net.n_params()];
+    step[cons.start] = 1e308;
+    assert!(net.apply_step(&step).is_err());
+    assert_eq!(net.params(), &big[..]);
+    net.set_params(&before).unwrap();
+    // Every entry finite but Σθ² beyond f64: accepted, and the norm says ∞.
+    let mut step = vec![0.0; net.n_params()];
+    step[cons.start] = 1e200;
+    net.apply_step(&step).unwrap();
+    assert_eq!(
+        net.params()[cons.start].to_bits(),
+        (before[cons.start] + 1e200).to_bits()
+    );
+    assert!(net.param_norm_squared().is_infinite());
+    net.set_params(&before).unwrap();
     // A valid step is applied exactly.
     let step: Vec<f64> = (0..net.n_params()).map(|k| 1e-3 * k as f64).collect();
     net.apply_step(&step).unwrap();
