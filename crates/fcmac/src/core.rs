@@ -93,8 +93,7 @@ pub(crate) struct Core {
     /// 1 / v_il, refreshed whenever the widths change (no division in the
     /// hot paths).
     inv_w: Vec<f64>,
-    /// `Σ θ_k²`, summed in index order (what `params().iter().map(|v| v * v)
-    /// .sum()` gives), kept current by every change of θ.
+    /// `Σ θ_k²` by [`crate::sum_of_squares`], kept in step with θ.
     sq_norm: f64,
     s: Scratch,
 }
@@ -314,7 +313,7 @@ impl Core {
     pub(crate) fn params(&self) -> &[f64] {
         &self.theta
     }
-    /// `Σ θ_k²` in index order (cached; see [`crate::Approximator::param_norm_squared`]).
+    /// `Σ θ_k²` by [`crate::sum_of_squares`] (cached; see [`crate::Approximator::param_norm_squared`]).
     pub(crate) fn param_norm_squared(&self) -> f64 {
         self.sq_norm
     }
