@@ -224,6 +224,11 @@ impl Progress {
     pub(crate) fn finish(&self) {
         self.bar.finish_and_clear();
     }
+
+    /// Runs `f` (which prints to stderr) with the bar cleared.
+    pub(crate) fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
+        self.bar.suspend(f)
+    }
 }
 
 /// `--progress always`: the terminal when stderr is one, else plain lines.
@@ -304,6 +309,7 @@ fn run_all(
     names: &[String],
     mode: ProgressMode,
     partial_dir: Option<&Path>,
+    quiet: bool,
 ) -> Vec<Outcome> {
     let per = samples(scn);
     let total = per * names.len() as u64;
@@ -319,6 +325,18 @@ fn run_all(
         let r = crate::faults::run_checked(scn, name, partial_dir, &mut |k, _| {
             progress.set_position(base + k as u64);
         });
+        // `run_checked` writes the partial trace of a stopped run that kept
+        // samples; say where (the library itself prints nothing).
+        if let (Err(SimError::Stopped(f)), Some(dir), false) = (&r, partial_dir, quiet)
+            && f.samples_kept > 0
+        {
+            progress.suspend(|| {
+                eprintln!(
+                    "wrote the trace up to the failure to {}",
+                    dir.join(format!("{name}.partial.csv")).display()
+                );
+            });
+        }
         out.push((name.clone(), r));
     }
     progress.finish();
@@ -472,7 +490,7 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
             };
             // Fail fast on an unusable output directory, before any run.
             create_dir(out)?;
-            let outcomes = run_all(&scn, &names, mode, Some(out));
+            let outcomes = run_all(&scn, &names, mode, Some(out), cli.quiet);
             for (name, r) in &outcomes {
                 if let Err(e) = r {
                     eprintln!("sim: {name}: {e}");
@@ -486,7 +504,13 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
             if let Some(dir) = out {
                 create_dir(dir)?;
             }
-            let outcomes = run_all(&scn, &scn.controller_names(), mode, out.as_deref());
+            let outcomes = run_all(
+                &scn,
+                &scn.controller_names(),
+                mode,
+                out.as_deref(),
+                cli.quiet,
+            );
             print_table(&outcomes);
             if let Some(dir) = out {
                 write_outputs(&outcomes, dir, cli.quiet)?;

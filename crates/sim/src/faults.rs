@@ -889,7 +889,6 @@ pub fn run_checked(
                 std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
                 let path = dir.join(format!("{}.partial.csv", r.controller));
                 r.trace.write_csv(&path)?;
-                eprintln!("wrote the trace up to the failure to {}", path.display());
             }
             Err(SimError::Stopped(Box::new(failure)))
         }

@@ -359,6 +359,19 @@ fn compare_runs_every_controller_and_reports_each_failure() {
     }
     let err = text(&out.stderr);
     assert!(err.contains("1 of 6 runs failed: tfcmac"), "{err}");
+    // `--quiet` keeps the notes off stderr; without it, the partial trace
+    // is announced.
+    assert!(!err.contains("wrote"), "{err}");
+    let loud = sim(&["compare", f.to_str().unwrap(), "-o", o.to_str().unwrap()]);
+    assert_eq!(loud.status.code(), Some(3));
+    let loud_err = text(&loud.stderr);
+    assert!(
+        loud_err.contains(&format!(
+            "wrote the trace up to the failure to {}",
+            o.join("tfcmac.partial.csv").display()
+        )),
+        "{loud_err}"
+    );
     // What could be written was: five traces and summaries, the failed
     // run's partial trace, and compare.json with an entry for each.
     for name in &names[1..] {
