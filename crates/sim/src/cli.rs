@@ -553,7 +553,7 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
         Command::Plot { trace, out } => {
             // Read the input first: a missing trace is bad input and
             // creates no output directory.
-            let tr = crate::Trace::read_csv(trace).map_err(|e| e.reading(trace))?;
+            let tr = crate::Trace::read_csv(trace)?;
             let stem = trace
                 .file_stem()
                 .and_then(|s| s.to_str())

@@ -171,16 +171,6 @@ impl SimError {
         }
     }
 
-    /// This error with an i/o error on reading `input` reclassified as
-    /// [`SimError::Input`]: for readers outside this crate's control that
-    /// report every i/o error as [`SimError::Io`].
-    pub(crate) fn reading(self, input: &std::path::Path) -> Self {
-        match self {
-            Self::Io { path, source } if path == input => Self::Input { path, source },
-            other => other,
-        }
-    }
-
     /// Shorthand for [`SimError::Io`].
     pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
         Self::Io {

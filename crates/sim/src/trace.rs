@@ -173,9 +173,21 @@ impl Trace {
 
     /// Reads a trace written by [`Trace::write_csv`]. The header must have
     /// exactly the documented columns; any malformed line is a
-    /// [`SimError::TraceFormat`] naming the line.
+    /// [`SimError::TraceFormat`] naming the line. A file that is missing or
+    /// cannot be read (a directory, not UTF-8) is [`SimError::Input`]: bad
+    /// input, exit code 2, like a malformed file.
+    ///
+    /// ```
+    /// let e = sim::Trace::read_csv(std::path::Path::new("/no/such/trace.csv")).unwrap_err();
+    /// assert!(matches!(e, sim::SimError::Input { .. }));
+    /// assert_eq!(e.exit_code(), 2);
+    /// ```
     pub fn read_csv(path: &Path) -> Result<Self, SimError> {
-        let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
+        let input = |source| SimError::Input {
+            path: path.to_path_buf(),
+            source,
+        };
+        let file = std::fs::File::open(path).map_err(input)?;
         let bad = |line: usize, reason: String| SimError::TraceFormat {
             path: path.to_path_buf(),
             line,
@@ -183,7 +195,7 @@ impl Trace {
         };
         let mut lines = BufReader::new(file).lines();
         let header = match lines.next() {
-            Some(h) => h.map_err(|e| SimError::io(path, e))?,
+            Some(h) => h.map_err(input)?,
             None => return Err(bad(1, "empty file (no header)".to_owned())),
         };
         let cols: Vec<&str> = header.trim_end().split(',').collect();
@@ -231,7 +243,7 @@ impl Trace {
         let width = cols.len();
         for (i, line) in lines.enumerate() {
             let lineno = i + 2;
-            let line = line.map_err(|e| SimError::io(path, e))?;
+            let line = line.map_err(input)?;
             if line.trim().is_empty() {
                 continue;
             }
@@ -383,7 +395,7 @@ mod tests {
         }
         assert!(matches!(
             Trace::read_csv(&tmp("absent.csv")),
-            Err(SimError::Io { .. })
+            Err(SimError::Input { .. })
         ));
     }
 }
