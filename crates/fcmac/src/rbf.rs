@@ -6,7 +6,8 @@ use crate::core::{Core, CoreParts, Terms};
 use crate::spec::{Init, check_ranges, check_width_scale, default_width_scale};
 use crate::{FcmacError, check_outputs};
 
-/// Largest number of centres a [`RbfCentres::Grid`] may produce.
+/// Largest number of centres a generated layout ([`RbfCentres::Grid`] or
+/// [`RbfCentres::Diagonal`]) may produce.
 pub const MAX_GRID_CENTRES: usize = 1 << 20;
 
 /// Where the centres of an [`Rbf`] go.
@@ -21,7 +22,7 @@ pub enum RbfCentres {
         /// Points per input.
         points: usize,
     },
-    /// `count` centres along the box diagonal: centre `l` has coordinate
+    /// `count` centres (at most [`MAX_GRID_CENTRES`]) along the box diagonal: centre `l` has coordinate
     /// `a + (l + ½)(b − a)/count` in every input; width
     /// `width_scale · (b − a)/count` per input.
     Diagonal {
@@ -136,6 +137,13 @@ impl Rbf {
                         field: "centres.count".into(),
                         value: 0.0,
                         reason: "must be at least 1",
+                    });
+                }
+                if n > MAX_GRID_CENTRES {
+                    return Err(FcmacError::InvalidSpec {
+                        field: "centres.count".into(),
+                        value: n as f64,
+                        reason: "must be at most MAX_GRID_CENTRES (2^20 = 1048576)",
                     });
                 }
                 let mut c = Vec::with_capacity(n * n_i);

@@ -183,6 +183,25 @@ fn bad_counts_and_init() {
         "centres.points"
     );
     assert_eq!(Rbf::from_spec(&grid(2)).unwrap().n_rules(), 1024);
+    // A diagonal layout is bounded the same way: a huge count is a typed
+    // error, not an overflow of `count · n_inputs`.
+    let diagonal = |count| RbfSpec {
+        centres: RbfCentres::Diagonal { count },
+        ..grid(1)
+    };
+    for count in [0, fcmac::MAX_GRID_CENTRES + 1, usize::MAX] {
+        assert_eq!(
+            spec_field(Rbf::from_spec(&diagonal(count)).unwrap_err()),
+            "centres.count",
+            "{count}"
+        );
+    }
+    assert_eq!(
+        Rbf::from_spec(&diagonal(fcmac::MAX_GRID_CENTRES))
+            .unwrap()
+            .n_rules(),
+        fcmac::MAX_GRID_CENTRES
+    );
     let e = Rbf::from_spec(&RbfSpec {
         ranges: vec![[0.0, 1.0]; 2],
         centres: RbfCentres::Explicit {

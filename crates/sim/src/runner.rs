@@ -144,20 +144,6 @@ where
                     format!("must equal the number of joints {n}, got {n_out}"),
                 ));
             }
-            // Guard until `fcmac` bounds it itself: a huge diagonal count
-            // overflows `count · n_inputs` inside `Rbf::from_spec`.
-            if let ApproximatorSpec::Rbf(s) = approx
-                && let fcmac::RbfCentres::Diagonal { count } = s.centres
-                && count > fcmac::MAX_GRID_CENTRES
-            {
-                return Err(SimError::invalid(
-                    format!("{akey}.centres.count"),
-                    format!(
-                        "at most {} centres (the grid limit), got {count}",
-                        fcmac::MAX_GRID_CENTRES
-                    ),
-                ));
-            }
             match approx {
                 ApproximatorSpec::Tfcmac(s) => neural(
                     Tfcmac::from_spec(s).map_err(|e| approximator_key(&akey, e))?,
