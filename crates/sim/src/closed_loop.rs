@@ -1,7 +1,11 @@
 //! The sampled-data closed loop: controller every `T_s` with zero-order hold,
 //! plant integrated between samples.
 
-use adaptive_control::{Controller, Measurement, ReferenceSample, ReferenceTrajectory};
+use std::convert::Infallible;
+
+use adaptive_control::{
+    ControlError, Controller, Measurement, ReferenceSample, ReferenceTrajectory,
+};
 use robot_dynamics::{Friction, RigidBody};
 use serde::{Deserialize, Serialize};
 
@@ -100,6 +104,10 @@ enum Stepper {
 /// The trace's `α`, `f*` and `L₁` are computed here from the true plant with
 /// `Λ = diag(cfg.lambda)`, independently of the controller; `f̂` and the
 /// parameter norm come from [`Controller::telemetry`].
+///
+/// This is the crate's one sample loop (`run_loop`) with the no-fault hooks
+/// (`Nominal`); [`crate::faults::simulate_faulted`] runs the same loop with
+/// the fault hooks.
 #[track_caller]
 pub fn simulate<R, F, D, C, T>(
     plant: &Plant<R, F, D>,
@@ -121,6 +129,137 @@ where
     assert_eq!(cfg.q0.len(), n, "q0 length");
     assert_eq!(cfg.qd0.len(), n, "qd0 length");
     assert_eq!(cfg.lambda.len(), n, "lambda length");
+    let (trace, halt) = run_loop(plant, controller, reference, cfg, &mut Nominal, progress);
+    match halt {
+        None => Ok(trace),
+        Some(Halt::Control { err, .. }) => Err(err.into()),
+        Some(Halt::Plant { err, .. } | Halt::Integrator { err, .. }) => Err(err),
+        Some(Halt::Diverged { t, i, value, .. }) => Err(SimError::Diverged {
+            t,
+            what: if i < n { "q" } else { "qd" },
+            index: i % n,
+            value,
+        }),
+        Some(Halt::Hook(never)) => match never {},
+    }
+}
+
+/// What [`run_loop`] calls at the points where a faulted run differs from the
+/// nominal one. Every method of [`Nominal`] is the identity (or `Ok`), so
+/// the nominal run is the plain loop.
+pub(crate) trait SampleHooks<'p, R: RigidBody, F, D> {
+    /// Why a hook stops the run ([`Infallible`] when it never does).
+    type Stop;
+    /// The plant that is simulated over the interval starting at `t`
+    /// (and gives `f*`, `L₁` at `t`).
+    fn plant(&self, t: f64, nominal: &'p Plant<R, F, D>) -> &'p Plant<R, F, D>;
+    /// The state `[q, q̇]` the controller sees at sample `k`, given the true
+    /// state `x`.
+    fn measure<'x>(&'x mut self, k: usize, x: &'x [f64]) -> &'x [f64];
+    /// Checks and edits the controller's torque before it is recorded and
+    /// applied (`trace` holds samples `0 … k−1`).
+    fn torque(
+        &mut self,
+        k: usize,
+        t: f64,
+        tau: &mut [f64],
+        trace: &Trace,
+    ) -> Result<(), Self::Stop>;
+    /// After sample `k` is recorded with tracking error `e`: stop or go on.
+    fn recorded(&mut self, t: f64, e: &[f64], trace: &Trace) -> Result<(), Self::Stop>;
+}
+
+/// The no-fault hooks: the true plant, the exact state, the torque as
+/// computed, never a stop.
+pub(crate) struct Nominal;
+
+impl<'p, R: RigidBody, F, D> SampleHooks<'p, R, F, D> for Nominal {
+    type Stop = Infallible;
+    #[inline(always)]
+    fn plant(&self, _t: f64, nominal: &'p Plant<R, F, D>) -> &'p Plant<R, F, D> {
+        nominal
+    }
+    #[inline(always)]
+    fn measure<'x>(&'x mut self, _k: usize, x: &'x [f64]) -> &'x [f64] {
+        x
+    }
+    #[inline(always)]
+    fn torque(
+        &mut self,
+        _k: usize,
+        _t: f64,
+        _tau: &mut [f64],
+        _trace: &Trace,
+    ) -> Result<(), Infallible> {
+        Ok(())
+    }
+    #[inline(always)]
+    fn recorded(&mut self, _t: f64, _e: &[f64], _trace: &Trace) -> Result<(), Infallible> {
+        Ok(())
+    }
+}
+
+/// Why [`run_loop`] ended before the last sample.
+pub(crate) enum Halt<S> {
+    /// `Controller::update` failed at sample `k` (time `t`).
+    Control {
+        /// Sample time `t_k`.
+        t: f64,
+        /// Sample index.
+        k: usize,
+        /// The controller's error.
+        err: ControlError,
+    },
+    /// `f*`/`L₁` of the true plant could not be evaluated at `t`.
+    Plant {
+        /// Sample time `t_k`.
+        t: f64,
+        /// The plant's error.
+        err: SimError,
+    },
+    /// The integrator failed on the interval ending at `t`.
+    Integrator {
+        /// `t_{k+1}`.
+        t: f64,
+        /// The integrator's error.
+        err: SimError,
+    },
+    /// Entry `i` of `x = [q, q̇]` is non-finite at `t = t_{k+1}`.
+    Diverged {
+        /// `t_{k+1}`.
+        t: f64,
+        /// The last recorded sample.
+        k: usize,
+        /// Index into `x`.
+        i: usize,
+        /// The non-finite value.
+        value: f64,
+    },
+    /// A hook stopped the run.
+    Hook(S),
+}
+
+/// The sampled-data loop shared by [`simulate`] and
+/// [`crate::faults::simulate_faulted`]: returns the trace up to the last
+/// good sample and, when it ended early, why. Columns present at only some
+/// kept samples (`f̂`, the parameter norm) are dropped.
+pub(crate) fn run_loop<'p, R, F, D, C, T, H>(
+    plant: &'p Plant<R, F, D>,
+    controller: &mut C,
+    reference: &T,
+    cfg: &LoopConfig,
+    hooks: &mut H,
+    progress: &mut dyn FnMut(usize, usize),
+) -> (Trace, Option<Halt<H::Stop>>)
+where
+    R: RigidBody,
+    F: Friction,
+    D: Disturbance,
+    C: Controller + ?Sized,
+    T: ReferenceTrajectory + ?Sized,
+    H: SampleHooks<'p, R, F, D>,
+{
+    let n = plant.dof();
     let ts = cfg.sample_time;
     let intervals = cfg.intervals();
     let samples = intervals + 1;
@@ -149,22 +288,32 @@ where
     let mut f_star = vec![0.0; n];
 
     let mut trace = Trace::with_capacity(n, samples);
+    let mut halt = None;
 
     for k in 0..samples {
         let t = k as f64 * ts;
+        let active = hooks.plant(t, plant);
         reference.sample_into(t, &mut q_des, &mut qd_des, &mut qdd_des);
-        let (q, qd) = x.split_at(n);
-        controller.update(
+        let (mq, mqd) = hooks.measure(k, &x).split_at(n);
+        if let Err(err) = controller.update(
             t,
             ts,
-            Measurement { q, qd },
+            Measurement { q: mq, qd: mqd },
             ReferenceSample {
                 q: &q_des,
                 qd: &qd_des,
                 qdd: &qdd_des,
             },
             &mut tau,
-        )?;
+        ) {
+            halt = Some(Halt::Control { t, k, err });
+            break;
+        }
+        if let Err(s) = hooks.torque(k, t, &mut tau, &trace) {
+            halt = Some(Halt::Hook(s));
+            break;
+        }
+        let (q, qd) = x.split_at(n);
         for j in 0..n {
             e[j] = q_des[j] - q[j];
             let e_dot = qd_des[j] - qd[j];
@@ -172,7 +321,14 @@ where
             qd_r[j] = qd_des[j] + cfg.lambda[j] * e[j];
             qdd_r[j] = qdd_des[j] + cfg.lambda[j] * e_dot;
         }
-        let l1 = plant.f_star_and_l1_into(&mut ws, q, qd, &qd_r, &qdd_r, &alpha, &mut f_star)?;
+        let l1 = match active.f_star_and_l1_into(&mut ws, q, qd, &qd_r, &qdd_r, &alpha, &mut f_star)
+        {
+            Ok(v) => v,
+            Err(err) => {
+                halt = Some(Halt::Plant { t, err });
+                break;
+            }
+        };
         let tel = controller.telemetry();
         trace.t.push(t);
         trace.q.extend_from_slice(q);
@@ -190,29 +346,37 @@ where
         if let Some(p) = tel.param_norm {
             trace.param_norm.push(p);
         }
+        if let Err(s) = hooks.recorded(t, &e, &trace) {
+            halt = Some(Halt::Hook(s));
+            break;
+        }
 
         if k < intervals {
             let mut sys = HeldPlant {
-                plant,
+                plant: active,
                 ws: &mut ws,
                 tau: &tau,
             };
-            match &mut stepper {
+            let res = match &mut stepper {
                 Stepper::Rk4(rk, m) => {
                     let h = ts / *m as f64;
-                    for s in 0..*m {
-                        rk.step(&mut sys, t + s as f64 * h, h, &mut x)?;
-                    }
+                    (0..*m).try_for_each(|s| rk.step(&mut sys, t + s as f64 * h, h, &mut x))
                 }
-                Stepper::Dp(dp) => dp.integrate(&mut sys, t, (k + 1) as f64 * ts, &mut x)?,
+                Stepper::Dp(dp) => dp.integrate(&mut sys, t, (k + 1) as f64 * ts, &mut x),
+            };
+            let t_next = (k + 1) as f64 * ts;
+            if let Err(err) = res {
+                halt = Some(Halt::Integrator { t: t_next, err });
+                break;
             }
             if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-                return Err(SimError::Diverged {
-                    t: (k + 1) as f64 * ts,
-                    what: if i < n { "q" } else { "qd" },
-                    index: i % n,
+                halt = Some(Halt::Diverged {
+                    t: t_next,
+                    k,
+                    i,
                     value: x[i],
                 });
+                break;
             }
         }
         if k % 100 == 0 || k + 1 == samples {
@@ -220,11 +384,12 @@ where
         }
     }
     // A signal present at only some samples is not a usable column.
-    if trace.f_hat.len() != samples * n {
+    let kept = trace.len();
+    if trace.f_hat.len() != kept * n {
         trace.f_hat.clear();
     }
-    if trace.param_norm.len() != samples {
+    if trace.param_norm.len() != kept {
         trace.param_norm.clear();
     }
-    Ok(trace)
+    (trace, halt)
 }

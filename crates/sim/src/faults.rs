@@ -25,16 +25,13 @@
 //! The trace records the true state (not the noisy, delayed measurement) and
 //! the applied (limited) torque.
 
-use adaptive_control::{
-    ComputedTorque, Controller, Measurement, ReferenceSample, ReferenceTrajectory,
-};
+use adaptive_control::{ComputedTorque, Controller, ReferenceTrajectory};
 use robot_dynamics::{Friction, FrictionModel, RigidBody, TwoLinkArm};
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::{Integrator, LoopConfig};
+use crate::closed_loop::{Halt, LoopConfig, SampleHooks, run_loop};
 use crate::metrics::Metrics;
-use crate::ode::{DormandPrince, OdeSystem, Rk4};
-use crate::plant::{Disturbance, DisturbanceModel, Plant, PlantWorkspace};
+use crate::plant::{Disturbance, DisturbanceModel, Plant};
 use crate::scenario::{ControllerKind, ModelSpec, ReferenceSpec, Scenario};
 use crate::{SimError, Trace};
 
@@ -542,31 +539,6 @@ pub fn run_robust_with_progress(
     })
 }
 
-struct HeldPlant<'a, R: RigidBody, F, D> {
-    plant: &'a Plant<R, F, D>,
-    ws: &'a mut PlantWorkspace<R::Workspace>,
-    tau: &'a [f64],
-}
-
-impl<R: RigidBody, F: Friction, D: Disturbance> OdeSystem for HeldPlant<'_, R, F, D> {
-    fn dim(&self) -> usize {
-        2 * self.plant.dof()
-    }
-    fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), SimError> {
-        let n = self.plant.dof();
-        let (q, qd) = x.split_at(n);
-        let (dq, dqd) = dx.split_at_mut(n);
-        dq.copy_from_slice(qd);
-        self.plant
-            .forward_dynamics_into(self.ws, t, q, qd, self.tau, dqd)
-    }
-}
-
-enum Stepper {
-    Rk4(Rk4, usize),
-    Dp(DormandPrince),
-}
-
 fn run_error(t: f64, e: &SimError, kept: usize) -> Failure {
     Failure {
         kind: FailureKind::RunError {
@@ -581,14 +553,111 @@ fn run_error(t: f64, e: &SimError, kept: usize) -> Failure {
     }
 }
 
-/// The sampled-data loop of [`crate::simulate`] with faults and fail-safe
-/// termination. `after = Some((t_c, p))` switches the plant to `p` from the
-/// first sample `t_k ≥ t_c`. Returns the trace (up to a failure), the
-/// failure, and the per-joint count of torque-limited samples.
-#[allow(
-    clippy::too_many_lines,
-    reason = "one loop, kept in the same order as closed_loop::simulate"
-)]
+/// The fault hooks of the shared sample loop ([`crate::closed_loop`]): the
+/// plant switch, the measurement path noise → delay ring, the torque check
+/// and clamp, and the error bound.
+struct FaultHooks<'p, R, F, D> {
+    after: Option<(f64, &'p Plant<R, F, D>)>,
+    faults: &'p FaultSpec,
+    n: usize,
+    rng: SplitMix64,
+    /// The last `d + 1` measurements, `2n` each.
+    ring: Vec<f64>,
+    meas: Vec<f64>,
+    saturated: Vec<usize>,
+}
+
+fn std_of(v: &[f64], j: usize) -> f64 {
+    v.get(j).copied().unwrap_or(0.0)
+}
+
+impl<'p, R: RigidBody, F, D> SampleHooks<'p, R, F, D> for FaultHooks<'p, R, F, D> {
+    type Stop = Failure;
+
+    fn plant(&self, t: f64, nominal: &'p Plant<R, F, D>) -> &'p Plant<R, F, D> {
+        match self.after {
+            Some((tc, p)) if t >= tc => p,
+            _ => nominal,
+        }
+    }
+
+    fn measure<'x>(&'x mut self, k: usize, x: &'x [f64]) -> &'x [f64] {
+        let d = self.faults.delay_samples;
+        if self.faults.noise.is_none() && d == 0 {
+            return x;
+        }
+        let n = self.n;
+        self.meas.copy_from_slice(x);
+        if let Some(ns) = &self.faults.noise {
+            for j in 0..n {
+                let s = std_of(&ns.q_std, j);
+                if s > 0.0 {
+                    self.meas[j] += s * self.rng.normal();
+                }
+                let s = std_of(&ns.qd_std, j);
+                if s > 0.0 {
+                    self.meas[n + j] += s * self.rng.normal();
+                }
+            }
+        }
+        let slot = k % (d + 1);
+        self.ring[slot * 2 * n..(slot + 1) * 2 * n].copy_from_slice(&self.meas);
+        let src = if k >= d { (k - d) % (d + 1) } else { 0 };
+        &self.ring[src * 2 * n..(src + 1) * 2 * n]
+    }
+
+    fn torque(&mut self, k: usize, t: f64, tau: &mut [f64], trace: &Trace) -> Result<(), Failure> {
+        let n = self.n;
+        if let Some(j) = tau.iter().position(|v| !v.is_finite()) {
+            let last = if k > 0 {
+                trace.tau[(k - 1) * n..k * n].to_vec()
+            } else {
+                Vec::new()
+            };
+            return Err(Failure {
+                kind: FailureKind::NonFinite,
+                t,
+                signal: "tau".to_owned(),
+                index: j,
+                value: tau[j],
+                last_finite: last,
+                samples_kept: trace.len(),
+            });
+        }
+        if let Some(lim) = &self.faults.torque_limit {
+            for j in 0..n {
+                if tau[j].abs() > lim[j] {
+                    tau[j] = tau[j].clamp(-lim[j], lim[j]);
+                    self.saturated[j] += 1;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn recorded(&mut self, t: f64, e: &[f64], trace: &Trace) -> Result<(), Failure> {
+        if let Some(bound) = self.faults.error_bound
+            && let Some(j) = e.iter().position(|v| v.abs() > bound)
+        {
+            return Err(Failure {
+                kind: FailureKind::ErrorBound { bound },
+                t,
+                signal: "e".to_owned(),
+                index: j,
+                value: e[j],
+                last_finite: e.to_vec(),
+                samples_kept: trace.len(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The sampled-data loop of [`crate::simulate`] (the same loop, with fault
+/// hooks) with faults and fail-safe termination. `after = Some((t_c, p))`
+/// switches the plant to `p` from the first sample `t_k ≥ t_c`. Returns the
+/// trace (up to a failure), the failure, and the per-joint count of
+/// torque-limited samples.
 pub fn simulate_faulted<R, F, D, C, T>(
     plant: &Plant<R, F, D>,
     after: Option<(f64, &Plant<R, F, D>)>,
@@ -606,231 +675,63 @@ where
     T: ReferenceTrajectory + ?Sized,
 {
     let n = plant.dof();
-    let ts = cfg.sample_time;
-    let intervals = cfg.intervals();
-    let samples = intervals + 1;
-    let mut ws = plant.workspace();
-    let mut stepper = match cfg.integrator {
-        Integrator::Rk4 { substeps } => Stepper::Rk4(Rk4::new(2 * n), substeps.max(1)),
-        Integrator::DormandPrince {
-            rtol,
-            atol,
-            max_steps,
-        } => Stepper::Dp(DormandPrince::new(2 * n, rtol, atol, max_steps)),
+    let mut hooks = FaultHooks {
+        after,
+        faults,
+        n,
+        rng: SplitMix64::new(faults.noise.as_ref().map_or(0, |s| s.seed)),
+        ring: vec![0.0; (faults.delay_samples + 1) * 2 * n],
+        meas: vec![0.0; 2 * n],
+        saturated: vec![0usize; n],
     };
-    let mut x = vec![0.0; 2 * n];
-    x[..n].copy_from_slice(&cfg.q0);
-    x[n..].copy_from_slice(&cfg.qd0);
-    let mut q_des = vec![0.0; n];
-    let mut qd_des = vec![0.0; n];
-    let mut qdd_des = vec![0.0; n];
-    let mut tau = vec![0.0; n];
-    let mut e = vec![0.0; n];
-    let mut alpha = vec![0.0; n];
-    let mut qd_r = vec![0.0; n];
-    let mut qdd_r = vec![0.0; n];
-    let mut f_star = vec![0.0; n];
-    let mut saturated = vec![0usize; n];
-    let mut trace = Trace::with_capacity(n, samples);
-
-    // Measurement path: noise, then a ring of the last `d + 1` measurements.
-    let d = faults.delay_samples;
-    let mut rng = SplitMix64::new(faults.noise.as_ref().map_or(0, |s| s.seed));
-    let mut ring = vec![0.0; (d + 1) * 2 * n];
-    let mut meas = vec![0.0; 2 * n];
-    let noisy = faults.noise.is_some();
-    let std_of = |v: &[f64], j: usize| v.get(j).copied().unwrap_or(0.0);
-
-    let mut failure = None;
-    for k in 0..samples {
-        let t = k as f64 * ts;
-        let active = match after {
-            Some((tc, p)) if t >= tc => p,
-            _ => plant,
-        };
-        reference.sample_into(t, &mut q_des, &mut qd_des, &mut qdd_des);
-        // The measurement the controller sees.
-        let measured: &[f64] = if noisy || d > 0 {
-            meas.copy_from_slice(&x);
-            if let Some(ns) = &faults.noise {
-                for j in 0..n {
-                    let s = std_of(&ns.q_std, j);
-                    if s > 0.0 {
-                        meas[j] += s * rng.normal();
-                    }
-                    let s = std_of(&ns.qd_std, j);
-                    if s > 0.0 {
-                        meas[n + j] += s * rng.normal();
-                    }
+    let (trace, halt) = run_loop(plant, controller, reference, cfg, &mut hooks, progress);
+    let kept = trace.len();
+    let failure = halt.map(|h| match h {
+        // A controller that refuses a non-finite value is a non-finite
+        // signal; anything else is a run error.
+        Halt::Control { t, k, err } => match err {
+            adaptive_control::ControlError::NonFinite { what, index, value } => {
+                let src = match what {
+                    "tau" => Some(&trace.tau),
+                    "q" => Some(&trace.q),
+                    "qd" => Some(&trace.qd),
+                    _ => None,
+                };
+                Failure {
+                    kind: FailureKind::NonFinite,
+                    t,
+                    signal: what.to_owned(),
+                    index,
+                    value,
+                    last_finite: match src {
+                        Some(v) if k > 0 => v[(k - 1) * n..k * n].to_vec(),
+                        _ => Vec::new(),
+                    },
+                    samples_kept: kept,
                 }
             }
-            let slot = k % (d + 1);
-            ring[slot * 2 * n..(slot + 1) * 2 * n].copy_from_slice(&meas);
-            let src = if k >= d { (k - d) % (d + 1) } else { 0 };
-            &ring[src * 2 * n..(src + 1) * 2 * n]
-        } else {
-            &x
-        };
-        let (mq, mqd) = measured.split_at(n);
-        if let Err(err) = controller.update(
-            t,
-            ts,
-            Measurement { q: mq, qd: mqd },
-            ReferenceSample {
-                q: &q_des,
-                qd: &qd_des,
-                qdd: &qdd_des,
-            },
-            &mut tau,
-        ) {
-            // A controller that refuses a non-finite value is a non-finite
-            // signal; anything else is a run error.
-            failure = Some(match err {
-                adaptive_control::ControlError::NonFinite { what, index, value } => {
-                    let src = match what {
-                        "tau" => Some(&trace.tau),
-                        "q" => Some(&trace.q),
-                        "qd" => Some(&trace.qd),
-                        _ => None,
-                    };
-                    Failure {
-                        kind: FailureKind::NonFinite,
-                        t,
-                        signal: what.to_owned(),
-                        index,
-                        value,
-                        last_finite: match src {
-                            Some(v) if k > 0 => v[(k - 1) * n..k * n].to_vec(),
-                            _ => Vec::new(),
-                        },
-                        samples_kept: trace.len(),
-                    }
-                }
-                other => run_error(t, &SimError::from(other), trace.len()),
-            });
-            break;
-        }
-        if let Some(j) = tau.iter().position(|v| !v.is_finite()) {
-            let last = if k > 0 {
-                trace.tau[(k - 1) * n..k * n].to_vec()
+            other => run_error(t, &SimError::from(other), kept),
+        },
+        Halt::Plant { t, err } | Halt::Integrator { t, err } => run_error(t, &err, kept),
+        Halt::Diverged { t, k, i, value } => {
+            let (sig, src) = if i < n {
+                ("q", &trace.q)
             } else {
-                Vec::new()
+                ("qd", &trace.qd)
             };
-            failure = Some(Failure {
+            Failure {
                 kind: FailureKind::NonFinite,
                 t,
-                signal: "tau".to_owned(),
-                index: j,
-                value: tau[j],
-                last_finite: last,
-                samples_kept: trace.len(),
-            });
-            break;
-        }
-        if let Some(lim) = &faults.torque_limit {
-            for j in 0..n {
-                if tau[j].abs() > lim[j] {
-                    tau[j] = tau[j].clamp(-lim[j], lim[j]);
-                    saturated[j] += 1;
-                }
+                signal: sig.to_owned(),
+                index: i % n,
+                value,
+                last_finite: src[k * n..(k + 1) * n].to_vec(),
+                samples_kept: kept,
             }
         }
-        let (q, qd) = x.split_at(n);
-        for j in 0..n {
-            e[j] = q_des[j] - q[j];
-            let e_dot = qd_des[j] - qd[j];
-            alpha[j] = e_dot + cfg.lambda[j] * e[j];
-            qd_r[j] = qd_des[j] + cfg.lambda[j] * e[j];
-            qdd_r[j] = qdd_des[j] + cfg.lambda[j] * e_dot;
-        }
-        let l1 = match active.f_star_and_l1_into(&mut ws, q, qd, &qd_r, &qdd_r, &alpha, &mut f_star)
-        {
-            Ok(v) => v,
-            Err(err) => {
-                failure = Some(run_error(t, &err, trace.len()));
-                break;
-            }
-        };
-        let tel = controller.telemetry();
-        trace.t.push(t);
-        trace.q.extend_from_slice(q);
-        trace.qd.extend_from_slice(qd);
-        trace.q_des.extend_from_slice(&q_des);
-        trace.qd_des.extend_from_slice(&qd_des);
-        trace.e.extend_from_slice(&e);
-        trace.alpha.extend_from_slice(&alpha);
-        trace.tau.extend_from_slice(&tau);
-        if tel.f_hat.len() == n {
-            trace.f_hat.extend_from_slice(tel.f_hat);
-        }
-        trace.f_star.extend_from_slice(&f_star);
-        trace.l1.push(l1);
-        if let Some(p) = tel.param_norm {
-            trace.param_norm.push(p);
-        }
-        if let Some(bound) = faults.error_bound
-            && let Some(j) = e.iter().position(|v| v.abs() > bound)
-        {
-            failure = Some(Failure {
-                kind: FailureKind::ErrorBound { bound },
-                t,
-                signal: "e".to_owned(),
-                index: j,
-                value: e[j],
-                last_finite: e.clone(),
-                samples_kept: trace.len(),
-            });
-            break;
-        }
-
-        if k < intervals {
-            let mut sys = HeldPlant {
-                plant: active,
-                ws: &mut ws,
-                tau: &tau,
-            };
-            let res = match &mut stepper {
-                Stepper::Rk4(rk, m) => {
-                    let h = ts / *m as f64;
-                    (0..*m).try_for_each(|s| rk.step(&mut sys, t + s as f64 * h, h, &mut x))
-                }
-                Stepper::Dp(dp) => dp.integrate(&mut sys, t, (k + 1) as f64 * ts, &mut x),
-            };
-            let t_next = (k + 1) as f64 * ts;
-            if let Err(err) = res {
-                failure = Some(run_error(t_next, &err, trace.len()));
-                break;
-            }
-            if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-                let (sig, src) = if i < n {
-                    ("q", &trace.q)
-                } else {
-                    ("qd", &trace.qd)
-                };
-                failure = Some(Failure {
-                    kind: FailureKind::NonFinite,
-                    t: t_next,
-                    signal: sig.to_owned(),
-                    index: i % n,
-                    value: x[i],
-                    last_finite: src[k * n..(k + 1) * n].to_vec(),
-                    samples_kept: trace.len(),
-                });
-                break;
-            }
-        }
-        if k % 100 == 0 || k + 1 == samples {
-            progress(k + 1, samples);
-        }
-    }
-    let kept = trace.len();
-    if trace.f_hat.len() != kept * n {
-        trace.f_hat.clear();
-    }
-    if trace.param_norm.len() != kept {
-        trace.param_norm.clear();
-    }
-    (trace, failure, saturated)
+        Halt::Hook(f) => f,
+    });
+    (trace, failure, hooks.saturated)
 }
 
 /// [`run_robust_with_progress`] as a [`crate::RunOutput`]: a run that
