@@ -170,11 +170,6 @@ fn check_widths(v: &[f64]) -> Result<(), FcmacError> {
     }
 }
 
-/// `Σ v_k²` by [`crate::sum_of_squares`] (lanes by index mod 8).
-fn sq_norm(v: &[f64]) -> f64 {
-    crate::sum_of_squares(v)
-}
-
 fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), FcmacError> {
     if expected == got {
         Ok(())
@@ -252,7 +247,7 @@ impl Core {
         let n_mem = n_l * p.n_i;
         let mem = if rec.is_some() { n_mem } else { 0 };
         let n_theta = theta.len();
-        let sq_norm = sq_norm(&theta);
+        let sq_norm = crate::sum_of_squares(&theta);
         let n_cand_inv = if p.adaptive_widths { n_mem } else { 0 };
         let mut core = Core {
             n_i: p.n_i,
@@ -621,7 +616,7 @@ impl Core {
         self.validate(theta)?;
         self.theta.copy_from_slice(theta);
         self.invalidate();
-        self.sq_norm = sq_norm(&self.theta);
+        self.sq_norm = crate::sum_of_squares(&self.theta);
         self.refresh_inv();
         Ok(())
     }
