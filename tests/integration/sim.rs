@@ -14,9 +14,12 @@ use adaptive_control::{
     ControlError, Controller, Measurement, ReferenceSample, SineReference, Telemetry,
 };
 use robot_dynamics::{Inertia, NoFriction, TwoLinkArm};
-use sim::plant::{NoDisturbance, Plant};
-use sim::scenario::ControllerKind;
-use sim::{Integrator, LoopConfig, Metrics, RunOutput, Scenario, SimError, Summary, Trace};
+use sim::engine::{NoDisturbance, Plant};
+use sim::spec::ControllerKind;
+use sim::{
+    ErrorKind, Experiment, Integrator, LoopConfig, Metrics, Run, RunOptions, RunOutput, Scenario,
+    ScenarioSpec, SimError, Summary, Trace,
+};
 
 fn paper_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../crates/sim/scenarios/paper.toml")
@@ -24,6 +27,26 @@ fn paper_path() -> PathBuf {
 
 fn paper() -> Scenario {
     Scenario::load(&paper_path()).expect("shipped scenario loads")
+}
+
+fn paper_spec() -> ScenarioSpec {
+    paper().into_spec()
+}
+
+/// The completed run of `name` (a run that stopped early is an error).
+fn run(s: &Scenario, name: &str) -> Result<RunOutput, SimError> {
+    Experiment::new(s)
+        .run(name, RunOptions::new())
+        .and_then(Run::completed)
+}
+
+/// Every controller's completed run in file order, or the first failure.
+fn compare(s: &Scenario) -> Result<Vec<RunOutput>, SimError> {
+    Experiment::new(s)
+        .run_all()
+        .into_iter()
+        .map(|(_, r)| r.and_then(Run::completed))
+        .collect()
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -97,7 +120,7 @@ fn free_swing(integrator: Integrator) -> (Trace, Vec<(f64, f64)>) {
         lambda: vec![40.0, 40.0],
     };
     let mut c = ZeroTorque::default();
-    let trace = sim::simulate(
+    let trace = sim::engine::simulate(
         &plant,
         &mut c,
         &SineReference::paper(),
@@ -170,7 +193,7 @@ fn controller_is_sampled_every_ts_with_zero_order_hold() {
 #[test]
 fn paper_scenario_runs_every_controller() {
     let s = paper();
-    let outs = sim::compare(&s).unwrap();
+    let outs = compare(&s).unwrap();
     let names: Vec<&str> = outs.iter().map(|o| o.controller.as_str()).collect();
     assert_eq!(
         names,
@@ -223,7 +246,7 @@ fn computed_torque_f_hat_matches_independently_computed_f_star() {
     // The computed-torque controller uses the exact model: its f̂ is f* as
     // the controller computes it; the trace's f* is computed by `sim` from
     // the plant. They must agree.
-    let out = sim::run(&paper(), "computed-torque").unwrap();
+    let out = run(&paper(), "computed-torque").unwrap();
     assert_eq!(out.trace.f_hat.len(), out.trace.f_star.len());
     for (a, b) in out.trace.f_hat.iter().zip(&out.trace.f_star) {
         approx::assert_relative_eq!(*a, *b, epsilon = 1e-9, max_relative = 1e-12);
@@ -236,8 +259,8 @@ fn computed_torque_f_hat_matches_independently_computed_f_star() {
 #[test]
 fn reruns_are_bit_identical_and_compare_equals_single_runs() {
     let s = paper();
-    let a = sim::run(&s, "tfcmac").unwrap();
-    let b = sim::run(&s, "tfcmac").unwrap();
+    let a = run(&s, "tfcmac").unwrap();
+    let b = run(&s, "tfcmac").unwrap();
     assert_eq!(a, b);
     let dir = scratch("determinism");
     a.write_files(&dir.join("a").tap_mkdir()).unwrap();
@@ -247,11 +270,11 @@ fn reruns_are_bit_identical_and_compare_equals_single_runs() {
         let y = std::fs::read(dir.join("b").join(f)).unwrap();
         assert!(x == y, "{f} differs between re-runs");
     }
-    let all = sim::compare(&s).unwrap();
+    let all = compare(&s).unwrap();
     let single: Vec<RunOutput> = s
         .controller_names()
         .iter()
-        .map(|n| sim::run(&s, n).unwrap())
+        .map(|n| run(&s, n).unwrap())
         .collect();
     assert_eq!(all, single);
 }
@@ -270,18 +293,18 @@ impl TapMkdir for PathBuf {
 /// (an error-controlled integrator cannot step through the stiction of a
 /// discontinuous `sgn(q̇)`: its step size collapses) and the given integrator.
 fn with_integrator(integrator: Integrator) -> Scenario {
-    let mut s = paper();
+    let mut s = paper_spec();
     s.integrator = integrator;
     s.plant.friction = robot_dynamics::FrictionModel::SmoothCoulomb(
         robot_dynamics::SmoothCoulomb::new(vec![0.02, 0.02], 0.01).unwrap(),
     );
-    s
+    Scenario::new(s).unwrap()
 }
 
 #[test]
 fn rmse_converges_as_substeps_shrink_and_rk4_agrees_with_dormand_prince() {
     let name = "tfcmac";
-    let reference = sim::run(
+    let reference = run(
         &with_integrator(Integrator::DormandPrince {
             rtol: 1e-10,
             atol: 1e-12,
@@ -294,7 +317,7 @@ fn rmse_converges_as_substeps_shrink_and_rk4_agrees_with_dormand_prince() {
     let r_ref = rmse(&reference.metrics);
     let mut errs = Vec::new();
     for substeps in [1, 4, 16] {
-        let out = sim::run(&with_integrator(Integrator::Rk4 { substeps }), name).unwrap();
+        let out = run(&with_integrator(Integrator::Rk4 { substeps }), name).unwrap();
         let r = rmse(&out.metrics);
         let err = (0..2)
             .map(|j| (r[j] - r_ref[j]).abs() / r_ref[j])
@@ -318,17 +341,17 @@ fn rmse_converges_as_substeps_shrink_and_rk4_agrees_with_dormand_prince() {
 #[test]
 fn the_generic_chain_form_of_the_paper_arm_gives_the_same_run() {
     let two_link = paper();
-    let mut chain = two_link.clone();
-    chain.plant.model = sim::scenario::ModelSpec::Chain(robot_dynamics::SerialChain::paper_arm());
+    let mut chain = two_link.spec().clone();
+    chain.plant.model = sim::spec::ModelSpec::Chain(robot_dynamics::SerialChain::paper_arm());
     // Through TOML and back, as a file would carry it.
     let chain = Scenario::from_toml_str(&chain.to_toml_string().unwrap()).unwrap();
     assert!(matches!(
         chain.plant.model,
-        sim::scenario::ModelSpec::Chain(_)
+        sim::spec::ModelSpec::Chain(_)
     ));
     for name in ["pd", "computed-torque", "tfcmac"] {
-        let a = sim::run(&two_link, name).unwrap();
-        let b = sim::run(&chain, name).unwrap();
+        let a = run(&two_link, name).unwrap();
+        let b = run(&chain, name).unwrap();
         for j in 0..2 {
             approx::assert_relative_eq!(
                 a.metrics.rmse_q[j],
@@ -348,7 +371,7 @@ fn the_generic_chain_form_of_the_paper_arm_gives_the_same_run() {
 /// sees the sign convention of `τ_d` in Eq. (1).
 #[test]
 fn recorded_l1_follows_the_lyapunov_derivative_of_eq_9() {
-    let mut s = paper();
+    let mut s = paper_spec();
     let ct = s
         .controllers
         .iter_mut()
@@ -356,7 +379,7 @@ fn recorded_l1_follows_the_lyapunov_derivative_of_eq_9() {
         .unwrap();
     ct.gains.mu = 0.0;
     // A disturbance large enough to matter at the start: 20 cos t.
-    s.plant.disturbance = sim::plant::DisturbanceModel::Sine(sim::plant::SineDisturbance {
+    s.plant.disturbance = sim::engine::DisturbanceModel::Sine(sim::engine::SineDisturbance {
         amplitude: vec![20.0, 20.0],
         frequency: vec![1.0, 1.0],
         phase: vec![std::f64::consts::FRAC_PI_2; 2],
@@ -366,7 +389,8 @@ fn recorded_l1_follows_the_lyapunov_derivative_of_eq_9() {
     // continuous law the identity is derived for.
     s.duration = 0.5;
     s.sample_time = 1e-4;
-    let tr = sim::run(&s, "computed-torque").unwrap().trace;
+    let s = Scenario::new(s).unwrap();
+    let tr = run(&s, "computed-torque").unwrap().trace;
     let ts = 1e-4;
     let kv = [20.0, 20.0];
     let mismatch = |sign: f64| {
@@ -396,7 +420,7 @@ fn recorded_l1_follows_the_lyapunov_derivative_of_eq_9() {
 
 /// The paper's scenario with an absurd TFCMAC learning rate.
 fn diverging_scenario() -> Scenario {
-    let mut s = paper();
+    let mut s = paper_spec();
     let c = s
         .controllers
         .iter_mut()
@@ -404,20 +428,20 @@ fn diverging_scenario() -> Scenario {
         .unwrap();
     c.rates.as_mut().unwrap().consequents = 1e12;
     c.options.width_floor = None;
-    s
+    Scenario::new(s).unwrap()
 }
 
 #[test]
 fn a_diverging_run_is_a_typed_failure_not_a_nan_trace() {
-    let err = sim::run(&diverging_scenario(), "tfcmac").unwrap_err();
-    assert_eq!(err.exit_code(), 3, "{err}");
+    let err = run(&diverging_scenario(), "tfcmac").unwrap_err();
+    assert_eq!(err.kind(), ErrorKind::RunFailed, "{err}");
 }
 
 #[test]
 fn unknown_controller_is_bad_input() {
-    let err = sim::run(&paper(), "lqr").unwrap_err();
+    let err = run(&paper(), "lqr").unwrap_err();
     assert!(matches!(err, SimError::UnknownController { .. }));
-    assert_eq!(err.exit_code(), 2);
+    assert_eq!(err.kind(), ErrorKind::BadInput);
 }
 
 // ------------------------------------------------------ command line
@@ -426,7 +450,7 @@ fn cli(args: &[&str]) -> u8 {
     let mut v = vec!["sim".to_owned()];
     v.extend(args.iter().map(|s| (*s).to_owned()));
     v.push("--quiet".to_owned());
-    sim::cli::main_with_args(v)
+    sim_cli::main_with_args(v)
 }
 
 #[test]
@@ -442,7 +466,7 @@ fn cli_run_writes_trace_and_summary_equal_to_the_library_run() {
         dir.to_str().unwrap(),
     ]);
     assert_eq!(code, 0);
-    let lib = sim::run(&paper(), "tfcmac").unwrap();
+    let lib = run(&paper(), "tfcmac").unwrap();
     let trace = Trace::read_csv(&dir.join("tfcmac.csv")).unwrap();
     assert_eq!(trace, lib.trace);
     let json = std::fs::read_to_string(dir.join("tfcmac.json")).unwrap();
@@ -578,6 +602,6 @@ fn cli_exit_codes_distinguish_bad_input_failed_runs_and_io() {
     assert_eq!(cli(&["compare", p.to_str().unwrap(), "--out", &bad_csv]), 1);
     // Help on every subcommand: 0.
     for sub in ["run", "compare", "plot", "check", "sweep", "merge"] {
-        assert_eq!(sim::cli::main_with_args(["sim", sub, "--help"]), 0, "{sub}");
+        assert_eq!(sim_cli::main_with_args(["sim", sub, "--help"]), 0, "{sub}");
     }
 }

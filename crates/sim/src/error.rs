@@ -1,13 +1,12 @@
-//! The crate's one error type.
+//! The crate's one error type, and how its variants are classified.
 
 use adaptive_control::ControlError;
 use robot_dynamics::DynamicsError;
 
 /// Everything that can go wrong when loading a scenario or running it.
 ///
-/// [`SimError::exit_code`] maps each variant onto the `sim` command's exit
-/// codes: `2` bad input (including an input file that is missing or cannot
-/// be read), `3` failed run, `1` other i/o (writing an output).
+/// [`SimError::kind`] classifies each variant as bad input, a failed run or
+/// an output problem (the `sim` command turns that into its exit code).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
@@ -74,31 +73,10 @@ pub enum SimError {
         /// The names the scenario defines.
         available: Vec<String>,
     },
-    /// The plant state became NaN or infinite during a run.
-    #[error("run diverged at t = {t} s: `{what}`[{index}] = {value}")]
-    Diverged {
-        /// Simulation time of the sample where it was detected (s).
-        t: f64,
-        /// Which signal (`q`, `qd`).
-        what: &'static str,
-        /// Joint index.
-        index: usize,
-        /// The value found.
-        value: f64,
-    },
-    /// A fail-safe run ([`crate::run_robust`]) stopped early; the partial
-    /// trace was kept.
+    /// A run stopped before its last sample (see [`crate::Failure`]); the
+    /// trace up to the last good sample is in [`crate::Run::trace`].
     #[error("{0}")]
-    Stopped(Box<crate::faults::Failure>),
-    /// Some of several runs failed (`sim compare`); each failure was
-    /// reported with its run, and the other runs completed.
-    #[error("{} of {total} runs failed: {}", failed.len(), failed.join(", "))]
-    RunsFailed {
-        /// The names of the failed runs, in scenario order.
-        failed: Vec<String>,
-        /// How many runs there were.
-        total: usize,
-    },
+    Stopped(Box<crate::Failure>),
     /// The error-controlled integrator could not meet its tolerance.
     #[error("integrator failed at t = {t} s: {reason}")]
     Integrator {
@@ -125,33 +103,41 @@ pub enum SimError {
     TomlSer(#[from] toml::ser::Error),
 }
 
+/// What kind of problem a [`SimError`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ErrorKind {
+    /// The input is wrong: a scenario, trace or shard file that is missing,
+    /// unreadable or malformed, an out-of-range value, an unknown name.
+    BadInput,
+    /// A run failed: divergence, integrator, plant or controller error.
+    RunFailed,
+    /// An output could not be written, or serialising one failed.
+    Output,
+}
+
 impl SimError {
-    /// Exit code of the `sim` command for this error: `2` for bad input (a
-    /// scenario, a trace file, a sweep shard or a command-line value that is
-    /// malformed, or an input file that is missing or unreadable), `3` for a
-    /// run that failed (divergence, integrator, plant or controller error
-    /// during the run; any failed run of `sim compare`), `1` for other i/o
-    /// (an output that cannot be written) and serialisation failures.
+    /// Classifies the error: bad input, a failed run, or an output problem.
     ///
     /// ```
-    /// let missing = sim::Scenario::load(std::path::Path::new("/no/such/file.toml")).unwrap_err();
+    /// use sim::{ErrorKind, Scenario};
+    /// let missing = Scenario::load(std::path::Path::new("/no/such/file.toml")).unwrap_err();
     /// assert!(matches!(missing, sim::SimError::Input { .. }));
-    /// assert_eq!(missing.exit_code(), 2);
+    /// assert_eq!(missing.kind(), ErrorKind::BadInput);
     /// ```
-    pub fn exit_code(&self) -> u8 {
+    pub fn kind(&self) -> ErrorKind {
         match self {
             Self::Input { .. }
             | Self::ScenarioParse { .. }
             | Self::InvalidScenario { .. }
             | Self::UnknownController { .. }
-            | Self::TraceFormat { .. } => 2,
-            Self::Dynamics(_)
-            | Self::Control(_)
-            | Self::Diverged { .. }
-            | Self::Stopped(_)
-            | Self::RunsFailed { .. }
-            | Self::Integrator { .. } => 3,
-            Self::Io { .. } | Self::Plot { .. } | Self::Json(_) | Self::TomlSer(_) => 1,
+            | Self::TraceFormat { .. } => ErrorKind::BadInput,
+            Self::Dynamics(_) | Self::Control(_) | Self::Stopped(_) | Self::Integrator { .. } => {
+                ErrorKind::RunFailed
+            }
+            Self::Io { .. } | Self::Plot { .. } | Self::Json(_) | Self::TomlSer(_) => {
+                ErrorKind::Output
+            }
         }
     }
 

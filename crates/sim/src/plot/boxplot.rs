@@ -11,7 +11,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use crate::SimError;
-use crate::sweep::Record;
+use crate::build::Record;
 
 /// Quantile `p ∈ [0, 1]` of sorted `v` by linear interpolation between order
 /// statistics (`h = (m − 1) p`).
@@ -170,7 +170,7 @@ pub fn sweep_boxplot(records: &[Record], title: &str, path: &Path) -> Result<(),
         }
         root.present().map_err(|e| plot_err(e.to_string()))?;
     }
-    crate::write_atomic(path, |w| w.write_all(svg.as_bytes()))
+    crate::atomic::write_atomic(path, |w| w.write_all(svg.as_bytes()))
 }
 
 #[cfg(test)]

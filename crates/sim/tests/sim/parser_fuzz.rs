@@ -6,8 +6,8 @@
 use proptest::prelude::*;
 use sim::{Scenario, SimError};
 
-const PAPER: &str = include_str!("../scenarios/paper.toml");
-const SWEEP: &str = include_str!("../scenarios/sweep-paper.toml");
+const PAPER: &str = include_str!("../../scenarios/paper.toml");
+const SWEEP: &str = include_str!("../../scenarios/sweep-paper.toml");
 
 fn config() -> ProptestConfig {
     ProptestConfig {
@@ -24,7 +24,7 @@ fn parse(text: &str) {
     match Scenario::from_toml_str(text) {
         Ok(_) => {}
         Err(e) => {
-            assert_eq!(e.exit_code(), 2, "{e}");
+            assert_eq!(e.kind(), sim::ErrorKind::BadInput, "{e}");
             assert!(
                 matches!(
                     e,

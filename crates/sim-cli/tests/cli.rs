@@ -12,7 +12,7 @@ fn sim(args: &[&str]) -> Output {
 }
 
 fn paper() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim/scenarios/paper.toml")
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -93,7 +93,7 @@ fn bad_input_exits_2_with_the_key_path_on_stderr() {
 
 /// A scenario file with the paper's controllers, shortened to `duration`.
 fn short_scenario(dir: &Path, duration: f64) -> PathBuf {
-    let mut s = sim::Scenario::load(&paper()).unwrap();
+    let mut s = sim::Scenario::load(&paper()).unwrap().into_spec();
     s.duration = duration;
     let f = dir.join("short.toml");
     std::fs::write(&f, s.to_toml_string().unwrap()).unwrap();
@@ -276,9 +276,10 @@ fn progress_bar_is_drawn_when_forced_and_never_with_quiet() {
 fn sweep_progress_bar_is_drawn_when_forced() {
     let dir = scratch("sweep-progress");
     let mut s = sim::Scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/sweep-paper.toml"),
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim/scenarios/sweep-paper.toml"),
     )
-    .unwrap();
+    .unwrap()
+    .into_spec();
     s.duration = 0.05;
     s.controllers.retain(|c| c.name == "pd");
     let f = dir.join("s.toml");
@@ -321,7 +322,7 @@ fn compare_runs_every_controller_and_reports_each_failure() {
     let dir = scratch("compare-fail");
     // The tfcmac diverges (absurd learning rate); it is moved to the front
     // so that the controllers after it must still be run.
-    let mut s = sim::Scenario::load(&paper()).unwrap();
+    let mut s = sim::Scenario::load(&paper()).unwrap().into_spec();
     let c = s
         .controllers
         .iter_mut()
@@ -409,7 +410,7 @@ fn compare_runs_every_controller_and_reports_each_failure() {
 #[test]
 fn failed_run_exits_3() {
     let dir = scratch("diverge");
-    let mut s = sim::Scenario::load(&paper()).unwrap();
+    let mut s = sim::Scenario::load(&paper()).unwrap().into_spec();
     let c = s
         .controllers
         .iter_mut()
@@ -432,4 +433,63 @@ fn failed_run_exits_3() {
     assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
     // Nothing was written for the failed run.
     assert!(!dir.join("tfcmac.csv").exists());
+}
+
+#[test]
+fn the_shipped_sweep_runs_through_the_command_line() {
+    let dir = scratch("sweep-cli");
+    let mut s = sim::Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../sim/scenarios/sweep-paper.toml"),
+    )
+    .unwrap()
+    .into_spec();
+    s.duration = 0.1;
+    s.controllers
+        .retain(|c| c.name == "pd" || c.name == "tfcmac");
+    let f = dir.join("s.toml");
+    std::fs::write(&f, s.to_toml_string().unwrap()).unwrap();
+    let f = f.to_str().unwrap();
+    let out = dir.join("o");
+    let o = out.to_str().unwrap();
+    let code = |args: &[&str]| {
+        let mut v = vec!["sim"];
+        v.extend_from_slice(args);
+        v.push("-q");
+        sim_cli::main_with_args(v)
+    };
+    assert_eq!(
+        code(&["sweep", f, "-n", "4", "--seed", "9", "-j", "2", "-o", o]),
+        0
+    );
+    for i in 0..2 {
+        let shard = format!("{i}/2");
+        assert_eq!(
+            code(&[
+                "sweep", f, "-n", "4", "--seed", "9", "--shard", &shard, "-o", o
+            ]),
+            0
+        );
+    }
+    let m = dir.join("m");
+    assert_eq!(
+        code(&[
+            "merge",
+            out.join("samples-shard-0-of-2.csv").to_str().unwrap(),
+            out.join("samples-shard-1-of-2.csv").to_str().unwrap(),
+            "-o",
+            m.to_str().unwrap()
+        ]),
+        0
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.json")).unwrap(),
+        std::fs::read_to_string(m.join("summary.json")).unwrap()
+    );
+    // Bad shard, zero threads, zero samples: bad input (2).
+    assert_eq!(code(&["sweep", f, "-n", "4", "--shard", "2/2", "-o", o]), 2);
+    assert_eq!(code(&["sweep", f, "-n", "4", "-j", "0", "-o", o]), 2);
+    assert_eq!(code(&["sweep", f, "-n", "0", "-o", o]), 2);
+    // A scenario without [sweep]: bad input.
+    let p = paper();
+    assert_eq!(code(&["sweep", p.to_str().unwrap(), "-n", "1", "-o", o]), 2);
 }

@@ -11,11 +11,15 @@ use std::path::{Path, PathBuf};
 
 use adaptive_control::{ComputedTorque, Controller, Measurement, ReferenceSample};
 use robot_dynamics::TwoLinkArm;
-use sim::Scenario;
-use sim::faults::{DisturbanceEvent, FailureKind, FaultSpec, FaultedDisturbance, NoiseSpec};
-use sim::plant::{Disturbance, DisturbanceModel, NoDisturbance, Plant};
-use sim::scenario::ModelSpec;
-use sim::sweep::{self, Distribution, Record, Shard, SweepOptions, SweepParam, SweepSpec};
+use sim::build::{Record, Shard, SweepOptions};
+use sim::engine::{
+    Disturbance, DisturbanceEvent, DisturbanceModel, FaultedDisturbance, NoDisturbance, NoiseSpec,
+    Plant,
+};
+use sim::spec::{Distribution, FaultSpec, SweepParam, SweepSpec};
+use sim::{FailureKind, Scenario, ScenarioSpec};
+
+use crate::{run, run_robust};
 
 fn scenario_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -23,8 +27,10 @@ fn scenario_path(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn paper() -> Scenario {
-    Scenario::load(&scenario_path("paper.toml")).unwrap()
+fn paper() -> ScenarioSpec {
+    Scenario::load(&scenario_path("paper.toml"))
+        .unwrap()
+        .into_spec()
 }
 
 /// A fresh temporary directory of one test, removed when dropped (also when
@@ -60,24 +66,23 @@ impl Drop for Scratch {
 
 /// The paper scenario, shortened to `duration`, with only the named
 /// controllers.
-fn short(duration: f64, keep: &[&str]) -> Scenario {
+fn short_spec(duration: f64, keep: &[&str]) -> ScenarioSpec {
     let mut s = paper();
     s.duration = duration;
     s.controllers.retain(|c| keep.contains(&c.name.as_str()));
     s
 }
 
-fn with_faults(mut s: Scenario, f: FaultSpec) -> Scenario {
-    s.faults = Some(f);
-    s.validate().unwrap();
-    s
+fn short(duration: f64, keep: &[&str]) -> Scenario {
+    Scenario::new(short_spec(duration, keep)).unwrap()
+}
+
+fn with_faults(s: Scenario, f: FaultSpec) -> Scenario {
+    s.edit(|s| s.faults = Some(f)).unwrap()
 }
 
 fn arm(s: &Scenario) -> TwoLinkArm {
-    match &s.plant.model {
-        ModelSpec::TwoLink(a) => *a,
-        other => panic!("{other:?}"),
-    }
+    *s.plant.model.two_link().expect("a two-link plant")
 }
 
 #[test]
@@ -87,8 +92,8 @@ fn without_faults_the_robust_loop_is_bit_identical_to_run() {
         &["pd", "computed-torque", "rbf", "cmac", "rcmac", "tfcmac"],
     );
     for name in s.controller_names() {
-        let a = sim::run(&s, &name).unwrap();
-        let b = sim::run_robust(&s, &name).unwrap();
+        let a = run(&s, &name).unwrap();
+        let b = run_robust(&s, &name).unwrap();
         assert!(b.failure.is_none(), "{name}");
         assert_eq!(a.trace, b.trace, "{name}");
         assert_eq!(Some(a.metrics), b.metrics, "{name}");
@@ -107,12 +112,13 @@ fn shipped_fault_scenarios_run_and_report_the_nominal_metrics() {
         "faults-delay.toml",
         "faults-torque-limit.toml",
     ] {
-        let mut s = Scenario::load(&scenario_path(f)).unwrap();
+        let mut s = Scenario::load(&scenario_path(f)).unwrap().into_spec();
         assert!(s.faults.as_ref().is_some_and(|x| !x.is_empty()), "{f}");
         // Long enough to pass the 3 s step; PD only, to keep the test short.
         s.duration = 3.5;
         s.controllers.retain(|c| c.name == "pd");
-        let r = sim::run_robust(&s, "pd").unwrap();
+        let s = Scenario::new(s).unwrap();
+        let r = run_robust(&s, "pd").unwrap();
         assert!(r.failure.is_none(), "{f}: {:?}", r.failure);
         let m = r.metrics.unwrap();
         assert_eq!(m.samples, 3501, "{f}");
@@ -125,7 +131,7 @@ fn payload_step_changes_the_plant_at_the_stated_time() {
     let s = with_faults(
         short(0.5, &["pd"]),
         FaultSpec {
-            payload: Some(sim::faults::PayloadChange {
+            payload: Some(sim::spec::PayloadChange {
                 at: 0.25,
                 m1: 1.0,
                 m2: 1.5,
@@ -133,7 +139,7 @@ fn payload_step_changes_the_plant_at_the_stated_time() {
             ..FaultSpec::default()
         },
     );
-    let r = sim::run_robust(&s, "pd").unwrap();
+    let r = run_robust(&s, "pd").unwrap();
     let tr = &r.trace;
     let nominal = arm(&s);
     let heavy = TwoLinkArm {
@@ -152,7 +158,7 @@ fn payload_step_changes_the_plant_at_the_stated_time() {
         let mut qd_r = [0.0; 2];
         let mut qdd_r = [0.0; 2];
         let reference = match &s.reference {
-            sim::scenario::ReferenceSpec::Sine(r) => r,
+            sim::spec::ReferenceSpec::Sine(r) => r,
             other => panic!("{other:?}"),
         };
         let (mut qd_des, mut qdd_des, mut q_des) = ([0.0; 2], [0.0; 2], [0.0; 2]);
@@ -199,7 +205,7 @@ fn a_delay_of_d_samples_shifts_the_measurement_by_d_samples() {
                 ..FaultSpec::default()
             },
         );
-        let r = sim::run_robust(&s, "pd").unwrap();
+        let r = run_robust(&s, "pd").unwrap();
         let tr = &r.trace;
         let g = &s.controllers[0].gains;
         // PD: τ_k = K_v (q̇_d(t_k) − q̇_m + Λ (q_d(t_k) − q_m)), q_m = state at k − d.
@@ -242,7 +248,7 @@ fn measurement_noise_has_the_stated_statistics_and_is_seeded() {
         )
     };
     let s = mk(11);
-    let r = sim::run_robust(&s, "pd").unwrap();
+    let r = run_robust(&s, "pd").unwrap();
     let tr = &r.trace;
     let g = &s.controllers[0].gains;
     // α_meas = α_true − Λ n, τ = K_v α_meas  ⇒  n = (α_true − τ / K_v) / Λ.
@@ -263,9 +269,9 @@ fn measurement_noise_has_the_stated_statistics_and_is_seeded() {
         "joint 2 has no noise"
     );
     // Seeded: the same seed reproduces the run bit for bit, another does not.
-    assert_eq!(sim::run_robust(&s, "pd").unwrap().trace, r.trace);
+    assert_eq!(run_robust(&s, "pd").unwrap().trace, r.trace);
     assert_ne!(
-        sim::run_robust(&mk(12), "pd").unwrap().trace.tau,
+        run_robust(&mk(12), "pd").unwrap().trace.tau,
         r.trace.tau
     );
 }
@@ -281,7 +287,7 @@ fn torque_limits_are_respected_and_counted() {
         },
     );
     for name in ["pd", "tfcmac"] {
-        let r = sim::run_robust(&s, name).unwrap();
+        let r = run_robust(&s, name).unwrap();
         assert!(r.failure.is_none());
         let tr = &r.trace;
         for j in 0..2 {
@@ -296,22 +302,25 @@ fn torque_limits_are_respected_and_counted() {
             assert_eq!(r.saturated_samples[j], at_limit, "{name} joint {j}");
         }
     }
-    // Reported beside the trace by `run_checked` (used by `sim run`).
+    // Reported beside the trace (as `sim run` does).
     let dir = Scratch::new("saturation");
-    sim::faults::run_checked(&s, "pd", Some(&dir), &mut |_, _| {}).unwrap();
+    run_robust(&s, "pd")
+        .unwrap()
+        .write_saturation(&dir, &lim)
+        .unwrap();
     let rep: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("pd.saturation.json")).unwrap())
             .unwrap();
-    let want = sim::run_robust(&s, "pd").unwrap().saturated_samples;
+    let want = run_robust(&s, "pd").unwrap().saturated_samples;
     assert_eq!(rep["saturated_samples"], serde_json::json!(want));
     // Without the limit the same controller exceeds it (so the check can fail).
-    let free = sim::run_robust(&short(1.0, &["pd"]), "pd").unwrap();
+    let free = run_robust(&short(1.0, &["pd"]), "pd").unwrap();
     assert!(free.trace.tau.iter().step_by(2).any(|t| t.abs() > lim[0]));
 }
 
 #[test]
 fn model_mismatch_reaches_the_computed_torque_controller_only() {
-    let scale = sim::faults::ModelScale {
+    let scale = sim::spec::ModelScale {
         l1: 1.0,
         l2: 1.1,
         m1: 0.8,
@@ -337,7 +346,7 @@ fn model_mismatch_reaches_the_computed_torque_controller_only() {
         .unwrap()
         .with_robust(spec.options.robust)
         .unwrap();
-    let r = sim::run_robust(&s, "computed-torque").unwrap();
+    let r = run_robust(&s, "computed-torque").unwrap();
     let tr = &r.trace;
     let mut tau = [0.0; 2];
     ct.update(
@@ -356,19 +365,19 @@ fn model_mismatch_reaches_the_computed_torque_controller_only() {
     )
     .unwrap();
     assert_eq!(&tr.tau[..2], &tau);
-    let exact = sim::run(&base, "computed-torque").unwrap();
+    let exact = run(&base, "computed-torque").unwrap();
     assert!((exact.trace.tau[0] - tau[0]).abs() > 1e-3);
     // PD uses no model: unchanged.
     assert_eq!(
-        sim::run_robust(&s, "pd").unwrap().trace,
-        sim::run(&base, "pd").unwrap().trace
+        run_robust(&s, "pd").unwrap().trace,
+        run(&base, "pd").unwrap().trace
     );
 }
 
 #[test]
 fn disturbance_steps_and_bursts_match_their_closed_form() {
     let d = FaultedDisturbance {
-        base: DisturbanceModel::Sine(sim::plant::SineDisturbance::paper()),
+        base: DisturbanceModel::Sine(sim::engine::SineDisturbance::paper()),
         events: vec![
             DisturbanceEvent {
                 start: 1.0,
@@ -419,7 +428,7 @@ fn error_bound_stops_the_run_with_a_diagnosis_and_keeps_the_trace() {
             ..FaultSpec::default()
         },
     );
-    let r = sim::run_robust(&s, "pd").unwrap();
+    let r = run_robust(&s, "pd").unwrap();
     let f = r.failure.expect("must stop");
     assert_eq!(f.kind, FailureKind::ErrorBound { bound });
     assert_eq!(f.signal, "e");
@@ -438,25 +447,26 @@ fn error_bound_stops_the_run_with_a_diagnosis_and_keeps_the_trace() {
         "{msg}"
     );
     // The same run without the bound goes on to the end.
-    let mut free = s.clone();
-    free.faults.as_mut().unwrap().error_bound = None;
-    assert!(sim::run_robust(&free, "pd").unwrap().failure.is_none());
+    let free = s
+        .edit(|f| f.faults.as_mut().unwrap().error_bound = None)
+        .unwrap();
+    assert!(run_robust(&free, "pd").unwrap().failure.is_none());
 }
 
 /// The tfcmac with an absurd learning rate (the same case as the sim CLI
 /// test): it blows up within the run.
 fn diverging() -> Scenario {
-    let mut s = short(10.0, &["tfcmac"]);
+    let mut s = short_spec(10.0, &["tfcmac"]);
     let c = &mut s.controllers[0];
     c.rates.as_mut().unwrap().consequents = 1e12;
     c.options.width_floor = None;
-    s
+    Scenario::new(s).unwrap()
 }
 
 #[test]
 fn a_non_finite_run_stops_with_time_signal_and_last_finite_values() {
     let s = diverging();
-    let r = sim::run_robust(&s, "tfcmac").unwrap();
+    let r = run_robust(&s, "tfcmac").unwrap();
     let f = r.failure.expect("diverges");
     let tr = &r.trace;
     assert!(!tr.t.is_empty());
@@ -481,19 +491,25 @@ fn a_non_finite_run_stops_with_time_signal_and_last_finite_values() {
         FailureKind::RunError { .. } => assert!(f.t >= tr.t[last]),
         FailureKind::ErrorBound { .. } => panic!("no bound configured"),
     }
-    // Through `run_checked` (used by `sim run`): exit code 3 and a partial trace file.
+    // As `sim run` keeps it: a partial trace file, and a failed run (exit 3).
     let dir = Scratch::new("non-finite");
-    let err = sim::faults::run_checked(&s, "tfcmac", Some(&dir), &mut |_, _| {}).unwrap_err();
-    assert_eq!(err.exit_code(), 3);
+    let again = run_robust(&s, "tfcmac").unwrap();
+    let path = again.write_partial(&dir).unwrap().expect("a partial trace");
+    assert_eq!(path, dir.join("tfcmac.partial.csv"));
+    let err = again.completed().unwrap_err();
+    assert_eq!(err.kind(), sim::ErrorKind::RunFailed);
     assert!(err.to_string().contains("run stopped at t = "), "{err}");
     let back = sim::Trace::read_csv(&dir.join("tfcmac.partial.csv")).unwrap();
     assert_eq!(back, r.trace);
+    // A complete run leaves no partial trace.
+    let ok = run_robust(&short(0.1, &["pd"]), "pd").unwrap();
+    assert_eq!(ok.write_partial(&dir).unwrap(), None);
 }
 
 // ------------------------------------------------------------ sweeps
 
-fn sweep_scenario() -> Scenario {
-    let mut s = short(0.2, &["pd", "computed-torque", "rbf"]);
+fn sweep_spec() -> ScenarioSpec {
+    let mut s = short_spec(0.2, &["pd", "computed-torque", "rbf"]);
     s.faults = Some(FaultSpec {
         error_bound: Some(1.0),
         noise: Some(NoiseSpec {
@@ -520,8 +536,11 @@ fn sweep_scenario() -> Scenario {
             },
         ],
     });
-    s.validate().unwrap();
     s
+}
+
+fn sweep_scenario() -> Scenario {
+    Scenario::new(sweep_spec()).unwrap()
 }
 
 fn run_on(threads: usize, s: &Scenario, opts: &SweepOptions) -> Vec<Record> {
@@ -529,7 +548,7 @@ fn run_on(threads: usize, s: &Scenario, opts: &SweepOptions) -> Vec<Record> {
         .num_threads(threads)
         .build()
         .unwrap()
-        .install(|| sweep::run_sweep(s, opts, &|| {}).unwrap())
+        .install(|| sim::sweep(s, opts, &|| {}).unwrap())
 }
 
 /// Records compared bit for bit (NaN included).
@@ -563,7 +582,7 @@ fn sweep_results_do_not_depend_on_the_thread_count() {
     );
     assert_ne!(bits(&one), bits(&other));
     // A drawn value lands in the scenario: sample 0's m2 is the one drawn.
-    let (drawn, values) = sweep::draw_sample(&s, s.sweep.as_ref().unwrap(), 42, 0).unwrap();
+    let (drawn, values) = sim::spec::sweep::draw_sample(&s, s.sweep.as_ref().unwrap(), 42, 0).unwrap();
     let drawn = drawn.unwrap();
     assert_eq!(arm(&drawn).m2, values[0]);
     assert_eq!(drawn.initial_state.q[0], values[1]);
@@ -572,27 +591,28 @@ fn sweep_results_do_not_depend_on_the_thread_count() {
 
 #[test]
 fn shards_merge_into_the_unsharded_summary() {
-    let mut s = sweep_scenario();
+    let mut s = sweep_spec();
     // Tight enough that some runs are stopped: failures must merge too.
     s.faults.as_mut().unwrap().error_bound = Some(0.095);
+    let s = Scenario::new(s).unwrap();
     let dir = Scratch::new("shards");
     let all = SweepOptions {
         samples: 7,
         seed: 5,
         shard: Shard::ALL,
     };
-    let (whole, whole_csv) = sweep::run_sweep_to_dir(&s, &all, &dir.join("all"), &|| {}).unwrap();
+    let (whole, whole_csv) = sweep_to_dir(&s, &all, &dir.join("all"));
     let mut files = Vec::new();
     for i in 0..3 {
         let o = SweepOptions {
             shard: Shard { index: i, count: 3 },
             ..all.clone()
         };
-        let (_, f) = sweep::run_sweep_to_dir(&s, &o, &dir.join("shards"), &|| {}).unwrap();
+        let (_, f) = sweep_to_dir(&s, &o, &dir.join("shards"));
         files.push(f);
     }
     let paths: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
-    let merged = sweep::merge(&paths).unwrap();
+    let merged = sim::io::merge(&paths).unwrap();
     let whole_text = std::fs::read_to_string(&whole_csv).unwrap();
     let shard_rows: Vec<String> = files
         .iter()
@@ -608,7 +628,7 @@ fn shards_merge_into_the_unsharded_summary() {
     assert_eq!(whole_text.lines().skip(2).collect::<Vec<_>>(), shard_rows);
     assert!(whole.failure_count > 0 && whole.failure_count < 21);
     assert_eq!(merged, whole);
-    assert_eq!(sweep::merge(&[whole_csv.as_path()]).unwrap(), whole);
+    assert_eq!(sim::io::merge(&[whole_csv.as_path()]).unwrap(), whole);
     // The JSON file is the summary (compared as text: serde_json's float
     // parser is not exactly round-trip, its writer is).
     assert_eq!(
@@ -616,13 +636,13 @@ fn shards_merge_into_the_unsharded_summary() {
         serde_json::to_string_pretty(&whole).unwrap() + "\n"
     );
     // Missing or duplicated shards are refused.
-    assert!(sweep::merge(&paths[..2]).is_err());
-    assert!(sweep::merge(&[paths[0], paths[0], paths[1], paths[2]]).is_err());
+    assert!(sim::io::merge(&paths[..2]).is_err());
+    assert!(sim::io::merge(&[paths[0], paths[0], paths[1], paths[2]]).is_err());
 }
 
 #[test]
 fn failing_samples_are_counted_and_do_not_abort_the_sweep() {
-    let mut s = sweep_scenario();
+    let mut s = sweep_spec();
     // m1 ~ N(0.8, 1): some draws are non-physical (≤ 0), and the error bound
     // is tight enough to stop some of the others.
     s.sweep.as_mut().unwrap().params[0] = SweepParam {
@@ -630,6 +650,7 @@ fn failing_samples_are_counted_and_do_not_abort_the_sweep() {
         dist: Distribution::Normal([0.8, 1.0]),
     };
     s.faults.as_mut().unwrap().error_bound = Some(0.095);
+    let s = Scenario::new(s).unwrap();
     let opts = SweepOptions {
         samples: 12,
         seed: 1,
@@ -645,7 +666,7 @@ fn failing_samples_are_counted_and_do_not_abort_the_sweep() {
         .iter()
         .map(|p| p.key.clone())
         .collect();
-    let sum = sweep::summarize(1, &params, &recs);
+    let sum = sim::build::summarize(1, &params, &recs);
     let failed = recs.iter().filter(|r| r.failure.is_some()).count();
     assert!(failed > 0 && failed < 36, "{failed}");
     assert_eq!(sum.failure_count, failed);
@@ -681,7 +702,7 @@ fn summary_statistics_match_their_definitions() {
     // RMSE = 20, 19, …, 1 on samples 0 … 19 (reverse order), plus one failure.
     let mut recs: Vec<Record> = (0..20).map(|i| rec(i, (20 - i) as f64, false)).collect();
     recs.push(rec(20, f64::NAN, true));
-    let s = sweep::summarize(0, &[], &recs);
+    let s = sim::build::summarize(0, &[], &recs);
     let c = &s.controllers[0];
     assert_eq!((c.ok, c.failures, s.samples), (20, 1, 21));
     assert_eq!(c.mean_rmse, Some(10.5));
@@ -689,62 +710,14 @@ fn summary_statistics_match_their_definitions() {
     assert_eq!(c.p95_rmse, Some(19.0)); // ⌈0.95·20⌉ = 19th smallest
     assert_eq!(c.worst_rmse, Some(20.0));
     assert_eq!(c.worst_sample, Some(0));
-    let odd = sweep::summarize(0, &[], &recs[..5]);
+    let odd = sim::build::summarize(0, &[], &recs[..5]);
     assert_eq!(odd.controllers[0].median_rmse, Some(18.0));
     assert_eq!(odd.controllers[0].p95_rmse, Some(20.0)); // ⌈4.75⌉ = 5th
 }
 
-#[test]
-fn the_shipped_sweep_runs_through_the_command_line() {
-    let dir = Scratch::new("sweep-cli");
-    let mut s = Scenario::load(&scenario_path("sweep-paper.toml")).unwrap();
-    s.duration = 0.1;
-    s.controllers
-        .retain(|c| c.name == "pd" || c.name == "tfcmac");
-    let f = dir.join("s.toml");
-    std::fs::write(&f, s.to_toml_string().unwrap()).unwrap();
-    let f = f.to_str().unwrap();
-    let out = dir.join("o");
-    let o = out.to_str().unwrap();
-    let code = |args: &[&str]| {
-        let mut v = vec!["sim"];
-        v.extend_from_slice(args);
-        v.push("-q");
-        sim::cli::main_with_args(v)
-    };
-    assert_eq!(
-        code(&["sweep", f, "-n", "4", "--seed", "9", "-j", "2", "-o", o]),
-        0
-    );
-    for i in 0..2 {
-        let shard = format!("{i}/2");
-        assert_eq!(
-            code(&[
-                "sweep", f, "-n", "4", "--seed", "9", "--shard", &shard, "-o", o
-            ]),
-            0
-        );
-    }
-    let m = dir.join("m");
-    assert_eq!(
-        code(&[
-            "merge",
-            out.join("samples-shard-0-of-2.csv").to_str().unwrap(),
-            out.join("samples-shard-1-of-2.csv").to_str().unwrap(),
-            "-o",
-            m.to_str().unwrap()
-        ]),
-        0
-    );
-    assert_eq!(
-        std::fs::read_to_string(out.join("summary.json")).unwrap(),
-        std::fs::read_to_string(m.join("summary.json")).unwrap()
-    );
-    // Bad shard, zero threads, zero samples: bad input (2).
-    assert_eq!(code(&["sweep", f, "-n", "4", "--shard", "2/2", "-o", o]), 2);
-    assert_eq!(code(&["sweep", f, "-n", "4", "-j", "0", "-o", o]), 2);
-    assert_eq!(code(&["sweep", f, "-n", "0", "-o", o]), 2);
-    // A scenario without [sweep]: bad input.
-    let p = scenario_path("paper.toml");
-    assert_eq!(code(&["sweep", p.to_str().unwrap(), "-n", "1", "-o", o]), 2);
+/// A sweep (or shard) of `s` with its files written into `dir`, as `sim
+/// sweep` does.
+fn sweep_to_dir(s: &Scenario, opts: &SweepOptions, dir: &Path) -> (sim::build::SweepSummary, PathBuf) {
+    let records = sim::sweep(s, opts, &|| {}).unwrap();
+    sim::io::write_sweep_files(s, opts, &records, dir).unwrap()
 }

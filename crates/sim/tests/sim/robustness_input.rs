@@ -3,7 +3,7 @@
 
 use sim::{Scenario, SimError};
 
-const PAPER: &str = include_str!("../scenarios/paper.toml");
+const PAPER: &str = include_str!("../../scenarios/paper.toml");
 
 #[track_caller]
 fn rejected(extra: &str, key: &str, reason: &str) {
@@ -18,7 +18,7 @@ fn rejected(extra: &str, key: &str, reason: &str) {
     };
     assert!(k.starts_with(key), "key `{k}` vs `{key}` ({err})");
     assert!(msg.contains(reason), "`{msg}` lacks `{reason}`");
-    assert_eq!(err.exit_code(), 2);
+    assert_eq!(err.kind(), sim::ErrorKind::BadInput);
     assert!(!err.to_string().contains('\n'), "one line: {err}");
 }
 

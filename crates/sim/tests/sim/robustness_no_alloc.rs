@@ -5,8 +5,11 @@
 
 use adaptive_control::{Gains, Pd, SineReference};
 use robot_dynamics::{CoulombFriction, TwoLinkArm};
-use sim::faults::{DisturbanceEvent, FaultSpec, FaultedDisturbance, NoiseSpec, simulate_faulted};
-use sim::plant::{DisturbanceModel, Plant, SineDisturbance};
+use sim::engine::{
+    DisturbanceEvent, DisturbanceModel, FaultedDisturbance, NoiseSpec, Plant, SineDisturbance,
+    simulate_faulted,
+};
+use sim::spec::FaultSpec;
 use sim::{Integrator, LoopConfig};
 
 fn allocations(duration: f64, faults: &FaultSpec) -> (u64, usize) {
@@ -37,6 +40,7 @@ fn allocations(duration: f64, faults: &FaultSpec) -> (u64, usize) {
     };
     let reference = SineReference::paper();
     let mut c = Pd::new(Gains::paper()).unwrap();
+    let loop_faults = faults.loop_faults();
     let mut kept = 0;
     let info = allocation_counter::measure(|| {
         let (trace, failure, _) = simulate_faulted(
@@ -45,7 +49,7 @@ fn allocations(duration: f64, faults: &FaultSpec) -> (u64, usize) {
             &mut c,
             &reference,
             &cfg,
-            faults,
+            &loop_faults,
             &mut |_, _| {},
         );
         assert!(failure.is_none(), "{failure:?}");

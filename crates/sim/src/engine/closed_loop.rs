@@ -9,10 +9,10 @@ use adaptive_control::{
 use robot_dynamics::{Friction, RigidBody};
 use serde::{Deserialize, Serialize};
 
+use super::ode::{DormandPrince, OdeSystem, Rk4};
+use super::plant::{Disturbance, Plant, PlantWorkspace};
+use super::trace::Trace;
 use crate::SimError;
-use crate::Trace;
-use crate::ode::{DormandPrince, OdeSystem, Rk4};
-use crate::plant::{Disturbance, Plant, PlantWorkspace};
 
 /// How the plant is integrated between two controller samples.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -60,10 +60,16 @@ pub struct LoopConfig {
 }
 
 impl LoopConfig {
-    /// Number of sample intervals `N`.
+    /// Number of sample intervals `N` ([`intervals`]).
     pub fn intervals(&self) -> usize {
-        (self.duration / self.sample_time).round() as usize
+        intervals(self.duration, self.sample_time)
     }
+}
+
+/// Number of sample intervals of a run, `N = round(duration / sample_time)`
+/// (the one place it is computed); the run has `N + 1` samples.
+pub fn intervals(duration: f64, sample_time: f64) -> usize {
+    (duration / sample_time).round() as usize
 }
 
 /// The plant with the torque held constant over a sample interval, as an ODE
@@ -106,8 +112,9 @@ enum Stepper {
 /// parameter norm come from [`Controller::telemetry`].
 ///
 /// This is the crate's one sample loop (`run_loop`) with the no-fault hooks
-/// (`Nominal`); [`crate::faults::simulate_faulted`] runs the same loop with
-/// the fault hooks.
+/// (`Nominal`); [`super::simulate_faulted`] runs the same loop with the
+/// fault hooks. A run that ends early is [`SimError::Stopped`] with its
+/// [`super::Failure`].
 #[track_caller]
 pub fn simulate<R, F, D, C, T>(
     plant: &Plant<R, F, D>,
@@ -132,15 +139,10 @@ where
     let (trace, halt) = run_loop(plant, controller, reference, cfg, &mut Nominal, progress);
     match halt {
         None => Ok(trace),
-        Some(Halt::Control { err, .. }) => Err(err.into()),
-        Some(Halt::Plant { err, .. } | Halt::Integrator { err, .. }) => Err(err),
-        Some(Halt::Diverged { t, i, value, .. }) => Err(SimError::Diverged {
-            t,
-            what: if i < n { "q" } else { "qd" },
-            index: i % n,
-            value,
-        }),
-        Some(Halt::Hook(never)) => match never {},
+        Some(h) => {
+            let failure = h.map_hook(|never| match never {}).into_failure(&trace);
+            Err(SimError::Stopped(Box::new(failure)))
+        }
     }
 }
 
@@ -239,8 +241,21 @@ pub(crate) enum Halt<S> {
     Hook(S),
 }
 
+impl<S> Halt<S> {
+    /// The same halt with the hook's reason mapped by `f`.
+    pub(crate) fn map_hook<T>(self, f: impl FnOnce(S) -> T) -> Halt<T> {
+        match self {
+            Self::Control { t, k, err } => Halt::Control { t, k, err },
+            Self::Plant { t, err } => Halt::Plant { t, err },
+            Self::Integrator { t, err } => Halt::Integrator { t, err },
+            Self::Diverged { t, k, i, value } => Halt::Diverged { t, k, i, value },
+            Self::Hook(s) => Halt::Hook(f(s)),
+        }
+    }
+}
+
 /// The sampled-data loop shared by [`simulate`] and
-/// [`crate::faults::simulate_faulted`]: returns the trace up to the last
+/// [`super::simulate_faulted`]: returns the trace up to the last
 /// good sample and, when it ended early, why. Columns present at only some
 /// kept samples (`f̂`, the parameter norm) are dropped.
 pub(crate) fn run_loop<'p, R, F, D, C, T, H>(

@@ -1,27 +1,63 @@
-//! The library entry points beside `sim::run`: `run_on_body` (a scenario's
-//! controller on a caller-given rigid body) and `compare_each` (every
-//! controller, every outcome). Checked against `sim::run` on scenarios that
-//! carry the same body, not against recorded numbers.
+//! The one run entry point, `Experiment::run`, with its variations:
+//! `Experiment::with_body` (a scenario's controller on a caller-given rigid
+//! body) and `Experiment::run_all` (every controller, every outcome).
+//! Checked against the plain run of scenarios that carry the same body, not
+//! against recorded numbers.
 
 use nalgebra::DMatrix;
 use robot_dynamics::{Coriolis, DynamicsError, Gravity, Inertia, Model, SerialChain, TwoLinkArm};
-use sim::scenario::ModelSpec;
-use sim::{Scenario, SimError};
+use sim::spec::ModelSpec;
+use sim::{ErrorKind, Experiment, RunOptions, RunOutput, Scenario, ScenarioSpec, SimError};
 
-fn paper(duration: f64) -> Scenario {
+fn paper_spec(duration: f64) -> ScenarioSpec {
     let mut s = Scenario::load(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper.toml"),
     )
-    .unwrap();
+    .unwrap()
+    .into_spec();
     s.duration = duration;
     s
 }
 
+fn paper(duration: f64) -> Scenario {
+    Scenario::new(paper_spec(duration)).unwrap()
+}
+
 fn arm_of(s: &Scenario) -> TwoLinkArm {
-    match &s.plant.model {
-        ModelSpec::TwoLink(arm) => *arm,
-        other => panic!("the paper's plant is the two-link arm, not {other:?}"),
-    }
+    *s.plant.model.two_link().expect("the paper's plant is the two-link arm")
+}
+
+/// The completed run of `name` (a run that stopped is an error).
+fn run(s: &Scenario, name: &str) -> Result<RunOutput, SimError> {
+    Experiment::new(s)
+        .run(name, RunOptions::new())
+        .and_then(sim::Run::completed)
+}
+
+/// The completed run of `name` on `body`.
+fn run_on_body<R>(s: &Scenario, name: &str, body: R) -> Result<RunOutput, SimError>
+where
+    R: robot_dynamics::RigidBody + Clone + Send + Sync + 'static,
+    R::Workspace: Send,
+{
+    Experiment::new(s)
+        .with_body(body)?
+        .run(name, RunOptions::new())
+        .and_then(sim::Run::completed)
+}
+
+/// Every controller's completed run, in file order.
+fn run_all(s: &Scenario) -> Vec<(String, Result<RunOutput, SimError>)> {
+    Experiment::new(s)
+        .run_all()
+        .into_iter()
+        .map(|(n, r)| (n, r.and_then(sim::Run::completed)))
+        .collect()
+}
+
+/// Every output, or the first failure in file order.
+fn first_failure(s: &Scenario) -> Result<Vec<RunOutput>, SimError> {
+    run_all(s).into_iter().map(|(_, r)| r).collect()
 }
 
 /// A rigid body of a type `sim` has never seen: the two-link arm behind a
@@ -119,17 +155,17 @@ impl Gravity for Pendulum {
 }
 
 #[test]
-fn run_on_body_with_the_scenarios_own_body_is_run_bit_for_bit() {
+fn with_body_of_the_scenarios_own_body_is_run_bit_for_bit() {
     let s = paper(0.3);
     let arm = arm_of(&s);
     let names = s.controller_names();
     assert_eq!(names.len(), 6);
     for name in &names {
-        let expected = sim::run(&s, name).unwrap();
-        assert_eq!(sim::run_on_body(&s, name, arm).unwrap(), expected, "{name}");
+        let expected = run(&s, name).unwrap();
+        assert_eq!(run_on_body(&s, name, arm).unwrap(), expected, "{name}");
         // Another type with the same dynamics: the same bits.
         assert_eq!(
-            sim::run_on_body(&s, name, Wrapped(arm)).unwrap(),
+            run_on_body(&s, name, Wrapped(arm)).unwrap(),
             expected,
             "{name} (wrapped)"
         );
@@ -137,8 +173,8 @@ fn run_on_body_with_the_scenarios_own_body_is_run_bit_for_bit() {
 }
 
 #[test]
-fn run_on_body_is_run_on_the_scenario_that_carries_the_body() {
-    // A heavier second link given to `run_on_body` equals `run` of the
+fn with_body_is_run_on_the_scenario_that_carries_the_body() {
+    // A heavier second link given to `with_body` equals the run of the
     // scenario whose plant is that arm, for every controller: so the plant
     // is the given body, and `computed-torque` uses it as its exact model
     // (in the edited scenario it is built on that arm).
@@ -147,37 +183,39 @@ fn run_on_body_is_run_on_the_scenario_that_carries_the_body() {
         m2: 1.5 * arm_of(&s).m2,
         ..arm_of(&s)
     };
-    let mut edited = s.clone();
-    edited.plant.model = ModelSpec::TwoLink(heavier);
+    let edited = s
+        .edit(|e| e.plant.model = ModelSpec::TwoLink(heavier))
+        .unwrap();
     for name in s.controller_names() {
-        let on_body = sim::run_on_body(&s, &name, Wrapped(heavier)).unwrap();
-        assert_eq!(on_body, sim::run(&edited, &name).unwrap(), "{name}");
+        let on_body = run_on_body(&s, &name, Wrapped(heavier)).unwrap();
+        assert_eq!(on_body, run(&edited, &name).unwrap(), "{name}");
         assert_ne!(
             on_body.trace,
-            sim::run(&s, &name).unwrap().trace,
+            run(&s, &name).unwrap().trace,
             "{name}: the body is used"
         );
     }
 }
 
 #[test]
-fn run_on_body_with_a_chain_is_run_of_the_chain_scenario() {
-    let mut s = paper(0.1);
-    s.plant.model = ModelSpec::Chain(SerialChain::paper_arm());
+fn with_body_of_a_chain_is_run_of_the_chain_scenario() {
+    let mut spec = paper_spec(0.1);
+    spec.plant.model = ModelSpec::Chain(SerialChain::paper_arm());
+    let s = Scenario::new(spec).unwrap();
     for name in ["pd", "computed-torque", "tfcmac"] {
         assert_eq!(
-            sim::run_on_body(&s, name, SerialChain::paper_arm()).unwrap(),
-            sim::run(&s, name).unwrap(),
+            run_on_body(&s, name, SerialChain::paper_arm()).unwrap(),
+            run(&s, name).unwrap(),
             "{name}"
         );
     }
 }
 
 #[test]
-fn run_on_body_rejects_bad_input_with_typed_errors() {
+fn with_body_rejects_bad_input_with_typed_errors() {
     let s = paper(0.1);
     let arm = arm_of(&s);
-    let err = sim::run_on_body(&s, "pd", Pendulum).unwrap_err();
+    let err = run_on_body(&s, "pd", Pendulum).unwrap_err();
     match &err {
         SimError::InvalidScenario { key, reason } => {
             assert_eq!(key, "plant.model");
@@ -188,25 +226,43 @@ fn run_on_body_rejects_bad_input_with_typed_errors() {
         }
         other => panic!("expected InvalidScenario, got {other:?}"),
     }
-    assert_eq!(err.exit_code(), 2);
+    assert_eq!(err.kind(), ErrorKind::BadInput);
     assert!(matches!(
-        sim::run_on_body(&s, "lqr", arm),
+        run_on_body(&s, "lqr", arm),
         Err(SimError::UnknownController { .. })
     ));
-    let mut bad = s.clone();
+    // A bad value cannot reach a run: the scenario is refused when made.
+    let mut bad = s.spec().clone();
     bad.sample_time = -1.0;
     assert!(matches!(
-        sim::run_on_body(&bad, "pd", arm),
+        Scenario::new(bad),
         Err(SimError::InvalidScenario { .. })
     ));
+    // The payload change and model scaling change the scenario's own model.
+    let faults = s
+        .edit(|e| {
+            e.faults = Some(sim::spec::FaultSpec {
+                payload: Some(sim::spec::PayloadChange {
+                    at: 0.05,
+                    m1: 1.0,
+                    m2: 2.0,
+                }),
+                ..Default::default()
+            });
+        })
+        .unwrap();
+    match Experiment::new(&faults).with_body(arm).unwrap_err() {
+        SimError::InvalidScenario { key, .. } => assert_eq!(key, "faults.payload"),
+        other => panic!("expected InvalidScenario, got {other:?}"),
+    }
 }
 
 /// The paper's scenario (0.5 s) with absurd consequent learning rates
 /// `(controller, rate)`, which make those controllers fail: `1e12` diverges
 /// (a non-finite plant acceleration), `1e30` makes the TFCMAC's gradient
 /// non-finite (a controller error).
-fn diverging(rates: &[(&str, f64)]) -> Scenario {
-    let mut s = paper(0.5);
+fn diverging_spec(rates: &[(&str, f64)]) -> ScenarioSpec {
+    let mut s = paper_spec(0.5);
     for c in &mut s.controllers {
         if let Some(&(_, rate)) = rates.iter().find(|(n, _)| *n == c.name) {
             c.rates.as_mut().unwrap().consequents = rate;
@@ -216,10 +272,14 @@ fn diverging(rates: &[(&str, f64)]) -> Scenario {
     s
 }
 
+fn diverging(rates: &[(&str, f64)]) -> Scenario {
+    Scenario::new(diverging_spec(rates)).unwrap()
+}
+
 #[test]
-fn compare_each_reports_every_controller_past_a_diverging_one() {
+fn run_all_reports_every_controller_past_a_diverging_one() {
     let s = diverging(&[("rbf", 1e12)]);
-    let each = sim::compare_each(&s).unwrap();
+    let each = run_all(&s);
     let names: Vec<&str> = each.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(
         names,
@@ -228,34 +288,33 @@ fn compare_each_reports_every_controller_past_a_diverging_one() {
     for (name, r) in &each {
         if name == "rbf" {
             let e = r.as_ref().unwrap_err();
-            assert_eq!(e.exit_code(), 3);
+            assert_eq!(e.kind(), ErrorKind::RunFailed);
         } else {
             // The runs after the diverging one happened, and are `run`'s.
-            assert_eq!(r.as_ref().unwrap(), &sim::run(&s, name).unwrap(), "{name}");
+            assert_eq!(r.as_ref().unwrap(), &run(&s, name).unwrap(), "{name}");
         }
     }
 }
 
 #[test]
-fn compare_is_every_output_or_the_first_failure_in_file_order() {
+fn run_all_is_every_output_and_each_failure_in_file_order() {
     let s = paper(0.2);
-    let outs = sim::compare(&s).unwrap();
-    let each: Vec<sim::RunOutput> = sim::compare_each(&s)
-        .unwrap()
-        .into_iter()
-        .map(|(_, r)| r.unwrap())
+    let outs = first_failure(&s).unwrap();
+    let each: Vec<RunOutput> = s
+        .controller_names()
+        .iter()
+        .map(|n| run(&s, n).unwrap())
         .collect();
     assert_eq!(outs, each);
 
-    // Two fail, differently: `compare` reports the first in file order,
-    // the same error as `run` of that controller; with the file order
-    // swapped, the other one.
+    // Two fail, differently: the first in file order is the same error as
+    // `run` of that controller; with the file order swapped, the other one.
     let s = diverging(&[("rbf", 1e12), ("tfcmac", 1e30)]);
-    let rbf = sim::run(&s, "rbf").unwrap_err().to_string();
-    let tfcmac = sim::run(&s, "tfcmac").unwrap_err().to_string();
+    let rbf = run(&s, "rbf").unwrap_err().to_string();
+    let tfcmac = run(&s, "tfcmac").unwrap_err().to_string();
     assert_ne!(rbf, tfcmac, "the two failures must differ for this check");
-    assert_eq!(sim::compare(&s).unwrap_err().to_string(), rbf);
-    let mut swapped = s.clone();
+    assert_eq!(first_failure(&s).unwrap_err().to_string(), rbf);
+    let mut swapped = diverging_spec(&[("rbf", 1e12), ("tfcmac", 1e30)]);
     let (r, t) = (
         swapped
             .controllers
@@ -269,24 +328,21 @@ fn compare_is_every_output_or_the_first_failure_in_file_order() {
             .unwrap(),
     );
     swapped.controllers.swap(r, t);
-    assert_eq!(sim::compare(&swapped).unwrap_err().to_string(), tfcmac);
-    // Every entry of `compare_each` is still there, in the swapped order.
-    let each = sim::compare_each(&swapped).unwrap();
+    let swapped = Scenario::new(swapped).unwrap();
+    assert_eq!(first_failure(&swapped).unwrap_err().to_string(), tfcmac);
+    // Every entry is still there, in the swapped order.
+    let each = run_all(&swapped);
     assert_eq!(each[r].0, "tfcmac");
     assert_eq!(each[t].0, "rbf");
     assert_eq!(each.iter().filter(|(_, r)| r.is_err()).count(), 2);
 }
 
 #[test]
-fn compare_each_refuses_an_invalid_scenario_before_running() {
-    let mut s = paper(0.2);
+fn an_invalid_scenario_is_refused_before_anything_runs() {
+    let mut s = paper_spec(0.2);
     s.duration = f64::NAN;
     assert!(matches!(
-        sim::compare_each(&s),
-        Err(SimError::InvalidScenario { .. })
-    ));
-    assert!(matches!(
-        sim::compare(&s),
+        Scenario::new(s),
         Err(SimError::InvalidScenario { .. })
     ));
 }

@@ -1,5 +1,7 @@
 //! The `sim` command line, as a library function so that tests can drive it
-//! in-process; `src/bin/sim.rs` is a thin wrapper.
+//! in-process; `src/main.rs` is a thin wrapper. This crate is the only one
+//! with a terminal: argument parsing, progress bars, printed tables, exit
+//! codes. Everything it runs is the `sim` library.
 //!
 //! Exit codes:
 //!
@@ -15,15 +17,69 @@
 //! the start, in place on a terminal and otherwise as one plain line per
 //! second (for logs and tests); `--quiet` implies `never`.
 
-use std::io::{IsTerminal, Write};
-use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+mod progress;
+mod sweep;
 
-use crate::{Outcome, Scenario, SimError};
-use clap::{Parser, Subcommand, ValueEnum};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle, TermLike};
+use std::path::{Path, PathBuf};
+
+use clap::{Parser, Subcommand};
+use sim::io::create_dir;
+use sim::{ErrorKind, Experiment, RunOptions, RunOutput, Scenario, SimError};
+
+pub use progress::ProgressMode;
+use progress::Progress;
+
+/// The outcome of one controller's run among several: its name, and its
+/// output or why it failed.
+type Outcome = (String, Result<RunOutput, SimError>);
+
+/// Why the `sim` command failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CliError {
+    /// Loading, running or writing failed.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// A command-line value is unusable.
+    #[error("option `{option}`: {reason}")]
+    Usage {
+        /// The option.
+        option: &'static str,
+        /// Why.
+        reason: String,
+    },
+    /// Some of several runs failed (`sim run`, `sim compare`); each failure
+    /// was reported with its run, and the other runs completed.
+    #[error("{} of {total} runs failed: {}", failed.len(), failed.join(", "))]
+    RunsFailed {
+        /// The names of the failed runs, in scenario order.
+        failed: Vec<String>,
+        /// How many runs there were.
+        total: usize,
+    },
+}
+
+impl CliError {
+    /// The exit code: `2` bad input (command line, or an input file that is
+    /// missing, unreadable or malformed), `3` a failed run, `1` an output
+    /// that could not be written.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Usage { .. } => 2,
+            Self::RunsFailed { .. } => 3,
+            Self::Sim(e) => exit_code(e),
+        }
+    }
+}
+
+/// The exit code for a library error ([`CliError::exit_code`]).
+pub fn exit_code(e: &SimError) -> u8 {
+    match e.kind() {
+        ErrorKind::BadInput => 2,
+        ErrorKind::RunFailed => 3,
+        _ => 1,
+    }
+}
 
 /// Closed-loop simulation of manipulator controllers (Guan, Lin et al. 2018).
 ///
@@ -143,162 +199,8 @@ where
     }
 }
 
-/// When the `sim` command draws progress bars (`--progress`).
-///
-/// ```
-/// use clap::ValueEnum;
-/// use sim::cli::ProgressMode;
-///
-/// assert_eq!(ProgressMode::from_str("always", false), Ok(ProgressMode::Always));
-/// assert_eq!(ProgressMode::default(), ProgressMode::Auto);
-/// ```
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ValueEnum)]
-pub enum ProgressMode {
-    /// On a terminal (stderr), once the work has taken more than a second.
-    #[default]
-    Auto,
-    /// From the start: redrawn in place on a terminal, otherwise one plain
-    /// line per second (for logs).
-    Always,
-    /// Never.
-    Never,
-}
-
-/// A progress bar on stderr, drawn according to a [`ProgressMode`]. Safe to
-/// advance from several threads.
-pub(crate) struct Progress {
-    bar: ProgressBar,
-    start: Instant,
-    /// `auto` on a terminal: not drawn yet, waiting for the first second.
-    pending: AtomicBool,
-}
-
-impl Progress {
-    /// A bar of `total` steps with an indicatif `template`.
-    pub(crate) fn new(mode: ProgressMode, total: u64, template: &str) -> Self {
-        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
-        bar.set_style(
-            ProgressStyle::with_template(template)
-                .expect("static template")
-                .progress_chars("=> "),
-        );
-        let pending = match mode {
-            ProgressMode::Never => false,
-            ProgressMode::Auto => std::io::stderr().is_terminal(),
-            ProgressMode::Always => {
-                bar.set_draw_target(forced_target());
-                false
-            }
-        };
-        Self {
-            bar,
-            start: Instant::now(),
-            pending: AtomicBool::new(pending),
-        }
-    }
-
-    /// Shows a pending `auto` bar once the work has taken over a second.
-    fn reveal(&self) {
-        if self.pending.load(Ordering::Relaxed)
-            && self.start.elapsed() > Duration::from_secs(1)
-            && self.pending.swap(false, Ordering::Relaxed)
-        {
-            self.bar.set_draw_target(ProgressDrawTarget::stderr());
-        }
-    }
-
-    pub(crate) fn set_prefix(&self, prefix: &str) {
-        self.bar.set_prefix(prefix.to_owned());
-    }
-
-    pub(crate) fn set_position(&self, pos: u64) {
-        self.reveal();
-        self.bar.set_position(pos);
-    }
-
-    pub(crate) fn inc(&self) {
-        self.reveal();
-        self.bar.inc(1);
-    }
-
-    pub(crate) fn finish(&self) {
-        self.bar.finish_and_clear();
-    }
-
-    /// Runs `f` (which prints to stderr) with the bar cleared.
-    pub(crate) fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
-        self.bar.suspend(f)
-    }
-}
-
-/// `--progress always`: the terminal when stderr is one, else plain lines.
-fn forced_target() -> ProgressDrawTarget {
-    let term = ProgressDrawTarget::stderr();
-    if term.is_hidden() {
-        ProgressDrawTarget::term_like_with_hz(Box::new(PlainLines::default()), 20)
-    } else {
-        term
-    }
-}
-
-/// A [`TermLike`] for a stderr that is not a terminal: each drawn frame
-/// becomes one line (no cursor movement), at most one a second, so that a
-/// log shows the progress without escape codes.
-#[derive(Debug, Default)]
-struct PlainLines {
-    state: Mutex<(String, Option<Instant>)>,
-}
-
-impl TermLike for PlainLines {
-    fn width(&self) -> u16 {
-        120
-    }
-    fn move_cursor_up(&self, _: usize) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn move_cursor_down(&self, _: usize) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn move_cursor_right(&self, _: usize) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn move_cursor_left(&self, _: usize) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn write_line(&self, s: &str) -> std::io::Result<()> {
-        self.write_str(s)
-    }
-    fn write_str(&self, s: &str) -> std::io::Result<()> {
-        let mut st = self
-            .state
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        st.0.push_str(s);
-        Ok(())
-    }
-    fn clear_line(&self) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn flush(&self) -> std::io::Result<()> {
-        let mut st = self
-            .state
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let frame = std::mem::take(&mut st.0);
-        let line = frame.trim_matches(|c: char| c.is_whitespace());
-        let due = st.1.is_none_or(|t| t.elapsed() >= Duration::from_secs(1));
-        if !line.is_empty() && due {
-            st.1 = Some(Instant::now());
-            let mut err = std::io::stderr().lock();
-            writeln!(err, "{line}")?;
-            err.flush()?;
-        }
-        Ok(())
-    }
-}
-
 fn samples(s: &Scenario) -> u64 {
-    (s.duration / s.sample_time).round() as u64 + 1
+    s.intervals() as u64 + 1
 }
 
 /// Runs `names` one after the other with one progress bar over all of them.
@@ -322,50 +224,58 @@ fn run_all(
     for (i, name) in names.iter().enumerate() {
         progress.set_prefix(name);
         let base = per * i as u64;
-        let r = crate::faults::run_checked(scn, name, partial_dir, &mut |k, _| {
-            progress.set_position(base + k as u64);
-        });
-        // `run_checked` writes the partial trace of a stopped run that kept
-        // samples; say where (the library itself prints nothing).
-        if let (Err(SimError::Stopped(f)), Some(dir), false) = (&r, partial_dir, quiet)
-            && f.samples_kept > 0
-        {
-            progress.suspend(|| {
-                eprintln!(
-                    "wrote the trace up to the failure to {}",
-                    dir.join(format!("{name}.partial.csv")).display()
-                );
-            });
-        }
+        let mut tick = |k: usize, _: usize| progress.set_position(base + k as u64);
+        let r = Experiment::new(scn)
+            .run(name, RunOptions::new().progress(&mut tick))
+            .and_then(|run| keep_files(scn, run, partial_dir, quiet, &progress));
         out.push((name.clone(), r));
     }
     progress.finish();
     out
 }
 
+/// Writes what a run leaves beside its outputs in `dir` (the saturation
+/// count under `faults.torque_limit`, the partial trace of a run that
+/// stopped early) and returns the completed run or why it stopped.
+fn keep_files(
+    scn: &Scenario,
+    run: sim::Run,
+    dir: Option<&Path>,
+    quiet: bool,
+    progress: &Progress,
+) -> Result<RunOutput, SimError> {
+    let Some(dir) = dir else {
+        return run.completed();
+    };
+    if let Some(limit) = scn.faults.as_ref().and_then(|f| f.torque_limit.as_ref()) {
+        run.write_saturation(dir, limit)?;
+    }
+    if let Some(path) = run.write_partial(dir)?
+        && !quiet
+    {
+        progress.suspend(|| {
+            eprintln!("wrote the trace up to the failure to {}", path.display());
+        });
+    }
+    run.completed()
+}
+
 /// The error to exit with after `outcomes`: `None` when every run
 /// succeeded; an error that is not a failed run (an output that could not
 /// be written) first; otherwise [`SimError::RunsFailed`] (exit code 3).
-fn outcome_error(outcomes: Vec<Outcome>) -> Option<SimError> {
+fn outcome_error(outcomes: Vec<Outcome>) -> Option<CliError> {
     let total = outcomes.len();
     let mut failed = Vec::new();
     let mut other = None;
     for (name, r) in outcomes {
         if let Err(e) = r {
-            if e.exit_code() != 3 && other.is_none() {
-                other = Some(e);
+            if e.kind() != ErrorKind::RunFailed && other.is_none() {
+                other = Some(CliError::Sim(e));
             }
             failed.push(name);
         }
     }
-    other.or_else(|| (!failed.is_empty()).then_some(SimError::RunsFailed { failed, total }))
-}
-
-fn create_dir(dir: &Path) -> Result<(), SimError> {
-    std::fs::create_dir_all(dir).map_err(|source| SimError::Io {
-        path: dir.to_path_buf(),
-        source,
-    })
+    other.or_else(|| (!failed.is_empty()).then_some(CliError::RunsFailed { failed, total }))
 }
 
 /// Writes the trace and summary of every successful run into `dir`.
@@ -380,13 +290,13 @@ fn write_outputs(outcomes: &[Outcome], dir: &Path, quiet: bool) -> Result<(), Si
     Ok(())
 }
 
-/// One entry of `compare.json`: the [`crate::Summary`] of a run, or the
+/// One entry of `compare.json`: the [`sim::Summary`] of a run, or the
 /// reason it failed.
 #[derive(Debug, serde::Serialize)]
 struct CompareEntry<'a> {
     controller: &'a str,
     #[serde(skip_serializing_if = "Option::is_none")]
-    metrics: Option<&'a crate::Metrics>,
+    metrics: Option<&'a sim::Metrics>,
     #[serde(skip_serializing_if = "Option::is_none")]
     failure: Option<String>,
 }
@@ -450,14 +360,14 @@ fn print_table(outcomes: &[Outcome]) {
     }
 }
 
-fn execute(cli: &Cli) -> Result<(), SimError> {
+fn execute(cli: &Cli) -> Result<(), CliError> {
     // clap misses the conflict when `--quiet` comes before the subcommand
     // and `--progress` after it.
     if cli.quiet && cli.progress.is_some() {
-        return Err(SimError::invalid(
-            "--progress",
-            "cannot be combined with --quiet",
-        ));
+        return Err(CliError::Usage {
+            option: "--progress",
+            reason: "cannot be combined with --quiet".to_owned(),
+        });
     }
     let mode = if cli.quiet {
         ProgressMode::Never
@@ -523,7 +433,7 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
                     })
                     .collect();
                 let path = dir.join("compare.json");
-                crate::write_json(&path, &entries)?;
+                sim::write_json(&path, &entries)?;
                 if !cli.quiet {
                     eprintln!("wrote {}", path.display());
                 }
@@ -539,28 +449,28 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
             out,
         } => {
             let shard = match shard {
-                Some(s) => crate::sweep::Shard::parse(s)?,
-                None => crate::sweep::Shard::ALL,
+                Some(s) => sim::build::Shard::parse(s)?,
+                None => sim::build::Shard::ALL,
             };
-            let opts = crate::sweep::SweepOptions {
+            let opts = sim::build::SweepOptions {
                 samples: *samples,
                 seed: *seed,
                 shard,
             };
-            crate::sweep::cli_sweep(scenario, &opts, *threads, out, cli.quiet, mode)
+            sweep::cli_sweep(scenario, &opts, *threads, out, cli.quiet, mode)
         }
-        Command::Merge { files, out } => crate::sweep::cli_merge(files, out.as_deref()),
+        Command::Merge { files, out } => sweep::cli_merge(files, out.as_deref()),
         Command::Plot { trace, out } => {
             // Read the input first: a missing trace is bad input and
             // creates no output directory.
-            let tr = crate::Trace::read_csv(trace)?;
+            let tr = sim::Trace::read_csv(trace)?;
             let stem = trace
                 .file_stem()
                 .and_then(|s| s.to_str())
                 .unwrap_or("trace")
                 .to_owned();
             create_dir(out)?;
-            let files = crate::plot::run_figures(&tr, &stem, &stem, out)?;
+            let files = sim::plot::run_figures(&tr, &stem, &stem, out)?;
             if !cli.quiet {
                 for f in files {
                     eprintln!("wrote {}", f.display());
@@ -574,23 +484,6 @@ fn execute(cli: &Cli) -> Result<(), SimError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn progress_modes_choose_their_draw_target() {
-        // Under the test harness stderr is captured or piped: not a terminal.
-        let terminal = std::io::stderr().is_terminal();
-        let never = Progress::new(ProgressMode::Never, 10, "{pos}");
-        assert!(never.bar.is_hidden());
-        assert!(!never.pending.load(Ordering::Relaxed));
-        let always = Progress::new(ProgressMode::Always, 10, "{pos}");
-        assert!(!always.bar.is_hidden(), "a forced bar must draw");
-        let auto = Progress::new(ProgressMode::Auto, 10, "{pos}");
-        assert!(auto.bar.is_hidden(), "auto starts hidden");
-        assert_eq!(auto.pending.load(Ordering::Relaxed), terminal);
-        auto.set_position(3);
-        assert_eq!(auto.bar.position(), 3);
-        always.finish();
-    }
 
     #[test]
     fn quiet_conflicts_with_progress_and_implies_never() {

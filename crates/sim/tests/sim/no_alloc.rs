@@ -8,7 +8,7 @@ use adaptive_control::{
     ControlError, Controller, Gains, Measurement, Pd, ReferenceSample, SineReference,
 };
 use robot_dynamics::{CoulombFriction, TwoLinkArm};
-use sim::plant::{Plant, SineDisturbance};
+use sim::engine::{Plant, SineDisturbance};
 use sim::{Integrator, LoopConfig, Scenario};
 
 fn allocations<C: Controller>(controller: &mut C, duration: f64, integrator: Integrator) -> u64 {
@@ -27,7 +27,7 @@ fn allocations<C: Controller>(controller: &mut C, duration: f64, integrator: Int
     };
     let reference = SineReference::paper();
     let info = allocation_counter::measure(|| {
-        let trace = sim::simulate(&plant, controller, &reference, &cfg, &mut |_, _| {}).unwrap();
+        let trace = sim::engine::simulate(&plant, controller, &reference, &cfg, &mut |_, _| {}).unwrap();
         assert_eq!(trace.len(), (duration / 1e-3).round() as usize + 1);
     });
     info.count_total
@@ -85,16 +85,18 @@ fn the_check_detects_a_per_sample_allocation() {
 #[test]
 fn tfcmac_loop_allocations_do_not_grow_with_the_number_of_samples() {
     // The shipped TFCMAC controller, built from the scenario, run directly.
-    let text = include_str!("../scenarios/paper.toml");
+    let text = include_str!("../../scenarios/paper.toml");
     let count = |duration: f64| {
-        let mut s = Scenario::from_toml_str(text).unwrap();
-        s.duration = duration;
+        let s = Scenario::from_toml_str(text)
+            .unwrap()
+            .edit(|s| s.duration = duration)
+            .unwrap();
         let before = allocation_counter::measure(|| {
-            let _ = sim::run(&s, "tfcmac").unwrap();
+            let _ = crate::run(&s, "tfcmac").unwrap();
         });
         before.count_total
     };
-    // `sim::run` also builds and validates; those allocations do not depend
+    // The run also builds the controller; those allocations do not depend
     // on the duration either.
     assert_eq!(count(0.1), count(2.0));
 }

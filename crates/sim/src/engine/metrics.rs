@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::Trace;
+use super::trace::Trace;
 
 /// Settings of the metrics that need a threshold.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,257 @@
+//! The `[faults]` table: faults and uncertainty of a run.
+//!
+//! A scenario may carry an optional `[faults]` table. Every key is optional;
+//! with the table absent (or empty) a run is the nominal one, and
+//! [`run_robust`] gives a trace bit-identical to [`crate::run`].
+//!
+//! | key | meaning | default |
+//! |---|---|---|
+//! | `faults.payload` | `{ at = t, m1 = s1, m2 = s2 }`: from the first sample `t_k ≥ at` the plant's point masses are `m1·s1`, `m2·s2` (a payload change; `two_link` plants only) | none |
+//! | `faults.controller_model` | `{ l1, l2, m1, m2 }` scale factors of the rigid-body model the `computed-torque` controller uses (plant/model mismatch; `two_link` only; each defaults to `1.0`) | exact model |
+//! | `faults.controller_friction` | friction model (`robot_dynamics::FrictionModel`) the `computed-torque` controller uses instead of the plant's | the plant's |
+//! | `faults.disturbances` | list of `{ start, duration?, torque = [...], frequency? }`: `τ_d += torque·cos(frequency·(t − start))` on `start ≤ t < start + duration` (a step when `frequency = 0`, a burst when `duration` is finite) | none |
+//! | `faults.noise` | `{ q_std = [...], qd_std = [...], seed = 0 }`: zero-mean Gaussian noise on the measured `q`, `q̇` (seeded, reproducible) | none |
+//! | `faults.delay_samples` | the controller at `t_k` sees the measurement of `t_{k−d}` (of `t_0` while `k < d`) | `0` |
+//! | `faults.torque_limit` | per joint `τ_max,j > 0`: the applied torque is `clamp(τ_j, −τ_max,j, τ_max,j)`; saturated samples are counted | none |
+//! | `faults.error_bound` | stop the run when `max_j |e_j(t_k)| > bound` (rad) | none |
+//!
+//!
+//! The sample loop that injects them is [`crate::engine::simulate_faulted`];
+//! [`crate::Experiment`] builds the faulted plant and controller from this
+//! table.
+
+use robot_dynamics::{Friction, FrictionModel, TwoLinkArm};
+use serde::{Deserialize, Serialize};
+
+use super::ModelSpec;
+use super::keys::dynamics_key;
+use crate::SimError;
+use crate::engine::{DisturbanceEvent, LoopFaults, NoiseSpec};
+
+/// The optional `[faults]` table of a scenario (see the module docs).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    /// Payload change of the plant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<PayloadChange>,
+    /// Scale factors of the model the `computed-torque` controller uses.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_model: Option<ModelScale>,
+    /// Friction model the `computed-torque` controller uses.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_friction: Option<FrictionModel>,
+    /// Extra disturbance steps and bursts.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub disturbances: Vec<DisturbanceEvent>,
+    /// Measurement noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<NoiseSpec>,
+    /// Measurement delay in samples.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub delay_samples: usize,
+    /// Actuator torque limits per joint (N·m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torque_limit: Option<Vec<f64>>,
+    /// Stop when `max_j |e_j| > error_bound` (rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error_bound: Option<f64>,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
+}
+
+impl FaultSpec {
+    /// True when no fault is configured (the run is the nominal one).
+    pub fn is_empty(&self) -> bool {
+        self == &Self::default()
+    }
+}
+
+/// A step change of the plant's point masses at time `at`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadChange {
+    /// Time of the change (s); applies from the first sample `t_k ≥ at`.
+    pub at: f64,
+    /// Factor on `m1`. Default `1.0`.
+    #[serde(default = "one")]
+    pub m1: f64,
+    /// Factor on `m2`. Default `1.0`.
+    #[serde(default = "one")]
+    pub m2: f64,
+}
+
+/// Scale factors of a two-link model's parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelScale {
+    /// Factor on `l1`. Default `1.0`.
+    #[serde(default = "one")]
+    pub l1: f64,
+    /// Factor on `l2`. Default `1.0`.
+    #[serde(default = "one")]
+    pub l2: f64,
+    /// Factor on `m1`. Default `1.0`.
+    #[serde(default = "one")]
+    pub m1: f64,
+    /// Factor on `m2`. Default `1.0`.
+    #[serde(default = "one")]
+    pub m2: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+impl FaultSpec {
+    /// What the sample loop injects: noise, delay, torque limit, error bound.
+    pub fn loop_faults(&self) -> LoopFaults {
+        LoopFaults {
+            noise: self.noise.clone(),
+            delay_samples: self.delay_samples,
+            torque_limit: self.torque_limit.clone(),
+            error_bound: self.error_bound,
+        }
+    }
+}
+
+impl ModelScale {
+    /// The two-link arm with these factors applied (gravity unchanged).
+    pub fn apply(&self, arm: &TwoLinkArm) -> TwoLinkArm {
+        TwoLinkArm {
+            l1: arm.l1 * self.l1,
+            l2: arm.l2 * self.l2,
+            m1: arm.m1 * self.m1,
+            m2: arm.m2 * self.m2,
+            g: arm.g,
+        }
+    }
+}
+
+/// Checks the `[faults]` table against a plant with `n` joints; errors name
+/// the key path.
+pub(crate) fn validate(
+    f: &FaultSpec,
+    model: &ModelSpec,
+    intervals: usize,
+) -> Result<(), SimError> {
+    let n = model.dof();
+    let two_link = matches!(model, ModelSpec::TwoLink(_));
+    let pos = |key: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(SimError::invalid(
+                key,
+                format!("must be finite and positive, got {v}"),
+            ))
+        }
+    };
+    let len = |key: &str, v: &[f64], allow_empty: bool| {
+        if v.len() == n || (allow_empty && v.is_empty()) {
+            Ok(())
+        } else {
+            Err(SimError::invalid(
+                key,
+                format!("needs {n} entries (one per joint), got {}", v.len()),
+            ))
+        }
+    };
+    if let Some(p) = &f.payload {
+        if !two_link {
+            return Err(SimError::invalid(
+                "faults.payload",
+                "needs a plant.model.two_link plant",
+            ));
+        }
+        if !(p.at.is_finite() && p.at >= 0.0) {
+            return Err(SimError::invalid(
+                "faults.payload.at",
+                format!("must be finite and non-negative, got {}", p.at),
+            ));
+        }
+        pos("faults.payload.m1", p.m1)?;
+        pos("faults.payload.m2", p.m2)?;
+    }
+    if let Some(m) = &f.controller_model {
+        if !two_link {
+            return Err(SimError::invalid(
+                "faults.controller_model",
+                "needs a plant.model.two_link plant",
+            ));
+        }
+        pos("faults.controller_model.l1", m.l1)?;
+        pos("faults.controller_model.l2", m.l2)?;
+        pos("faults.controller_model.m1", m.m1)?;
+        pos("faults.controller_model.m2", m.m2)?;
+    }
+    if let Some(fr) = &f.controller_friction {
+        let z = vec![0.0; n];
+        let mut out = vec![0.0; n];
+        fr.friction_into(&z, &mut out)
+            .map_err(|e| dynamics_key("faults.controller_friction", e))?;
+    }
+    for (i, e) in f.disturbances.iter().enumerate() {
+        let key = format!("faults.disturbances[{i}]");
+        if !(e.start.is_finite() && e.start >= 0.0) {
+            return Err(SimError::invalid(
+                format!("{key}.start"),
+                format!("must be finite and non-negative, got {}", e.start),
+            ));
+        }
+        if let Some(d) = e.duration {
+            pos(&format!("{key}.duration"), d)?;
+        }
+        if !e.frequency.is_finite() {
+            return Err(SimError::invalid(
+                format!("{key}.frequency"),
+                "must be finite",
+            ));
+        }
+        len(&format!("{key}.torque"), &e.torque, false)?;
+        finite_all(&format!("{key}.torque"), &e.torque)?;
+    }
+    if let Some(ns) = &f.noise {
+        for (k, v) in [
+            ("faults.noise.q_std", &ns.q_std),
+            ("faults.noise.qd_std", &ns.qd_std),
+        ] {
+            len(k, v, true)?;
+            if let Some(j) = v.iter().position(|x| !(x.is_finite() && *x >= 0.0)) {
+                return Err(SimError::invalid(
+                    format!("{k}[{j}]"),
+                    format!("must be finite and non-negative, got {}", v[j]),
+                ));
+            }
+        }
+    }
+    if f.delay_samples > intervals {
+        return Err(SimError::invalid(
+            "faults.delay_samples",
+            format!("{} exceeds the run's {intervals} intervals", f.delay_samples),
+        ));
+    }
+    if let Some(l) = &f.torque_limit {
+        len("faults.torque_limit", l, false)?;
+        for (j, v) in l.iter().enumerate() {
+            pos(&format!("faults.torque_limit[{j}]"), *v)?;
+        }
+    }
+    if let Some(b) = f.error_bound {
+        pos("faults.error_bound", b)?;
+    }
+    Ok(())
+}
+
+fn finite_all(key: &str, v: &[f64]) -> Result<(), SimError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(j) => Err(SimError::invalid(
+            format!("{key}[{j}]"),
+            format!("must be finite, got {}", v[j]),
+        )),
+        None => Ok(()),
+    }
+}
+

@@ -1,0 +1,527 @@
+//! The spec layer: scenario files (TOML), everything a closed-loop run
+//! needs, parsed into a checked [`Scenario`].
+//!
+//! Unknown keys are errors, wrong types are errors, and every value is
+//! range-checked when a [`Scenario`] is made ([`Scenario::new`],
+//! [`Scenario::load`], [`Scenario::edit`]); each error names the dotted key
+//! path (`controllers[5].rates.consequents`, `integrator.rtol`,
+//! `plant.friction.coulomb.c[1]`) and the reason.
+//!
+//! # Schema and defaults
+//!
+//! This table is the one place where defaults are documented. A key without
+//! a default is required.
+//!
+//! | key | meaning | default |
+//! |---|---|---|
+//! | `description` | free text | `""` |
+//! | `duration` | simulated time `t_end` (s), a multiple of `sample_time` | `10.0` |
+//! | `sample_time` | controller period `T_s` (s) | `0.001` |
+//! | `integrator` | the plant integrator; without the table, `{ method = "rk4", substeps = 1 }` | RK4, 1 substep |
+//! | `integrator.method` | `"rk4"` or `"dormand-prince"` | required in the table |
+//! | `integrator.substeps` | RK4 steps per `T_s` (≥ 1) | required with `"rk4"` |
+//! | `integrator.rtol`, `.atol`, `.max_steps` | Dormand–Prince tolerances (> 0) and step cap (≥ 1) | required with `"dormand-prince"` |
+//! | `plant.model` | `{ two_link = { l1, l2, m1, m2, g } }` or `{ chain = { joints, links, gravity } }` (`robot_dynamics::ChainSpec`) | required |
+//! | `plant.friction` | `robot_dynamics::FrictionModel`: `"none"`, `{ coulomb = { c = [...] } }`, `{ viscous = { b = [...] } }`, `{ smooth_coulomb = {...} }`, `{ sum = [...] }` | `"none"` |
+//! | `plant.disturbance` | `"none"` or `{ sine = { amplitude, frequency, phase?, offset? } }` | `"none"` |
+//! | `reference` | `{ sine = { amplitude, frequency, phase, offset } }` (`adaptive_control::SineReference`) | required |
+//! | `initial_state.q`, `.qd` | plant's `q(0)`, `q̇(0)` | required |
+//! | `metrics.settling_time` | start of the max-error window (s) | `1.0` |
+//! | `metrics.band` | convergence band on `max_j |e_j|` (rad) | `0.005` |
+//! | `controllers[i].name` | unique name, `[a-z0-9_-]+` | required |
+//! | `controllers[i].kind` | `"pd"`, `"computed-torque"`, `"neural"` | required |
+//! | `controllers[i].gains` | `adaptive_control::Gains`: `kv`, `lambda`, `mu` | required |
+//! | `controllers[i].options` | `adaptive_control::AdaptOptions` (robust term, projection, leakage, torque limit); `computed-torque` uses only `robust` | all off, robust `"sign"` |
+//! | `controllers[i].input` | NN input `"lewis"` (`[e, ė, q_d, q̇_d, q̈_d]`) or `"state"` (`[q, q̇]`); `neural` only | `"lewis"` |
+//! | `controllers[i].rates` | `adaptive_control::LearningRates`; `neural` only | required for `neural` |
+//! | `faults` | faults and uncertainty: payload change, model mismatch, disturbance steps and bursts, noise, delay, torque limits, error bound (table in [`faults`]) | none (nominal run) |
+//! | `sweep` | Monte Carlo distributions for `sim sweep` (see [`sweep`]) | none |
+//! | `controllers[i].approximator` | `{ tfcmac = {...} }`, `{ cmac = {...} }`, `{ rcmac = {...} }`, `{ rbf = {...} }` (the `fcmac` specs); `neural` only | required for `neural` |
+//!
+//! The `computed-torque` controller uses the exact plant model (rigid body
+//! and friction, not the disturbance): it is the upper bracket of the
+//! comparison.
+
+use std::ops::Deref;
+use std::path::Path;
+
+use adaptive_control::{ReferenceTrajectory, SineReference};
+use robot_dynamics::{FrictionModel, Model, RigidBody, SerialChain, TwoLinkArm};
+use serde::{Deserialize, Serialize};
+
+use crate::SimError;
+use crate::engine::{DisturbanceModel, Integrator, MetricsSpec};
+
+mod controller;
+pub mod faults;
+mod keys;
+mod parse;
+pub mod sweep;
+#[cfg(test)]
+mod tests;
+
+pub use controller::{ApproximatorSpec, ControllerKind, ControllerSpec};
+pub use faults::{FaultSpec, ModelScale, PayloadChange};
+pub use sweep::{Distribution, SweepParam, SweepSpec};
+
+pub(crate) use keys::{control_key, dynamics_key};
+
+/// A scenario as written: every table of the file, not yet checked.
+///
+/// Fields are public so that tools can vary them; a [`Scenario`] (what the
+/// rest of the crate takes) is made from one by [`Scenario::new`], which
+/// checks it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Free text.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// Simulated time (s).
+    #[serde(default = "default_duration")]
+    pub duration: f64,
+    /// Controller sample time `T_s` (s).
+    #[serde(default = "default_sample_time")]
+    pub sample_time: f64,
+    /// Plant integrator between samples.
+    #[serde(default)]
+    pub integrator: Integrator,
+    /// The plant.
+    pub plant: PlantSpec,
+    /// The desired trajectory.
+    pub reference: ReferenceSpec,
+    /// The plant's initial state.
+    pub initial_state: InitialState,
+    /// Thresholds of the metrics.
+    #[serde(default)]
+    pub metrics: MetricsSpec,
+    /// The controllers to run, each on the same plant and reference.
+    pub controllers: Vec<ControllerSpec>,
+    /// Faults and uncertainty (`[faults]`, see [`FaultSpec`]); absent
+    /// means the nominal run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub faults: Option<FaultSpec>,
+    /// Monte Carlo distributions (`[sweep]`, see [`SweepSpec`]); used only
+    /// by `sim sweep`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sweep: Option<SweepSpec>,
+}
+
+fn default_duration() -> f64 {
+    10.0
+}
+fn default_sample_time() -> f64 {
+    1e-3
+}
+
+/// The plant: rigid-body model, friction and disturbance.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantSpec {
+    /// Rigid-body model.
+    pub model: ModelSpec,
+    /// Joint friction `F(q̇)`.
+    #[serde(default = "no_friction")]
+    pub friction: FrictionModel,
+    /// External disturbance `τ_d(t)`.
+    #[serde(default = "no_disturbance")]
+    pub disturbance: DisturbanceModel,
+}
+
+fn no_friction() -> FrictionModel {
+    FrictionModel::None
+}
+fn no_disturbance() -> DisturbanceModel {
+    DisturbanceModel::None
+}
+
+/// Rigid-body models (externally tagged, snake case).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
+pub enum ModelSpec {
+    /// The closed-form two-link arm of Eq. (29).
+    TwoLink(TwoLinkArm),
+    /// A generic serial chain (`robot_dynamics::ChainSpec`: `joints`,
+    /// `links`, `gravity`), validated when parsed.
+    Chain(SerialChain),
+}
+
+/// Something to do with the concrete rigid body of a [`ModelSpec`]
+/// ([`ModelSpec::visit`]): the one place where the closed enum is matched,
+/// so that everything downstream is generic over the body (no dispatch per
+/// dynamics call).
+pub trait BodyVisitor {
+    /// What the visit returns.
+    type Output;
+    /// Called with the model's rigid body.
+    fn visit<R>(self, body: &R) -> Self::Output
+    where
+        R: RigidBody + Clone + Send + 'static,
+        R::Workspace: Send;
+}
+
+impl ModelSpec {
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        match self {
+            Self::TwoLink(a) => a.dof(),
+            Self::Chain(c) => c.dof(),
+        }
+    }
+
+    /// Calls `v` with the concrete rigid body.
+    pub fn visit<V: BodyVisitor>(&self, v: V) -> V::Output {
+        match self {
+            Self::TwoLink(a) => v.visit(a),
+            Self::Chain(c) => v.visit(c),
+        }
+    }
+
+    /// The two-link arm, when the model is one.
+    pub fn two_link(&self) -> Option<&TwoLinkArm> {
+        match self {
+            Self::TwoLink(a) => Some(a),
+            Self::Chain(_) => None,
+        }
+    }
+
+    /// The key of the model's table (`plant.model.two_link`).
+    pub fn key(&self) -> &'static str {
+        match self {
+            Self::TwoLink(_) => "plant.model.two_link",
+            Self::Chain(_) => "plant.model.chain",
+        }
+    }
+
+    /// Checks the model's parameters (a chain is checked when parsed).
+    fn check(&self) -> Result<(), SimError> {
+        match self {
+            Self::TwoLink(arm) => arm.validate().map_err(|e| dynamics_key(self.key(), e)),
+            Self::Chain(_) => Ok(()),
+        }
+    }
+}
+
+/// Reference trajectories (externally tagged, snake case).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[non_exhaustive]
+pub enum ReferenceSpec {
+    /// Sinusoid per joint, Eqs. (32)–(33).
+    Sine(SineReference),
+}
+
+impl ReferenceSpec {
+    /// The trajectory.
+    pub fn trajectory(&self) -> &(dyn ReferenceTrajectory + Sync) {
+        match self {
+            Self::Sine(r) => r,
+        }
+    }
+
+    /// Checks the trajectory for `n` joints.
+    fn check(&self, n: usize) -> Result<(), SimError> {
+        match self {
+            Self::Sine(r) => {
+                r.validate().map_err(|e| control_key("reference.sine", e))?;
+                if r.amplitude.len() != n {
+                    return Err(SimError::invalid(
+                        "reference.sine.amplitude",
+                        format!(
+                            "needs {n} entries (one per joint), got {}",
+                            r.amplitude.len()
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// The plant's initial state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialState {
+    /// `q(0)` (rad).
+    pub q: Vec<f64>,
+    /// `q̇(0)` (rad/s).
+    pub qd: Vec<f64>,
+}
+
+
+/// A checked scenario: what runs, sweeps and the `sim` command take.
+///
+/// Made only by [`Scenario::new`] (or [`Scenario::load`],
+/// [`Scenario::from_toml_str`], [`Scenario::edit`]), which check every value;
+/// its fields are read through [`ScenarioSpec`] (`Deref`) and cannot be
+/// changed in place, so a `Scenario` is always valid.
+///
+/// ```
+/// # fn main() -> Result<(), sim::SimError> {
+/// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml");
+/// let paper = sim::Scenario::load(std::path::Path::new(path))?;
+/// assert_eq!((paper.dof(), paper.intervals()), (2, 10_000));
+/// // A change is checked like a file: this one is refused.
+/// let err = paper.edit(|s| s.sample_time = -1.0).unwrap_err();
+/// assert!(err.to_string().contains("sample_time"));
+/// let short = paper.edit(|s| s.duration = 0.5)?;
+/// assert_eq!(short.intervals(), 500);
+/// # Ok(())
+/// # }
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct Scenario {
+    spec: ScenarioSpec,
+}
+
+impl Deref for Scenario {
+    type Target = ScenarioSpec;
+    fn deref(&self) -> &ScenarioSpec {
+        &self.spec
+    }
+}
+
+impl Scenario {
+    /// Checks `spec` and makes it a scenario; errors name the key path.
+    pub fn new(spec: ScenarioSpec) -> Result<Self, SimError> {
+        spec.check()?;
+        Ok(Self { spec })
+    }
+
+    /// Parses and checks a scenario from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
+        let spec: ScenarioSpec = toml::from_str(text).map_err(|e| parse::parse_error(text, &e))?;
+        Self::new(spec)
+    }
+
+    /// Reads, parses and checks a scenario file. A file that is missing or
+    /// cannot be read is [`SimError::Input`] (bad input, like a malformed
+    /// file).
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::input(path, e))?;
+        Self::from_toml_str(&text)
+    }
+
+    /// A copy changed by `change`, checked again.
+    pub fn edit(&self, change: impl FnOnce(&mut ScenarioSpec)) -> Result<Self, SimError> {
+        let mut spec = self.spec.clone();
+        change(&mut spec);
+        Self::new(spec)
+    }
+
+    /// The scenario as written.
+    pub fn spec(&self) -> &ScenarioSpec {
+        &self.spec
+    }
+
+    /// The scenario as written, to change and check again with
+    /// [`Scenario::new`].
+    pub fn into_spec(self) -> ScenarioSpec {
+        self.spec
+    }
+}
+
+impl ScenarioSpec {
+    /// Serialises the scenario back to TOML (comments are not kept).
+    pub fn to_toml_string(&self) -> Result<String, SimError> {
+        Ok(toml::to_string(self)?)
+    }
+
+    /// Number of sample intervals `N = round(duration / sample_time)`: the
+    /// run has `N + 1` controller samples.
+    pub fn intervals(&self) -> usize {
+        crate::engine::intervals(self.duration, self.sample_time)
+    }
+
+    /// The controller names, in file order.
+    pub fn controller_names(&self) -> Vec<String> {
+        self.controllers.iter().map(|c| c.name.clone()).collect()
+    }
+
+    /// The controller called `name`.
+    pub fn controller(&self, name: &str) -> Result<&ControllerSpec, SimError> {
+        self.controllers
+            .iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| SimError::UnknownController {
+                name: name.to_owned(),
+                available: self.controller_names(),
+            })
+    }
+
+    /// Number of joints (from the plant model).
+    pub fn dof(&self) -> usize {
+        self.plant.model.dof()
+    }
+
+    /// Checks every value and the consistency of the whole scenario (dof of
+    /// every part, timing, unique controller names); every controller is
+    /// built once to run its own checks. Errors name the key path.
+    fn check(&self) -> Result<(), SimError> {
+        let n = self.dof();
+        positive_finite("duration", self.duration)?;
+        positive_finite("sample_time", self.sample_time)?;
+        let ratio = self.duration / self.sample_time;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) {
+            return Err(SimError::invalid(
+                "duration",
+                format!(
+                    "must be a whole multiple of sample_time = {}",
+                    self.sample_time
+                ),
+            ));
+        }
+        if ratio.round() > 1e8 {
+            return Err(SimError::invalid(
+                "duration",
+                "more than 10⁸ controller samples; shorten the run or raise sample_time",
+            ));
+        }
+        match self.integrator {
+            Integrator::Rk4 { substeps } => {
+                if substeps == 0 {
+                    return Err(SimError::invalid(
+                        "integrator.substeps",
+                        "must be at least 1",
+                    ));
+                }
+            }
+            Integrator::DormandPrince {
+                rtol,
+                atol,
+                max_steps,
+            } => {
+                positive_finite("integrator.rtol", rtol)?;
+                positive_finite("integrator.atol", atol)?;
+                if max_steps == 0 {
+                    return Err(SimError::invalid(
+                        "integrator.max_steps",
+                        "must be at least 1",
+                    ));
+                }
+            }
+        }
+        self.plant.model.check()?;
+        friction_lengths(&self.plant.friction, "plant.friction", n)?;
+        let fr = vec![0.0; n];
+        let mut out = vec![0.0; n];
+        {
+            use robot_dynamics::Friction;
+            self.plant
+                .friction
+                .friction_into(&fr, &mut out)
+                .map_err(|e| dynamics_key("plant.friction", e))?;
+        }
+        match &self.plant.disturbance {
+            DisturbanceModel::None => {}
+            DisturbanceModel::Sine(s) => s.validate(n).map_err(|e| match e {
+                SimError::InvalidScenario { key, reason } => {
+                    SimError::invalid(format!("plant.disturbance.sine.{key}"), reason)
+                }
+                other => other,
+            })?,
+        }
+        self.reference.check(n)?;
+        for (name, v) in [
+            ("initial_state.q", &self.initial_state.q),
+            ("initial_state.qd", &self.initial_state.qd),
+        ] {
+            if v.len() != n {
+                return Err(SimError::invalid(
+                    name,
+                    format!("needs {n} entries (one per joint), got {}", v.len()),
+                ));
+            }
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(SimError::invalid(
+                    format!("{name}[{i}]"),
+                    format!("must be finite, got {}", v[i]),
+                ));
+            }
+        }
+        if !(self.metrics.settling_time.is_finite() && self.metrics.settling_time >= 0.0) {
+            return Err(SimError::invalid(
+                "metrics.settling_time",
+                "must be finite and non-negative",
+            ));
+        }
+        positive_finite("metrics.band", self.metrics.band)?;
+        if self.controllers.is_empty() {
+            return Err(SimError::invalid(
+                "controllers",
+                "at least one controller is required",
+            ));
+        }
+        for (i, c) in self.controllers.iter().enumerate() {
+            let key = format!("controllers[{i}]");
+            if c.name.is_empty()
+                || !c
+                    .name
+                    .bytes()
+                    .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-' || b == b'_')
+            {
+                return Err(SimError::invalid(
+                    format!("{key}.name"),
+                    format!(
+                        "`{}` must be non-empty and use only a-z, 0-9, `-`, `_`",
+                        c.name
+                    ),
+                ));
+            }
+            if let Some(j) = self.controllers[..i].iter().position(|o| o.name == c.name) {
+                return Err(SimError::invalid(
+                    format!("{key}.name"),
+                    format!("`{}` is already used by controllers[{j}]", c.name),
+                ));
+            }
+            c.check(i, self)?;
+        }
+        if let Some(f) = &self.faults {
+            faults::validate(f, &self.plant.model, self.intervals())?;
+        }
+        if let Some(sw) = &self.sweep {
+            sweep::validate(sw, self)?;
+        }
+        Ok(())
+    }
+}
+
+/// Checks that every coefficient vector of a friction model has one entry
+/// per joint, naming its key (`plant.friction.sum[1].viscous.b`).
+fn friction_lengths(f: &FrictionModel, key: &str, n: usize) -> Result<(), SimError> {
+    let check = |what: &str, len: usize| {
+        if len == n {
+            Ok(())
+        } else {
+            Err(SimError::invalid(
+                format!("{key}.{what}"),
+                format!("needs {n} entries (one per joint), got {len}"),
+            ))
+        }
+    };
+    match f {
+        FrictionModel::Coulomb(c) => check("coulomb.c", c.coefficients().len()),
+        FrictionModel::Viscous(v) => check("viscous.b", v.coefficients().len()),
+        FrictionModel::SmoothCoulomb(c) => check("smooth_coulomb.c", c.coefficients().len()),
+        FrictionModel::Sum(terms) => terms
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, t)| friction_lengths(t, &format!("{key}.sum[{i}]"), n)),
+        // `None`, and any model added upstream later: checked by evaluation.
+        _ => Ok(()),
+    }
+}
+
+fn positive_finite(key: &str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::invalid(
+            key,
+            format!("must be finite and positive, got {v}"),
+        ))
+    }
+}
