@@ -10,8 +10,9 @@
 //! G1  = (m1+m2) l1 g cos q1 + l2 m2 cos(q1+q2)       (correct: … + m2 l2 g cos(q1+q2))
 //! ```
 //!
-//! [`PrintedArm`] writes the whole of Eq. (29) out as printed, with each of
-//! the three terms switchable ([`Printed`]). It implements the
+//! [`PrintedArm`] wraps the corrected [`robot_dynamics::TwoLinkArm`] and
+//! overwrites only the printed terms, each switchable ([`Printed`]); every
+//! other entry is the corrected arm's, bit for bit. It implements the
 //! `robot-dynamics` model traits so that `sim`'s generic closed loop can run
 //! it, but it is **not physical**: the printed `V21` breaks the skew symmetry
 //! of `Ṁ − 2V` (so the unforced arm does not conserve energy), and the
@@ -21,7 +22,7 @@
 
 use nalgebra::DMatrix;
 use robot_dynamics::{
-    Coriolis, DynamicsError, Gravity, Inertia, InertiaDerivative, Model, TwoLinkArm, check_vector,
+    Coriolis, DynamicsError, Gravity, Inertia, InertiaDerivative, Model, TwoLinkArm,
 };
 
 /// Which terms of Eq. (29) are taken as printed (the others corrected).
@@ -64,124 +65,97 @@ pub(crate) const VARIANTS: [(Printed, &str); 3] = [
 ];
 
 /// The arm of Eq. (29) with the terms selected by [`Printed`] as printed.
-/// Non-physical: see the module documentation.
+/// Every entry but the printed ones comes from [`TwoLinkArm`] (the
+/// corrected Eq. (29)); only the selected terms are overwritten with their
+/// printed form. Non-physical: see the module documentation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct PrintedArm {
-    /// Lengths, masses and gravity (Eq. (30)).
+    /// The corrected arm: lengths, masses and gravity (Eq. (30)), and every
+    /// term that is not taken as printed.
     pub(crate) arm: TwoLinkArm,
     /// Which terms are taken as printed.
     pub(crate) printed: Printed,
 }
 
-fn check_matrix(what: &'static str, m: &DMatrix<f64>) -> Result<(), DynamicsError> {
-    if m.nrows() != 2 || m.ncols() != 2 {
-        return Err(DynamicsError::DimensionMismatch {
-            what,
-            expected: 2,
-            got: if m.nrows() != 2 { m.nrows() } else { m.ncols() },
-        });
-    }
-    Ok(())
-}
-
 impl Model for PrintedArm {
-    type Workspace = ();
+    type Workspace = <TwoLinkArm as Model>::Workspace;
     fn dof(&self) -> usize {
-        2
+        self.arm.dof()
     }
-    fn workspace(&self) -> Self::Workspace {}
+    fn workspace(&self) -> Self::Workspace {
+        self.arm.workspace()
+    }
 }
 
 impl Inertia for PrintedArm {
+    /// The corrected `M`, with `M22 = l2 m2` when printed.
     fn inertia_into(
         &self,
-        _: &mut (),
+        ws: &mut Self::Workspace,
         q: &[f64],
         m: &mut DMatrix<f64>,
     ) -> Result<(), DynamicsError> {
-        check_vector("q", q, 2)?;
-        check_matrix("M", m)?;
-        let TwoLinkArm { l1, l2, m1, m2, .. } = self.arm;
-        let c2 = q[1].cos();
-        m[(0, 0)] = (m1 + m2) * l1 * l1 + m2 * l2 * l2 + 2.0 * m2 * l1 * l2 * c2;
-        m[(0, 1)] = m2 * l2 * l2 + m2 * l1 * l2 * c2;
-        m[(1, 0)] = m[(0, 1)];
-        m[(1, 1)] = if self.printed.m22 {
-            l2 * m2
-        } else {
-            m2 * l2 * l2
-        };
+        self.arm.inertia_into(ws, q, m)?;
+        if self.printed.m22 {
+            m[(1, 1)] = self.arm.l2 * self.arm.m2;
+        }
         Ok(())
     }
 }
 
 impl Coriolis for PrintedArm {
+    /// The corrected `V`, with `V21 = m2 l1 l2 sin q2` (no `q̇1`) when
+    /// printed.
     fn coriolis_into(
         &self,
-        _: &mut (),
+        ws: &mut Self::Workspace,
         q: &[f64],
         qd: &[f64],
         v: &mut DMatrix<f64>,
     ) -> Result<(), DynamicsError> {
-        check_vector("q", q, 2)?;
-        check_vector("qd", qd, 2)?;
-        check_matrix("V", v)?;
-        let h = self.arm.m2 * self.arm.l1 * self.arm.l2 * q[1].sin();
-        v[(0, 0)] = -h * qd[1];
-        v[(0, 1)] = -h * (qd[0] + qd[1]);
-        v[(1, 0)] = if self.printed.v21 { h } else { h * qd[0] };
-        v[(1, 1)] = 0.0;
+        self.arm.coriolis_into(ws, q, qd, v)?;
+        if self.printed.v21 {
+            v[(1, 0)] = self.arm.m2 * self.arm.l1 * self.arm.l2 * q[1].sin();
+        }
         Ok(())
     }
 }
 
 impl Gravity for PrintedArm {
-    fn gravity_into(&self, _: &mut (), q: &[f64], g: &mut [f64]) -> Result<(), DynamicsError> {
-        check_vector("q", q, 2)?;
-        if g.len() != 2 {
-            return Err(DynamicsError::DimensionMismatch {
-                what: "G",
-                expected: 2,
-                got: g.len(),
-            });
+    /// The corrected `G`, with `G1 = (m1+m2) l1 g cos q1 + l2 m2 cos(q1+q2)`
+    /// (no `g` in the second term) when printed.
+    fn gravity_into(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        g: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        self.arm.gravity_into(ws, q, g)?;
+        if self.printed.g1 {
+            let TwoLinkArm {
+                l1,
+                l2,
+                m1,
+                m2,
+                g: grav,
+            } = self.arm;
+            g[0] = (m1 + m2) * l1 * grav * q[0].cos() + l2 * m2 * (q[0] + q[1]).cos();
         }
-        let TwoLinkArm {
-            l1,
-            l2,
-            m1,
-            m2,
-            g: grav,
-        } = self.arm;
-        let c12 = (q[0] + q[1]).cos();
-        g[0] = if self.printed.g1 {
-            (m1 + m2) * l1 * grav * q[0].cos() + l2 * m2 * c12
-        } else {
-            (m1 + m2) * l1 * grav * q[0].cos() + m2 * l2 * grav * c12
-        };
-        g[1] = m2 * l2 * grav * c12;
         Ok(())
     }
 }
 
 impl InertiaDerivative for PrintedArm {
-    /// `Ṁ` of the `M` above: the printed `M22` is constant like the correct
+    /// The corrected `Ṁ`: the printed `M22` is constant like the correct
     /// one, so `Ṁ` is the same for every variant.
     fn inertia_derivative_into(
         &self,
-        _: &mut (),
+        ws: &mut Self::Workspace,
         q: &[f64],
         qd: &[f64],
         mdot: &mut DMatrix<f64>,
     ) -> Result<(), DynamicsError> {
-        check_vector("q", q, 2)?;
-        check_vector("qd", qd, 2)?;
-        check_matrix("Mdot", mdot)?;
-        let d12 = -self.arm.m2 * self.arm.l1 * self.arm.l2 * q[1].sin() * qd[1];
-        mdot[(0, 0)] = 2.0 * d12;
-        mdot[(0, 1)] = d12;
-        mdot[(1, 0)] = d12;
-        mdot[(1, 1)] = 0.0;
-        Ok(())
+        self.arm.inertia_derivative_into(ws, q, qd, mdot)
     }
 }
 

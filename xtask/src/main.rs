@@ -19,8 +19,10 @@
 mod check;
 mod doc;
 mod errata;
+mod error;
+mod files;
+mod format;
 mod paper;
-mod parallel;
 mod params;
 mod reproduce;
 mod setup;

@@ -5,7 +5,19 @@ use sim::Scenario;
 use sim::scenario::{ApproximatorSpec, ControllerKind};
 
 use crate::paper;
-use crate::setup::ParamRow;
+
+/// One row of the parameter table of the report.
+#[derive(Debug, Clone)]
+pub(crate) struct ParamRow {
+    /// Parameter.
+    pub(crate) name: String,
+    /// Value used.
+    pub(crate) value: String,
+    /// Where it comes from: `paper` or `chosen`.
+    pub(crate) source: &'static str,
+    /// Why this value (empty for stated values).
+    pub(crate) reason: String,
+}
 
 fn json<T: serde::Serialize>(v: &T) -> String {
     serde_json::to_string(v).unwrap_or_else(|e| format!("<{e}>"))

@@ -2,7 +2,7 @@
 //! knows the scenario schema. Everything else in xtask works on
 //! [`Outcome`]s, [`crate::tune::Axis`] lists and parameter rows.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use adaptive_control::InputVector;
 use fcmac::RbfCentres;
@@ -12,76 +12,10 @@ use sim::scenario::{ApproximatorSpec, ControllerKind, ControllerSpec, ModelSpec}
 use sim::{Scenario, SimError, Trace};
 
 use crate::check::Failure;
+use crate::error::Error;
+use crate::files::scenario_path;
+use crate::params::{self, ParamRow};
 use crate::tune::Axis;
-
-/// Errors of the xtask commands.
-#[derive(Debug)]
-pub(crate) enum Error {
-    /// The simulation library failed.
-    Sim(SimError),
-    /// A file could not be read or written.
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// What failed.
-        source: std::io::Error,
-    },
-    /// A JSON file is malformed.
-    Json {
-        /// The file.
-        path: PathBuf,
-        /// What the parser reported.
-        source: serde_json::Error,
-    },
-    /// A run of the shipped scenario failed, so no table can be made.
-    RunFailed {
-        /// The controller.
-        controller: String,
-        /// Why.
-        reason: String,
-    },
-}
-
-impl std::fmt::Display for Error {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Error::Sim(e) => write!(f, "{e}"),
-            Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
-            Error::Json { path, source } => write!(f, "{}: {source}", path.display()),
-            Error::RunFailed { controller, reason } => {
-                write!(f, "the run of `{controller}` failed: {reason}")
-            }
-        }
-    }
-}
-
-impl From<SimError> for Error {
-    fn from(e: SimError) -> Self {
-        Error::Sim(e)
-    }
-}
-
-/// Reads a file, naming it in the error.
-pub(crate) fn read(path: &Path) -> Result<String, Error> {
-    std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-/// Writes a file (creating its directory), naming it in the error.
-pub(crate) fn write(path: &Path, contents: &str) -> Result<(), Error> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|source| Error::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?;
-    }
-    std::fs::write(path, contents).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })
-}
 
 /// The result of one closed-loop run.
 #[derive(Debug, Clone)]
@@ -94,24 +28,6 @@ pub(crate) struct Outcome {
     pub(crate) rmse_qd: [f64; 2],
     /// The recorded run.
     pub(crate) trace: Trace,
-}
-
-/// One row of the parameter table of the report.
-#[derive(Debug, Clone)]
-pub(crate) struct ParamRow {
-    /// Parameter.
-    pub(crate) name: String,
-    /// Value used.
-    pub(crate) value: String,
-    /// Where it comes from: `paper` or `chosen`.
-    pub(crate) source: &'static str,
-    /// Why this value (empty for stated values).
-    pub(crate) reason: String,
-}
-
-/// Path of the shipped paper scenario.
-pub(crate) fn scenario_path(root: &Path) -> PathBuf {
-    root.join("crates/sim/scenarios/paper.toml")
 }
 
 /// A loaded scenario, with the variations the report and the tuner need.
@@ -619,7 +535,7 @@ impl Setup {
 
     /// Every parameter used, with its source and, when chosen, the reason.
     pub(crate) fn parameter_rows(&self) -> Vec<ParamRow> {
-        crate::params::rows(&self.scenario)
+        params::rows(&self.scenario)
     }
 
     /// The same scenario with TFCMAC's consequents made affine

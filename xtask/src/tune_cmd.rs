@@ -3,11 +3,14 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use crate::check::{self, RmseTable};
+use crate::error::Error;
+use crate::files::{self, scenario_path, tuning_record_path};
+use crate::format::ranking_sentence;
 use crate::paper;
-use crate::parallel;
-use crate::reproduce::{ranking_sentence, tuning_record_path};
-use crate::setup::{self, Error, Setup};
+use crate::setup::Setup;
 use crate::tune::{self, Search, TuningRecord};
 
 /// Closed-loop runs per controller unless `--budget` says otherwise.
@@ -24,13 +27,16 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         let points = tune::design(&axes, &start, budget);
         // Evaluate in parallel, then let `tune::search` pick from the
         // precomputed results in the same order.
-        let results = parallel::map(&points, |values| {
-            setup
-                .with_free_parameters(name, values)
-                .and_then(|s| s.run(name))
-                .map(|o| o.rmse_q)
-                .map_err(|e| e.to_string())
-        });
+        let results: Vec<Result<[f64; 2], String>> = points
+            .par_iter()
+            .map(|values| {
+                setup
+                    .with_free_parameters(name, values)
+                    .and_then(|s| s.run(name))
+                    .map(|o| o.rmse_q)
+                    .map_err(|e| e.to_string())
+            })
+            .collect();
         let mut it = results.into_iter();
         let search = tune::search(name, axes, &start, budget, |_| {
             it.next().expect("one result per design point")
@@ -75,8 +81,8 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         println!("--dry-run: nothing written");
         return Ok(true);
     }
-    let path = setup::scenario_path(root);
-    let original = setup::read(&path)?;
+    let path = scenario_path(root);
+    let original = files::read(&path)?;
     let text = match patch_scenario(&original, &tuned, &record.searches) {
         Some(text) => text,
         None => {
@@ -89,13 +95,13 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
             )
         }
     };
-    setup::write(&path, &text)?;
+    files::write(&path, &text)?;
     let json = serde_json::to_string_pretty(&record).expect("the record serialises");
-    setup::write(&tuning_record_path(root), &(json + "\n"))?;
+    files::write(&tuning_record_path(root), &(json + "\n"))?;
     println!(
         "wrote {} and {}; refresh the regression baseline with \
          `cargo xtask reproduce-paper --bless`",
-        setup::scenario_path(root).display(),
+        scenario_path(root).display(),
         tuning_record_path(root).display()
     );
     Ok(true)
@@ -377,7 +383,7 @@ mod file_tests {
     #[test]
     fn the_shipped_file_is_patched_in_place_and_parses_to_the_tuned_scenario() {
         let root = crate::project_root();
-        let original = setup::read(&setup::scenario_path(&root)).unwrap();
+        let original = files::read(&scenario_path(&root)).unwrap();
         let base = Setup::load(&root).unwrap();
         let mut searches = Vec::new();
         let mut tuned = base.clone();

@@ -1,0 +1,135 @@
+//! The figures phase of `reproduce-paper`: Figs. 4–8 and the extra figures,
+//! each as PNG and SVG, drawn in parallel.
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use sim::plot::{self, Labelled};
+
+use crate::error::Error;
+use crate::paper;
+use crate::setup::Outcome;
+
+/// A figure to draw: file stem, caption, and the drawing routine.
+type FigureJob<'a> = (
+    String,
+    String,
+    Box<dyn Fn(&Path) -> Result<(), sim::SimError> + Sync + 'a>,
+);
+
+/// A figure written in both formats.
+#[derive(Debug, Clone)]
+pub(crate) struct Figure {
+    /// Caption.
+    pub(crate) caption: String,
+    /// File name without extension, in the figures directory.
+    pub(crate) stem: String,
+    /// Path of the SVG file.
+    pub(crate) svg: PathBuf,
+}
+
+/// Figs. 4–7: one tracking figure per scheme.
+fn tracking_jobs<'a>(find: &impl Fn(&str) -> Option<&'a Outcome>, jobs: &mut Vec<FigureJob<'a>>) {
+    for (k, (name, label)) in paper::SCHEMES.iter().enumerate() {
+        let Some(o) = find(name) else { continue };
+        let title = format!("Fig. {}: {label}, tracking of links 1 and 2", k + 4);
+        jobs.push((
+            format!("fig{}-{name}", k + 4),
+            format!(
+                "Fig. {} — {label}: (a), (b) position tracking, (c), (d) speed tracking, (e), (f) tracking error for links 1 and 2, desired against actual.",
+                k + 4
+            ),
+            Box::new(move |p: &Path| plot::tracking_figure(&o.trace, &title, p)),
+        ));
+    }
+}
+
+/// Fig. 8 and the torque and Lyapunov figures, on common axes.
+fn comparison_jobs<'a>(
+    find: &impl Fn(&str) -> Option<&'a Outcome>,
+    jobs: &mut Vec<FigureJob<'a>>,
+) {
+    let schemes: Vec<Labelled<'a>> = paper::SCHEMES
+        .iter()
+        .filter_map(|(n, l)| find(n).map(|o| Labelled::new(l, &o.trace)))
+        .collect();
+    let everything: Vec<Labelled<'a>> = paper::SCHEMES
+        .iter()
+        .chain(paper::REFERENCES.iter())
+        .filter_map(|(n, l)| find(n).map(|o| Labelled::new(l, &o.trace)))
+        .collect();
+    jobs.push((
+        "fig8-errors".to_owned(),
+        "Fig. 8 — tracking error of the four schemes on common axes: (a) joint 1, (b) joint 2."
+            .to_owned(),
+        Box::new(move |p: &Path| {
+            plot::error_comparison_figure(
+                &schemes,
+                "Fig. 8: tracking error of the four schemes",
+                p,
+            )
+        }),
+    ));
+    {
+        let s = everything.clone();
+        jobs.push((
+            "torques".to_owned(),
+            "Control torques τ₁, τ₂ of every controller (not in the paper).".to_owned(),
+            Box::new(move |p: &Path| plot::torque_figure(&s, "Control torques", p)),
+        ));
+    }
+    jobs.push((
+        "lyapunov".to_owned(),
+        "Lyapunov function L₁(t) = ½ αᵀ M α on a log axis (not in the paper).".to_owned(),
+        Box::new(move |p: &Path| plot::lyapunov_figure(&everything, "Lyapunov function L₁(t)", p)),
+    ));
+}
+
+/// One approximation figure (f̂ against f*) per scheme that records both.
+fn approximation_jobs<'a>(
+    find: &impl Fn(&str) -> Option<&'a Outcome>,
+    jobs: &mut Vec<FigureJob<'a>>,
+) {
+    for (name, label) in paper::SCHEMES.iter() {
+        let Some(o) = find(name) else { continue };
+        if o.trace.f_hat.is_empty() || o.trace.f_star.is_empty() {
+            continue;
+        }
+        let title = format!("{label}: approximator output fˆ against the true term f*");
+        jobs.push((
+            format!("approximation-{name}"),
+            format!("{label}: approximator output f̂ against the true model term f* = M q̈_r + V q̇_r + G + F (not in the paper)."),
+            Box::new(move |p: &Path| plot::approximation_figure(&o.trace, &title, p)),
+        ));
+    }
+}
+
+/// Draws every figure of `outcomes` into `dir` in every image format.
+pub(crate) fn draw(outcomes: &[Outcome], dir: &Path) -> Result<Vec<Figure>, Error> {
+    let find = |n: &str| outcomes.iter().find(|o| o.controller == n);
+    let mut jobs: Vec<FigureJob<'_>> = Vec::new();
+    tracking_jobs(&find, &mut jobs);
+    comparison_jobs(&find, &mut jobs);
+    approximation_jobs(&find, &mut jobs);
+    let tasks: Vec<(usize, plot::ImageFormat)> = (0..jobs.len())
+        .flat_map(|i| plot::ImageFormat::ALL.into_iter().map(move |f| (i, f)))
+        .collect();
+    let results: Vec<Result<(), sim::SimError>> = tasks
+        .par_iter()
+        .map(|&(i, f)| {
+            let path = dir.join(format!("{}.{}", jobs[i].0, f.extension()));
+            (jobs[i].2)(&path)
+        })
+        .collect();
+    for r in results {
+        r?;
+    }
+    Ok(jobs
+        .iter()
+        .map(|(stem, caption, _)| Figure {
+            caption: caption.clone(),
+            stem: stem.clone(),
+            svg: dir.join(format!("{stem}.svg")),
+        })
+        .collect())
+}
