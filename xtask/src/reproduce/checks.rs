@@ -82,8 +82,8 @@ impl Checks {
             files::write(&expected_file, &(json + "\n"))?;
             println!("blessed {}", expected_file.display());
         }
-        let regression = files::read_json_if_present::<ExpectedResults>(&expected_file)?.map(
-            |expected| {
+        let regression =
+            files::read_json_if_present::<ExpectedResults>(&expected_file)?.map(|expected| {
                 let changes = check::verdict_changes(&expected, &table);
                 let mut failures = check::regression(&expected, &table);
                 failures.extend(check::errata_regression(&expected, &errata_tables));
@@ -92,8 +92,7 @@ impl Checks {
                     failures,
                     changes,
                 }
-            },
-        );
+            });
         Ok(Self {
             table,
             ranking,
@@ -151,8 +150,14 @@ impl Checks {
 
     /// Whether the run passes `mode`.
     pub(crate) fn passes(&self, mode: CheckMode) -> bool {
-        let regression_ok = self.regression.as_ref().is_some_and(|r| r.failures.is_empty());
-        let verdicts_ok = self.regression.as_ref().is_some_and(|r| r.changes.is_empty());
+        let regression_ok = self
+            .regression
+            .as_ref()
+            .is_some_and(|r| r.failures.is_empty());
+        let verdicts_ok = self
+            .regression
+            .as_ref()
+            .is_some_and(|r| r.changes.is_empty());
         match mode {
             CheckMode::None => true,
             CheckMode::Full => self.bound.is_empty() && regression_ok,

@@ -45,10 +45,7 @@ fn tracking_jobs<'a>(find: &impl Fn(&str) -> Option<&'a Outcome>, jobs: &mut Vec
 }
 
 /// Fig. 8 and the torque and Lyapunov figures, on common axes.
-fn comparison_jobs<'a>(
-    find: &impl Fn(&str) -> Option<&'a Outcome>,
-    jobs: &mut Vec<FigureJob<'a>>,
-) {
+fn comparison_jobs<'a>(find: &impl Fn(&str) -> Option<&'a Outcome>, jobs: &mut Vec<FigureJob<'a>>) {
     let schemes: Vec<Labelled<'a>> = paper::SCHEMES
         .iter()
         .filter_map(|(n, l)| find(n).map(|o| Labelled::new(l, &o.trace)))
@@ -63,11 +60,7 @@ fn comparison_jobs<'a>(
         "Fig. 8 — tracking error of the four schemes on common axes: (a) joint 1, (b) joint 2."
             .to_owned(),
         Box::new(move |p: &Path| {
-            plot::error_comparison_figure(
-                &schemes,
-                "Fig. 8: tracking error of the four schemes",
-                p,
-            )
+            plot::error_comparison_figure(&schemes, "Fig. 8: tracking error of the four schemes", p)
         }),
     ));
     {

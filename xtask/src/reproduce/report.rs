@@ -51,7 +51,12 @@ fn blocks(r: &Input<'_>) -> Result<Vec<Block>, Error> {
     verdicts(&mut b, r.checks);
     figures(&mut b, r.figures)?;
     parameters(&mut b, r.setup)?;
-    sensitivity(&mut b, &r.runs.sensitivity, r.setup.duration(), &r.runs.prefix_check);
+    sensitivity(
+        &mut b,
+        &r.runs.sensitivity,
+        r.setup.duration(),
+        &r.runs.prefix_check,
+    );
     affine(&mut b, r.runs.affine, table);
     errata_report::section(&mut b, table, &r.runs.errata);
     tuning(&mut b, r.tuning);
@@ -260,7 +265,12 @@ fn parameters(b: &mut Vec<Block>, setup: &Setup) -> Result<(), Error> {
     Ok(())
 }
 
-fn sensitivity(b: &mut Vec<Block>, rows_in: &[Sensitivity], duration: f64, prefix_check: &[String]) {
+fn sensitivity(
+    b: &mut Vec<Block>,
+    rows_in: &[Sensitivity],
+    duration: f64,
+    prefix_check: &[String],
+) {
     b.push(heading(2, "Sensitivity"));
     b.push(para(
         "The RMSE table of the four schemes when one unstated setting changes, everything else \

@@ -5,8 +5,8 @@
 use rayon::prelude::*;
 
 use crate::check::RmseTable;
-use crate::error::Error;
 use crate::errata;
+use crate::error::Error;
 use crate::paper;
 use crate::setup::{Outcome, Setup};
 
