@@ -1,7 +1,8 @@
 //! Computed-torque control with the exact model, `f̂ = f*` (Eq. (5)).
 
-use nalgebra::DMatrix;
-use robot_dynamics::{Friction, NoFriction, RigidBody};
+use robot_dynamics::{
+    CholeskyBackend, DynamicsWorkspace, Friction, NoFriction, RigidBody, passivity_into,
+};
 
 use crate::check::check_update;
 use crate::{
@@ -18,18 +19,14 @@ use crate::{
 /// so that the closed loop is `M α̇ = −(K_v + V) α + u_R + τ_d` and
 /// `L̇₁ = −αᵀK_vα + αᵀ(τ_d + u_R) ≤ 0` when `μ ≥ |τ_d|` componentwise.
 /// With `F = NoFriction` the friction is left to `u_R` (then `μ` must also
-/// bound the friction).
+/// bound the friction). `f*` is `robot_dynamics::passivity_into`.
 #[derive(Debug)]
 pub struct ComputedTorque<R: RigidBody, F: Friction = NoFriction> {
     model: R,
     friction: F,
     gains: Gains,
     robust: RobustTerm,
-    ws: R::Workspace,
-    m: DMatrix<f64>,
-    v: DMatrix<f64>,
-    g: Vec<f64>,
-    fr: Vec<f64>,
+    ws: DynamicsWorkspace<R::Workspace>,
     sliding: Sliding,
     f_star: Vec<f64>,
     u_r: Vec<f64>,
@@ -42,17 +39,14 @@ impl<R: RigidBody, F: Friction> ComputedTorque<R, F> {
         gains.validate()?;
         let n = model.dof();
         crate::check::check_len("kv", gains.dof(), n)?;
-        let ws = model.workspace();
+        // `passivity_into` solves nothing: no faer scratch, whatever the size.
+        let ws = DynamicsWorkspace::with_backend(&model, CholeskyBackend::Nalgebra);
         Ok(Self {
             model,
             friction,
             gains,
             robust: RobustTerm::Sign,
             ws,
-            m: DMatrix::zeros(n, n),
-            v: DMatrix::zeros(n, n),
-            g: vec![0.0; n],
-            fr: vec![0.0; n],
             sliding: Sliding::new(n),
             f_star: vec![0.0; n],
             u_r: vec![0.0; n],
@@ -100,22 +94,18 @@ impl<R: RigidBody, F: Friction> Controller for ComputedTorque<R, F> {
         check_update(n, period, &measured, &reference, tau)?;
         self.sliding
             .compute(&self.gains.lambda, &measured, &reference)?;
-        self.model
-            .inertia_into(&mut self.ws, measured.q, &mut self.m)?;
-        self.model
-            .coriolis_into(&mut self.ws, measured.q, measured.qd, &mut self.v)?;
-        self.model
-            .gravity_into(&mut self.ws, measured.q, &mut self.g)?;
-        self.friction.friction_into(measured.qd, &mut self.fr)?;
+        passivity_into(
+            &self.model,
+            &self.friction,
+            &mut self.ws,
+            measured.q,
+            measured.qd,
+            &self.sliding.qd_r,
+            &self.sliding.qdd_r,
+            &mut self.f_star,
+        )?;
         self.robust
             .u_r_into(self.gains.mu, &self.sliding.alpha, &mut self.u_r);
-        for i in 0..n {
-            let mut f = self.g[i] + self.fr[i];
-            for j in 0..n {
-                f += self.m[(i, j)] * self.sliding.qdd_r[j] + self.v[(i, j)] * self.sliding.qd_r[j];
-            }
-            self.f_star[i] = f;
-        }
         for i in 0..n {
             let v = self.f_star[i] + self.gains.kv[i] * self.sliding.alpha[i] - self.u_r[i];
             if !v.is_finite() {

@@ -1,6 +1,6 @@
-//! Forward and inverse dynamics of Eq. (1) built on the model traits, with a
-//! reusable [`DynamicsWorkspace`] so that an evaluation does no heap
-//! allocation.
+//! Forward and inverse dynamics of Eq. (1) and the passivity-form term `f*`
+//! of Eq. (5), built on the model traits, with a reusable
+//! [`DynamicsWorkspace`] so that an evaluation does no heap allocation.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt;
@@ -63,8 +63,9 @@ impl std::fmt::Debug for FaerScratch {
     }
 }
 
-/// Scratch memory for [`forward_dynamics_into`] and [`inverse_dynamics_into`]:
-/// the model's own workspace plus `M`, `V`, `G`, `F` and the right-hand side.
+/// Scratch memory for [`forward_dynamics_into`], [`inverse_dynamics_into`] and
+/// [`passivity_into`]: the model's own workspace plus `M`, `V`, `G`, `F` and
+/// the right-hand side.
 ///
 /// Allocate it once per model (`DynamicsWorkspace::new(&model)`), then reuse it.
 ///
@@ -128,6 +129,15 @@ impl<W> DynamicsWorkspace<W> {
     /// Degrees of freedom this workspace was built for.
     pub fn dof(&self) -> usize {
         self.g.len()
+    }
+
+    /// `M(q)` as evaluated by the last successful [`passivity_into`] or
+    /// [`inverse_dynamics_into`] with this workspace (zeros before any), so
+    /// that a caller that also needs `M` (`L₁ = ½ αᵀ M α`) does not evaluate
+    /// it twice. [`forward_dynamics_into`] overwrites it with its Cholesky
+    /// factor.
+    pub fn last_inertia(&self) -> &DMatrix<f64> {
+        &self.m
     }
 
     fn check_dof(&self, n: usize) -> Result<(), DynamicsError> {
@@ -315,6 +325,102 @@ where
         return Err(DynamicsError::NonFiniteResult { what: "tau" });
     }
     Ok(())
+}
+
+/// The passivity-form term `f* = M(q) q̈_r + V(q, q̇) q̇_r + G(q) + F(q̇)` of
+/// Eq. (5) (Pinocchio's `passivityRNEA`, plus friction), without heap
+/// allocation.
+///
+/// `q̇_r = q̇_d + Λ e` and `q̈_r = q̈_d + Λ ė` are the reference velocity and
+/// acceleration of the sliding variable `α = q̇_r − q̇`; with `V` in the
+/// Christoffel convention, `τ = f* + K_v α` gives the closed loop
+/// `M α̇ = −(K_v + V) α`. Pass [`NoFriction`](crate::NoFriction) to leave `F`
+/// out. With `q̇_r = q̇` and `q̈_r = q̈` it is [`inverse_dynamics_into`], bit
+/// for bit.
+///
+/// Each entry is evaluated in the order
+/// `(G_i + F_i) + Σ_j (M_ij q̈_r,j + V_ij q̇_r,j)`, `j` ascending.
+///
+/// Errors: wrong lengths (of the workspace, `q`, `qd`, `qd_r`, `qdd_r` or
+/// `out`) and non-finite `q` or `qd`. `qd_r` and `qdd_r` are checked for
+/// length only and `out` is not checked for finiteness: a non-finite
+/// reference (an overflow upstream) propagates into `out`, to be reported by
+/// the caller's check of the torque it builds from it.
+///
+/// ```
+/// use robot_dynamics::{
+///     CoulombFriction, DynamicsWorkspace, NoFriction, TwoLinkArm, inverse_dynamics_into,
+///     passivity_into,
+/// };
+///
+/// let arm = TwoLinkArm::paper();
+/// let mut ws = DynamicsWorkspace::new(&arm);
+/// let (q, qd) = ([0.3, -0.2], [0.5, 1.0]);
+/// let (qd_r, qdd_r) = ([0.4, 0.9], [-1.0, 2.0]);
+/// let mut f_star = [0.0; 2];
+/// passivity_into(&arm, &CoulombFriction::paper(), &mut ws, &q, &qd, &qd_r, &qdd_r, &mut f_star)
+///     .unwrap();
+/// assert!(f_star.iter().all(|f| f.is_finite()));
+///
+/// // With q̇_r = q̇ the term is the inverse dynamics at q̈ = q̈_r.
+/// let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+/// passivity_into(&arm, &NoFriction, &mut ws, &q, &qd, &qd, &qdd_r, &mut a).unwrap();
+/// inverse_dynamics_into(&arm, &NoFriction, &mut ws, &q, &qd, &qdd_r, &mut b).unwrap();
+/// assert_eq!(a, b);
+/// ```
+pub fn passivity_into<R, F>(
+    model: &R,
+    friction: &F,
+    ws: &mut DynamicsWorkspace<R::Workspace>,
+    q: &[f64],
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: &[f64],
+    out: &mut [f64],
+) -> Result<(), DynamicsError>
+where
+    R: RigidBody + ?Sized,
+    F: Friction + ?Sized,
+{
+    let n = model.dof();
+    ws.check_dof(n)?;
+    check_vector("q", q, n)?;
+    check_vector("qd", qd, n)?;
+    check_out("qd_r", qd_r, n)?;
+    check_out("qdd_r", qdd_r, n)?;
+    check_out("f_star", out, n)?;
+
+    model.inertia_into(&mut ws.model, q, &mut ws.m)?;
+    model.coriolis_into(&mut ws.model, q, qd, &mut ws.v)?;
+    model.gravity_into(&mut ws.model, q, &mut ws.g)?;
+    friction.friction_into(qd, &mut ws.f)?;
+    for i in 0..n {
+        let mut acc = ws.g[i] + ws.f[i];
+        for j in 0..n {
+            acc += ws.m[(i, j)] * qdd_r[j] + ws.v[(i, j)] * qd_r[j];
+        }
+        out[i] = acc;
+    }
+    Ok(())
+}
+
+/// Allocating wrapper around [`passivity_into`].
+pub fn passivity<R, F>(
+    model: &R,
+    friction: &F,
+    q: &[f64],
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: &[f64],
+) -> Result<Vec<f64>, DynamicsError>
+where
+    R: RigidBody + ?Sized,
+    F: Friction + ?Sized,
+{
+    let mut ws = DynamicsWorkspace::new(model);
+    let mut out = vec![0.0; model.dof()];
+    passivity_into(model, friction, &mut ws, q, qd, qd_r, qdd_r, &mut out)?;
+    Ok(out)
 }
 
 /// Allocating wrapper around [`forward_dynamics_into`].

@@ -15,7 +15,7 @@ pub use checks::{
 };
 pub use dynamics::{
     CholeskyBackend, DynamicsWorkspace, FAER_MIN_DOF, SINGULAR_PIVOT_RATIO, forward_dynamics,
-    forward_dynamics_into, inverse_dynamics, inverse_dynamics_into,
+    forward_dynamics_into, inverse_dynamics, inverse_dynamics_into, passivity, passivity_into,
 };
 pub use error::DynamicsError;
 pub use friction::{
