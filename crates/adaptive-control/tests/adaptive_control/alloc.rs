@@ -1,7 +1,9 @@
 //! The control step does not allocate (Architecture Invariant), measured
-//! with a counting global allocator.
+//! with the counting global allocator that `main.rs` installs for this test
+//! binary (it counts per thread, so the other tests running beside these do
+//! not disturb the counts).
 
-mod common;
+use super::common;
 
 use adaptive_control::{
     AdaptOptions, ComputedTorque, Controller, Gains, InputVector, Leakage, LearningRates,

@@ -1,14 +1,16 @@
 //! Shared test helpers: a two-link plant with hand-inverted inertia, an RK4
 //! step, and TFCMAC builders.
 
-#![allow(dead_code, unreachable_pub)] // each test binary uses a subset of the helpers
-
 use fcmac::{ConsequentForm, Init, Tfcmac, TfcmacSpec};
 use nalgebra::DMatrix;
 use robot_dynamics::{Coriolis, Gravity, Inertia, Model, TwoLinkArm};
 
 /// `M(q)`, `V(q, q̇)`, `G(q)` of the paper's arm.
-pub fn mvg(arm: &TwoLinkArm, q: &[f64], qd: &[f64]) -> (DMatrix<f64>, DMatrix<f64>, [f64; 2]) {
+pub(super) fn mvg(
+    arm: &TwoLinkArm,
+    q: &[f64],
+    qd: &[f64],
+) -> (DMatrix<f64>, DMatrix<f64>, [f64; 2]) {
     // The arm's workspace is `()`; it is built through the trait like any model's.
     #[allow(clippy::let_unit_value)]
     let mut ws = arm.workspace();
@@ -22,7 +24,7 @@ pub fn mvg(arm: &TwoLinkArm, q: &[f64], qd: &[f64]) -> (DMatrix<f64>, DMatrix<f6
 }
 
 /// Solves `M x = b` for a 2×2 `M` by Cramer's rule.
-pub fn solve2(m: &DMatrix<f64>, b: [f64; 2]) -> [f64; 2] {
+pub(super) fn solve2(m: &DMatrix<f64>, b: [f64; 2]) -> [f64; 2] {
     let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
     [
         (m[(1, 1)] * b[0] - m[(0, 1)] * b[1]) / det,
@@ -31,10 +33,10 @@ pub fn solve2(m: &DMatrix<f64>, b: [f64; 2]) -> [f64; 2] {
 }
 
 /// Right-hand side `f(t, y, ẏ)` of an ODE.
-pub type Rhs<'a> = dyn FnMut(f64, &[f64], &mut [f64]) + 'a;
+pub(super) type Rhs<'a> = dyn FnMut(f64, &[f64], &mut [f64]) + 'a;
 
 /// One classical RK4 step of `ẏ = f(t, y)`.
-pub fn rk4(y: &mut [f64], t: f64, h: f64, f: &mut Rhs<'_>) {
+pub(super) fn rk4(y: &mut [f64], t: f64, h: f64, f: &mut Rhs<'_>) {
     let n = y.len();
     let (mut k1, mut k2, mut k3, mut k4) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut tmp = vec![0.0; n];
@@ -62,7 +64,7 @@ pub fn rk4(y: &mut [f64], t: f64, h: f64, f: &mut Rhs<'_>) {
 /// result is `≤ tol`. (Rises are measured against the running minimum, not
 /// step by step, so that a slow increase cannot hide below a per-step
 /// tolerance.)
-pub fn max_relative_increase(l: &[f64]) -> f64 {
+pub(super) fn max_relative_increase(l: &[f64]) -> f64 {
     let scale = l[0].abs().max(1e-300);
     let mut min = l[0];
     let mut worst = f64::NEG_INFINITY;
@@ -74,7 +76,7 @@ pub fn max_relative_increase(l: &[f64]) -> f64 {
 }
 
 /// A paper-literal TFCMAC on `n_inputs` inputs in `[−range, range]`.
-pub fn tfcmac(
+pub(super) fn tfcmac(
     n_inputs: usize,
     n_outputs: usize,
     layers: usize,

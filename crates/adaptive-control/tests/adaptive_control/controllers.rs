@@ -4,7 +4,7 @@
 // Parameters that must be unchanged, signs and untouched buffers are compared exactly on purpose.
 #![allow(clippy::float_cmp)]
 
-mod common;
+use super::common;
 
 use adaptive_control::{
     AdaptOptions, ComputedTorque, ControlError, Controller, Gains, InputVector, Leakage,
@@ -15,7 +15,10 @@ use fcmac::{
     Approximator, Cmac, CmacSpec, Init, ParamKind, Rbf, RbfCentres, RbfSpec, RecurrentCmac,
     RecurrentCmacSpec, Tfcmac,
 };
-use robot_dynamics::{DynamicsError, Friction, TwoLinkArm};
+use robot_dynamics::{
+    Coriolis, CoulombFriction, DynamicsError, Friction, Gravity, Inertia, RigidBody, SerialChain,
+    TwoLinkArm,
+};
 
 const Q: [f64; 2] = [0.12, -0.05];
 const QD: [f64; 2] = [0.3, -0.4];
@@ -99,8 +102,16 @@ fn computed_torque_is_f_star_plus_kv_alpha_minus_u_r() {
     let mut ct = ComputedTorque::new(arm, Coulomb(0.02), gains.clone()).unwrap();
     let mut tau = [0.0; 2];
     ct.update(0.0, 1e-3, meas(), refs(), &mut tau).unwrap();
-    // f* = M q̈_r + V q̇_r + G + F from the closed form (29)–(31).
-    let (m, v, g) = common::mvg(&arm, &Q, &QD);
+    // f* = M q̈_r + V q̇_r + G + F with M, V, G of the same arm built as a
+    // generic Lagrange chain (link Jacobians and Christoffel symbols), a
+    // reference independent of the closed form (29) the controller uses,
+    // and F = 0.02 sgn(q̇) of Eq. (31).
+    let chain = SerialChain::from_two_link_arm(&arm).unwrap();
+    let (m, v, g) = (
+        chain.inertia(&Q).unwrap(),
+        chain.coriolis(&Q, &QD).unwrap(),
+        chain.gravity(&Q).unwrap(),
+    );
     let (alpha, _) = alpha_and_x(&gains.lambda);
     let e = [RQ[0] - Q[0], RQ[1] - Q[1]];
     let ed = [RQD[0] - QD[0], RQD[1] - QD[1]];
@@ -131,6 +142,82 @@ fn computed_torque_is_f_star_plus_kv_alpha_minus_u_r() {
             epsilon = 1e-15
         );
     }
+}
+
+/// `f*` as `ComputedTorque` computed it before `robot_dynamics::passivity_into`
+/// existed: `M`, `V`, `G`, `F` from the model, `q̇_r`, `q̈_r` as `Sliding`
+/// forms them, then `(G_i + F_i) + Σ_j (M_ij q̈_r,j + V_ij q̇_r,j)`.
+fn f_star_as_written_out<R: RigidBody, F: Friction>(
+    model: &R,
+    friction: &F,
+    lambda: &[f64],
+    q: &[f64; 2],
+    qd: &[f64; 2],
+) -> [f64; 2] {
+    let mut ws = model.workspace();
+    let (mut m, mut v) = (
+        nalgebra::DMatrix::zeros(2, 2),
+        nalgebra::DMatrix::zeros(2, 2),
+    );
+    let (mut g, mut fr) = ([0.0; 2], [0.0; 2]);
+    model.inertia_into(&mut ws, q, &mut m).unwrap();
+    model.coriolis_into(&mut ws, q, qd, &mut v).unwrap();
+    model.gravity_into(&mut ws, q, &mut g).unwrap();
+    friction.friction_into(qd, &mut fr).unwrap();
+    let qd_r: [f64; 2] = std::array::from_fn(|j| RQD[j] + lambda[j] * (RQ[j] - q[j]));
+    let qdd_r: [f64; 2] = std::array::from_fn(|j| RQDD[j] + lambda[j] * (RQD[j] - qd[j]));
+    let mut f_star = [0.0; 2];
+    for i in 0..2 {
+        let mut f = g[i] + fr[i];
+        for j in 0..2 {
+            f += m[(i, j)] * qdd_r[j] + v[(i, j)] * qd_r[j];
+        }
+        f_star[i] = f;
+    }
+    f_star
+}
+
+/// `ComputedTorque`'s `f*` and `τ = f* + K_v α − u_R` equal the written-out
+/// formula bit for bit (the closed loop is pinned byte for byte).
+fn assert_computed_torque_bitwise<R: RigidBody + Clone, F: Friction + Clone>(
+    model: R,
+    friction: F,
+) {
+    let gains = Gains::paper();
+    let mut ct = ComputedTorque::new(model.clone(), friction.clone(), gains.clone()).unwrap();
+    let states = [
+        (Q, QD),
+        ([0.7, -1.3], [2.0, 0.4]),
+        ([-2.9, 3.0], [-0.3, -4.0]),
+        ([0.0, 0.0], [0.0, 0.0]),
+        (RQ, RQD),
+    ];
+    for (q, qd) in states {
+        let mut tau = [0.0; 2];
+        ct.update(0.0, 1e-3, Measurement { q: &q, qd: &qd }, refs(), &mut tau)
+            .unwrap();
+        let want = f_star_as_written_out(&model, &friction, &gains.lambda, &q, &qd);
+        assert_eq!(
+            ct.f_star().iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            want.map(f64::to_bits),
+            "q = {q:?}, qd = {qd:?}"
+        );
+        let tel = ct.telemetry();
+        for i in 0..2 {
+            let t = want[i] + gains.kv[i] * tel.alpha[i] - tel.u_r[i];
+            assert_eq!(tau[i].to_bits(), t.to_bits(), "q = {q:?}, qd = {qd:?}");
+        }
+    }
+}
+
+#[test]
+fn computed_torque_is_the_written_out_formula_bit_for_bit() {
+    let arm = TwoLinkArm::paper();
+    assert_computed_torque_bitwise(arm, NoFriction);
+    assert_computed_torque_bitwise(arm, CoulombFriction::paper());
+    let chain = SerialChain::from_two_link_arm(&arm).unwrap();
+    assert_computed_torque_bitwise(chain.clone(), NoFriction);
+    assert_computed_torque_bitwise(chain, CoulombFriction::paper());
 }
 
 fn ratfc(seed: u64, n_l: (usize, usize)) -> Tfcmac {

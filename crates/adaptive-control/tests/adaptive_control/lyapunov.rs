@@ -2,8 +2,6 @@
 //! along closed-loop trajectories integrated by RK4 (continuous-time
 //! control: the torque and the adaptation law are evaluated at every stage).
 
-mod common;
-
 use adaptive_control::lyapunov::{l1, l1_dot, l2, l2_dot};
 use adaptive_control::{
     AdaptOptions, ComputedTorque, Controller, Gains, InputVector, LearningRates, Measurement,
@@ -15,7 +13,7 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use robot_dynamics::TwoLinkArm;
 
-use common::{max_relative_increase, mvg, rk4, solve2};
+use super::common::{self, max_relative_increase, mvg, rk4, solve2};
 
 const TOL: f64 = 1e-7;
 

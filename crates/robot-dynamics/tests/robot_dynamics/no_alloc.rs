@@ -1,26 +1,19 @@
 //! Model evaluations with a workspace do not touch the heap: counted with the
-//! global allocator of `allocation-counter` (which replaces the allocator of
-//! this test binary only).
+//! global allocator of `allocation-counter` that `main.rs` installs for this
+//! test binary (it counts per thread, so the other tests running beside these
+//! do not disturb the counts).
 
 use nalgebra::DMatrix;
 use robot_dynamics::{
-    ChainSpec, CholeskyBackend, CoulombFriction, DynamicsWorkspace, Friction, FrictionModel,
-    FrictionSum, Inertia, InertiaDerivative, PotentialEnergy, RigidBody, SerialChain,
-    SmoothCoulomb, TwoLinkArm, ViscousFriction, forward_dynamics_into, inverse_dynamics_into,
+    CholeskyBackend, CoulombFriction, DynamicsWorkspace, Friction, FrictionModel, FrictionSum,
+    Inertia, InertiaDerivative, PotentialEnergy, RigidBody, SerialChain, SmoothCoulomb, TwoLinkArm,
+    ViscousFriction, forward_dynamics_into, inverse_dynamics_into, passivity_into,
 };
 
+use super::pinocchio::fixtures;
+
 fn seven_link() -> SerialChain {
-    #[derive(serde::Deserialize)]
-    struct Robot {
-        name: String,
-        spec: ChainSpec,
-    }
-    #[derive(serde::Deserialize)]
-    struct Fixtures {
-        robots: Vec<Robot>,
-    }
-    let f: Fixtures = serde_json::from_str(include_str!("../fixtures/pinocchio.json")).unwrap();
-    let spec = f
+    let spec = fixtures()
         .robots
         .into_iter()
         .find(|r| r.name == "seven_link")
@@ -44,6 +37,7 @@ where
     let mut f = vec![0.0; n];
     let mut qdd = vec![0.0; n];
     let mut tau = vec![0.0; n];
+    let mut f_star = vec![0.0; n];
     let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
     let qd: Vec<f64> = (0..n).map(|i| 0.7 - 0.2 * i as f64).collect();
     let t: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
@@ -63,19 +57,24 @@ where
             forward_dynamics_into(model, friction, &mut dws, &q, &qd, &t, Some(&t), &mut qdd)
                 .unwrap();
             inverse_dynamics_into(model, friction, &mut dws, &q, &qd, &qdd, &mut tau).unwrap();
+            passivity_into(model, friction, &mut dws, &q, &qd, &t, &qdd, &mut f_star).unwrap();
             // Rejecting bad input does not allocate either.
             errors += usize::from(
                 forward_dynamics_into(model, friction, &mut dws, &bad, &qd, &t, None, &mut qdd)
                     .is_err(),
             );
+            errors += usize::from(
+                passivity_into(model, friction, &mut dws, &bad, &qd, &t, &qdd, &mut f_star)
+                    .is_err(),
+            );
         }
     });
-    assert_eq!(errors, 3);
+    assert_eq!(errors, 6);
     assert_eq!(
         info.count_total, 0,
         "{n}-dof model, {backend:?}, allocated: {info:?}"
     );
-    assert!(qdd.iter().chain(&tau).all(|x| x.is_finite()));
+    assert!(qdd.iter().chain(&tau).chain(&f_star).all(|x| x.is_finite()));
 }
 
 #[test]

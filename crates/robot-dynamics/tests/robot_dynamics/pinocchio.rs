@@ -9,30 +9,32 @@ use robot_dynamics::{
 };
 use serde::Deserialize;
 
+/// `fixtures/pinocchio.json` (also read by the passivity and no-alloc tests).
 #[derive(Deserialize)]
-struct Fixtures {
+pub(super) struct Fixtures {
     generator: String,
-    robots: Vec<Robot>,
+    pub(super) robots: Vec<Robot>,
 }
 
 #[derive(Deserialize)]
-struct Robot {
-    name: String,
-    spec: ChainSpec,
-    states: Vec<State>,
+pub(super) struct Robot {
+    pub(super) name: String,
+    pub(super) spec: ChainSpec,
+    pub(super) states: Vec<State>,
 }
 
+/// One state with Pinocchio's results.
 #[derive(Deserialize)]
-struct State {
-    q: Vec<f64>,
-    v: Vec<f64>,
+pub(super) struct State {
+    pub(super) q: Vec<f64>,
+    pub(super) v: Vec<f64>,
     tau: Vec<f64>,
     #[serde(rename = "M")]
-    m: Vec<Vec<f64>>,
+    pub(super) m: Vec<Vec<f64>>,
     #[serde(rename = "C")]
-    c: Vec<Vec<f64>>,
+    pub(super) c: Vec<Vec<f64>>,
     #[serde(rename = "G")]
-    g: Vec<f64>,
+    pub(super) g: Vec<f64>,
     qdd: Vec<f64>,
 }
 
@@ -40,8 +42,8 @@ fn matrix(rows: &[Vec<f64>]) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), rows.len(), |r, c| rows[r][c])
 }
 
-fn fixtures() -> Fixtures {
-    serde_json::from_str(include_str!("../fixtures/pinocchio.json")).unwrap()
+pub(super) fn fixtures() -> Fixtures {
+    serde_json::from_str(include_str!("../../fixtures/pinocchio.json")).unwrap()
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {

@@ -1,0 +1,27 @@
+//! The integration tests of `robot-dynamics`, one test binary:
+//!
+//! * [`two_link`] — the closed-form arm against independent references
+//!   (point-mass energies, central differences), the paper's errata,
+//!   friction models, forward/inverse dynamics and bad input;
+//! * [`chain`] — the generic serial chain against the closed form, property
+//!   tests over random chains, spec validation;
+//! * [`pinocchio`] — the chain against Pinocchio fixtures;
+//! * [`passivity`] — the passivity-form term `f*` against inverse dynamics,
+//!   the term-by-term formula, Pinocchio and central differences;
+//! * [`no_alloc`] — workspace evaluations do not allocate.
+//!
+//! Allocations are counted by `allocation-counter`, whose counting
+//! `#[global_allocator]` is installed for this whole binary by linking the
+//! crate (below). It forwards every allocation to the system allocator and
+//! counts only on the thread inside `allocation_counter::measure`, so the
+//! other tests, run on other threads, are unaffected and do not disturb the
+//! counts.
+
+// The counting global allocator (one per binary).
+use allocation_counter as _;
+
+mod chain;
+mod no_alloc;
+mod passivity;
+mod pinocchio;
+mod two_link;
