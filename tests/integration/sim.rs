@@ -345,10 +345,7 @@ fn the_generic_chain_form_of_the_paper_arm_gives_the_same_run() {
     chain.plant.model = sim::spec::ModelSpec::Chain(robot_dynamics::SerialChain::paper_arm());
     // Through TOML and back, as a file would carry it.
     let chain = Scenario::from_toml_str(&chain.to_toml_string().unwrap()).unwrap();
-    assert!(matches!(
-        chain.plant.model,
-        sim::spec::ModelSpec::Chain(_)
-    ));
+    assert!(matches!(chain.plant.model, sim::spec::ModelSpec::Chain(_)));
     for name in ["pd", "computed-torque", "tfcmac"] {
         let a = run(&two_link, name).unwrap();
         let b = run(&chain, name).unwrap();

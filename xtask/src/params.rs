@@ -2,7 +2,7 @@
 //! paper states it, and — where it does not — why this value.
 
 use sim::Scenario;
-use sim::scenario::{ApproximatorSpec, ControllerKind};
+use sim::spec::{ApproximatorSpec, ControllerKind};
 
 use crate::paper;
 
@@ -230,12 +230,7 @@ pub(crate) fn rows(sc: &Scenario) -> Vec<ParamRow> {
                 structure,
                 reason,
             ));
-            let ranges = match a {
-                ApproximatorSpec::Tfcmac(s) => &s.ranges,
-                ApproximatorSpec::Cmac(s) => &s.ranges,
-                ApproximatorSpec::Rcmac(s) => &s.ranges,
-                ApproximatorSpec::Rbf(s) => &s.ranges,
-            };
+            let ranges = a.ranges();
             rows.push(chosen(
                 &format!("{label}: input ranges (quantisation of X)"),
                 format!("{ranges:?}"),

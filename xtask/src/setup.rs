@@ -7,9 +7,10 @@ use std::path::Path;
 use adaptive_control::InputVector;
 use fcmac::RbfCentres;
 use robot_dynamics::{RigidBody, TwoLinkArm};
-use sim::plant::DisturbanceModel;
-use sim::scenario::{ApproximatorSpec, ControllerKind, ControllerSpec, ModelSpec};
-use sim::{Scenario, SimError, Trace};
+use sim::engine::DisturbanceModel;
+use sim::spec::{ApproximatorSpec, ControllerKind, ControllerSpec};
+use sim::spec::{ModelSpec, ReferenceSpec};
+use sim::{Experiment, RunOptions, Scenario, ScenarioSpec, SimError, Trace};
 
 use crate::check::Failure;
 use crate::error::Error;
@@ -138,29 +139,30 @@ impl Setup {
 
     /// Runs `controller`.
     pub(crate) fn run(&self, controller: &str) -> Result<Outcome, Error> {
-        Ok(outcome(sim::run(&self.scenario, controller)?))
+        let run = Experiment::new(&self.scenario).run(controller, RunOptions::new())?;
+        Ok(outcome(run.completed()?))
     }
 
     /// The shipped plant's two-link arm (`None` for another plant model).
     pub(crate) fn two_link_arm(&self) -> Option<TwoLinkArm> {
-        match &self.scenario.plant.model {
-            ModelSpec::TwoLink(arm) => Some(*arm),
-            _ => None,
-        }
+        self.scenario.plant.model.two_link().copied()
     }
 
     /// Runs `controller` on the scenario with the plant's rigid body replaced
-    /// by `body`, through `sim::run_on_body`: friction, disturbance,
+    /// by `body`, through `sim::Experiment::with_body`: friction, disturbance,
     /// reference, initial state, timing and the controller as in the
     /// scenario, and `computed-torque` given `body` (with the scenario's
     /// friction) as its model. With the shipped arm as `body` this is
     /// [`Setup::run`] bit for bit (tested).
     pub(crate) fn run_on_body<R>(&self, controller: &str, body: R) -> Result<Outcome, Error>
     where
-        R: RigidBody + Clone + Send + 'static,
+        R: RigidBody + Clone + Send + Sync + 'static,
         R::Workspace: Send,
     {
-        Ok(outcome(sim::run_on_body(&self.scenario, controller, body)?))
+        let run = Experiment::new(&self.scenario)
+            .with_body(body)?
+            .run(controller, RunOptions::new())?;
+        Ok(outcome(run.completed()?))
     }
 
     /// The simulated duration (s).
@@ -207,33 +209,36 @@ impl Setup {
         self.scenario.sample_time
     }
 
+    /// The same setup with the scenario changed by `change` (and checked).
+    fn edited(&self, change: impl FnOnce(&mut ScenarioSpec)) -> Result<Self, Error> {
+        Ok(Self {
+            scenario: self.scenario.edit(change)?,
+        })
+    }
+
     /// The same scenario with another duration (s).
-    pub(crate) fn with_duration(&self, duration: f64) -> Self {
-        let mut s = self.clone();
-        s.scenario.duration = duration;
-        s
+    pub(crate) fn with_duration(&self, duration: f64) -> Result<Self, Error> {
+        self.edited(|s| s.duration = duration)
     }
 
     /// The same scenario with another sample time (s).
-    pub(crate) fn with_sample_time(&self, sample_time: f64) -> Self {
-        let mut s = self.clone();
-        s.scenario.sample_time = sample_time;
-        s
+    pub(crate) fn with_sample_time(&self, sample_time: f64) -> Result<Self, Error> {
+        self.edited(|s| s.sample_time = sample_time)
     }
 
     /// The same scenario with every learning rate of every scheme scaled by
     /// `factor`.
-    pub(crate) fn with_rates_scaled(&self, factor: f64) -> Self {
-        let mut s = self.clone();
-        for c in &mut s.scenario.controllers {
-            if let Some(r) = &mut c.rates {
-                r.consequents *= factor;
-                r.means *= factor;
-                r.widths *= factor;
-                r.recurrent *= factor;
+    pub(crate) fn with_rates_scaled(&self, factor: f64) -> Result<Self, Error> {
+        self.edited(|s| {
+            for c in &mut s.controllers {
+                if let Some(r) = &mut c.rates {
+                    r.consequents *= factor;
+                    r.means *= factor;
+                    r.widths *= factor;
+                    r.recurrent *= factor;
+                }
             }
-        }
-        s
+        })
     }
 
     fn spec(&self, controller: &str) -> Option<&ControllerSpec> {
@@ -333,14 +338,9 @@ impl Setup {
         controller: &str,
         values: &[f64],
     ) -> Result<Self, Error> {
-        let mut s = self.clone();
-        let dof = s.scenario.dof();
-        let Some(spec) = s
-            .scenario
-            .controllers
-            .iter_mut()
-            .find(|c| c.name == controller)
-        else {
+        let mut s = self.scenario.spec().clone();
+        let dof = s.dof();
+        let Some(spec) = s.controllers.iter_mut().find(|c| c.name == controller) else {
             return Err(Error::Sim(SimError::UnknownController {
                 name: controller.to_owned(),
                 available: self.controllers(),
@@ -356,13 +356,8 @@ impl Setup {
                 if spec.input.is_some() || x != InputVector::default() {
                     spec.input = Some(x);
                 }
-                let r = ranges_for(x, dof);
-                match &mut spec.approximator {
-                    Some(ApproximatorSpec::Tfcmac(a)) => a.ranges = r,
-                    Some(ApproximatorSpec::Cmac(a)) => a.ranges = r,
-                    Some(ApproximatorSpec::Rcmac(a)) => a.ranges = r,
-                    Some(ApproximatorSpec::Rbf(a)) => a.ranges = r,
-                    None => {}
+                if let Some(a) = &mut spec.approximator {
+                    *a.ranges_mut() = ranges_for(x, dof);
                 }
                 continue;
             }
@@ -398,8 +393,9 @@ impl Setup {
                 None => {}
             }
         }
-        s.scenario.validate()?;
-        Ok(s)
+        Ok(Self {
+            scenario: Scenario::new(s)?,
+        })
     }
 
     /// Where the scenario departs from the gains, plant and initial state
@@ -466,7 +462,7 @@ impl Setup {
             }
             other => expect("disturbance τ_d", format!("{other:?}"), "0.2 sin t".into()),
         }
-        let sim::scenario::ReferenceSpec::Sine(r) = &sc.reference else {
+        let ReferenceSpec::Sine(r) = &sc.reference else {
             expect("reference", "not a sine".into(), "0.1 sin t".into());
             return out;
         };
@@ -541,14 +537,14 @@ impl Setup {
     /// The same scenario with TFCMAC's consequents made affine
     /// (`w = p₀ + Σ pᵢXᵢ`, not the paper's Eq. (11)), for the diagnostic of
     /// the report. Returns the scenario unchanged when there is no TFCMAC.
-    pub(crate) fn with_affine_tfcmac(&self) -> Self {
-        let mut s = self.clone();
-        for c in &mut s.scenario.controllers {
-            if let Some(ApproximatorSpec::Tfcmac(a)) = &mut c.approximator {
-                a.consequent = fcmac::ConsequentForm::Affine;
+    pub(crate) fn with_affine_tfcmac(&self) -> Result<Self, Error> {
+        self.edited(|s| {
+            for c in &mut s.controllers {
+                if let Some(ApproximatorSpec::Tfcmac(a)) = &mut c.approximator {
+                    a.consequent = fcmac::ConsequentForm::Affine;
+                }
             }
-        }
-        s
+        })
     }
 
     /// The NN input of `controller` (`None` for a controller without one).
@@ -561,13 +557,8 @@ impl Setup {
 
     /// The input ranges of `controller`'s approximator.
     pub(crate) fn ranges_of(&self, controller: &str) -> Option<Vec<[f64; 2]>> {
-        match &self.spec(controller)?.approximator {
-            Some(ApproximatorSpec::Tfcmac(a)) => Some(a.ranges.clone()),
-            Some(ApproximatorSpec::Cmac(a)) => Some(a.ranges.clone()),
-            Some(ApproximatorSpec::Rcmac(a)) => Some(a.ranges.clone()),
-            Some(ApproximatorSpec::Rbf(a)) => Some(a.ranges.clone()),
-            None => None,
-        }
+        let a = self.spec(controller)?.approximator.as_ref()?;
+        Some(a.ranges().to_vec())
     }
 
     /// Whether `text` parses (and validates) to exactly this scenario.
@@ -631,7 +622,7 @@ mod tests {
     #[test]
     fn the_stated_settings_guard_fails_on_each_changed_setting() {
         let base = shipped();
-        type Change = Box<dyn Fn(&mut Scenario)>;
+        type Change = Box<dyn Fn(&mut ScenarioSpec)>;
         let cases: Vec<(&str, Change)> = vec![
             ("K_v", Box::new(|s| s.controllers[5].gains.kv[0] = 25.0)),
             ("Λ", Box::new(|s| s.controllers[2].gains.lambda[1] = 30.0)),
@@ -639,7 +630,7 @@ mod tests {
             (
                 "faults (none in the paper)",
                 Box::new(|s| {
-                    s.faults = Some(sim::faults::FaultSpec {
+                    s.faults = Some(sim::spec::FaultSpec {
                         delay_samples: 1,
                         ..Default::default()
                     })
@@ -673,7 +664,7 @@ mod tests {
             (
                 "reference q_d(t)",
                 Box::new(|s| {
-                    let sim::scenario::ReferenceSpec::Sine(r) = &mut s.reference else {
+                    let ReferenceSpec::Sine(r) = &mut s.reference else {
                         unreachable!()
                     };
                     r.amplitude[1] = 0.2;
@@ -681,8 +672,7 @@ mod tests {
             ),
         ];
         for (parameter, change) in cases {
-            let mut s = base.clone();
-            change(&mut s.scenario);
+            let s = base.edited(|s| change(s)).unwrap();
             let m = s.stated_mismatches();
             assert!(
                 m.iter().any(|f| matches!(f, Failure::NotPaperSetting { parameter: p, .. } if *p == parameter)),
@@ -745,7 +735,7 @@ mod tests {
 
     #[test]
     fn a_run_on_the_shipped_arm_through_run_on_body_is_sim_run_bit_for_bit() {
-        let base = shipped().with_duration(1.0);
+        let base = shipped().with_duration(1.0).unwrap();
         let arm = base
             .two_link_arm()
             .expect("the paper's plant is the two-link arm");
@@ -772,8 +762,8 @@ mod tests {
 
     #[test]
     fn a_prefix_of_a_longer_run_is_the_shorter_run() {
-        let base = shipped().with_duration(0.5);
-        let long = base.with_duration(1.0).run("tfcmac").unwrap();
+        let base = shipped().with_duration(0.5).unwrap();
+        let long = base.with_duration(1.0).unwrap().run("tfcmac").unwrap();
         let short = base.run("tfcmac").unwrap();
         let p = base.prefix(&long, 0.5);
         assert_eq!(p.trace, short.trace);

@@ -26,8 +26,8 @@ use clap::{Parser, Subcommand};
 use sim::io::create_dir;
 use sim::{ErrorKind, Experiment, RunOptions, RunOutput, Scenario, SimError};
 
-pub use progress::ProgressMode;
 use progress::Progress;
+pub use progress::ProgressMode;
 
 /// The outcome of one controller's run among several: its name, and its
 /// output or why it failed.

@@ -162,7 +162,6 @@ impl TermLike for PlainLines {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

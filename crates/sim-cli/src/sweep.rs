@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use sim::build::{Record, SweepOptions, SweepSummary, controllers};
+use sim::build::{Record, SweepOptions, SweepSummary, job_count};
 use sim::io::{create_dir, merge, read_records_csv, write_summary_files, write_sweep_files};
 use sim::{Scenario, SimError};
 
@@ -32,16 +32,8 @@ pub(crate) fn cli_sweep(
     progress: ProgressMode,
 ) -> Result<(), CliError> {
     let scn = Scenario::load(scenario)?;
-    let sw = scn
-        .sweep
-        .as_ref()
-        .ok_or_else(|| SimError::invalid("sweep", "the scenario has no [sweep] table"))?;
-    let jobs = opts.shard.range(opts.samples).len() * controllers(&scn, sw).len();
-    let mode = if quiet {
-        ProgressMode::Never
-    } else {
-        progress
-    };
+    let jobs = job_count(&scn, opts)?;
+    let mode = if quiet { ProgressMode::Never } else { progress };
     let bar = Progress::new(
         mode,
         jobs as u64,

@@ -114,6 +114,6 @@ mod tests {
     fn missing_directory_is_an_io_error() {
         let dir = scratch("missing");
         let err = write_atomic(&dir.join("no/such/dir/a.txt"), |w| w.write_all(b"x")).unwrap_err();
-        assert_eq!(err.exit_code(), 1);
+        assert_eq!(err.kind(), crate::ErrorKind::Output);
     }
 }

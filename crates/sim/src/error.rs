@@ -1,7 +1,9 @@
-//! The crate's one error type, and how its variants are classified.
+//! The crate's one error type, how its variants are classified, and
+//! [`Failure`]: why a run stopped (the one representation of it).
 
 use adaptive_control::ControlError;
 use robot_dynamics::DynamicsError;
+use serde::{Deserialize, Serialize};
 
 /// Everything that can go wrong when loading a scenario or running it.
 ///
@@ -73,10 +75,10 @@ pub enum SimError {
         /// The names the scenario defines.
         available: Vec<String>,
     },
-    /// A run stopped before its last sample (see [`crate::Failure`]); the
-    /// trace up to the last good sample is in [`crate::Run::trace`].
+    /// A run stopped before its last sample (see [`Failure`]); the trace up
+    /// to the last good sample is kept by the run that stopped.
     #[error("{0}")]
-    Stopped(Box<crate::Failure>),
+    Stopped(Box<Failure>),
     /// The error-controlled integrator could not meet its tolerance.
     #[error("integrator failed at t = {t} s: {reason}")]
     Integrator {
@@ -163,5 +165,73 @@ impl SimError {
             path: path.to_path_buf(),
             source,
         }
+    }
+}
+
+/// What stopped a run early.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    /// A signal became NaN or infinite.
+    NonFinite,
+    /// `|e_j|` exceeded `faults.error_bound`.
+    ErrorBound {
+        /// The bound (rad).
+        bound: f64,
+    },
+    /// The controller, plant model or integrator returned an error.
+    RunError {
+        /// Its message.
+        message: String,
+    },
+}
+
+/// The diagnosis of a run that stopped early.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    /// What happened.
+    pub kind: FailureKind,
+    /// Time at which it was detected (s).
+    pub t: f64,
+    /// The signal: `q`, `qd`, `tau`, `e` (or `run` for a [`FailureKind::RunError`]).
+    pub signal: String,
+    /// Joint index (0-based).
+    pub index: usize,
+    /// The offending value.
+    pub value: f64,
+    /// The last finite values of `signal` (all joints), at the last good
+    /// sample; empty when there was none.
+    pub last_finite: Vec<f64>,
+    /// Number of samples kept in the trace.
+    pub samples_kept: usize,
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.kind {
+            FailureKind::NonFinite => write!(
+                f,
+                "run stopped at t = {} s: `{}`[{}] = {} is not finite",
+                self.t, self.signal, self.index, self.value
+            )?,
+            FailureKind::ErrorBound { bound } => write!(
+                f,
+                "run stopped at t = {} s: |`{}`[{}]| = {} exceeds error_bound = {bound}",
+                self.t,
+                self.signal,
+                self.index,
+                self.value.abs()
+            )?,
+            FailureKind::RunError { message } => {
+                write!(f, "run stopped at t = {} s: {message}", self.t)?;
+            }
+        }
+        write!(
+            f,
+            "; last finite {} = {:?}; trace kept up to sample {}",
+            self.signal,
+            self.last_finite,
+            self.samples_kept.saturating_sub(1)
+        )
     }
 }

@@ -106,7 +106,7 @@ impl Runs {
 /// duration. The 10 s and 20 s rows are prefixes of the 40 s runs: the loop
 /// is causal and fixed-step, so the first 10 s of a 40 s run are the 10 s
 /// run (checked in the report against the main runs).
-fn variations(setup: &Setup) -> (Vec<Variation>, usize) {
+fn variations(setup: &Setup) -> Result<(Vec<Variation>, usize), Error> {
     let mut variations = Vec::new();
     let longest = *DURATIONS.last().expect("durations");
     let long_index = DURATIONS.len() - 1;
@@ -114,7 +114,7 @@ fn variations(setup: &Setup) -> (Vec<Variation>, usize) {
         variations.push(Variation {
             axis: "duration",
             value: format!("{d} s"),
-            setup: setup.with_duration(longest),
+            setup: setup.with_duration(longest)?,
             prefix: (d < longest).then_some((long_index, d)),
         });
     }
@@ -123,7 +123,7 @@ fn variations(setup: &Setup) -> (Vec<Variation>, usize) {
         variations.push(Variation {
             axis: "sample time",
             value: format!("{} ms", ts * f * 1e3),
-            setup: setup.with_sample_time(ts * f),
+            setup: setup.with_sample_time(ts * f)?,
             prefix: None,
         });
     }
@@ -131,11 +131,11 @@ fn variations(setup: &Setup) -> (Vec<Variation>, usize) {
         variations.push(Variation {
             axis: "learning rates",
             value: format!("× {f}"),
-            setup: setup.with_rates_scaled(f),
+            setup: setup.with_rates_scaled(f)?,
             prefix: None,
         });
     }
-    (variations, long_index)
+    Ok((variations, long_index))
 }
 
 /// The batch of runs, run: the jobs and their results in job order.
@@ -161,14 +161,14 @@ impl Batch {
                 available,
             }));
         }
-        let (variations, long_index) = variations(setup);
+        let (variations, long_index) = variations(setup)?;
         let mut jobs: Vec<Job> = names.iter().map(|&n| Job::Main(n)).collect();
         for (i, v) in variations.iter().enumerate() {
             if v.prefix.is_none() {
                 jobs.extend(schemes().into_iter().map(|n| Job::Variation(i, n)));
             }
         }
-        let affine_setup = setup.with_affine_tfcmac();
+        let affine_setup = setup.with_affine_tfcmac()?;
         jobs.push(Job::Affine);
         let arm = setup.two_link_arm();
         let errata_variants = if arm.is_some() {

@@ -10,11 +10,11 @@
 
 mod sweep;
 
-pub use sweep::{
-    ControllerStats, FailedSample, Record, Shard, SweepOptions, SweepSummary, controllers, summarize,
-    sweep,
-};
 pub(crate) use sweep::one_field;
+pub use sweep::{
+    ControllerStats, FailedSample, Record, Shard, SweepOptions, SweepSummary, controllers,
+    job_count, summarize, sweep,
+};
 
 use adaptive_control::Controller;
 use rayon::prelude::*;
@@ -114,8 +114,12 @@ impl<'a> RunOptions<'a> {
 /// `plant.model` ([`ScenarioModel`]) or a caller's body ([`GivenBody`]).
 pub trait BodySource: Sync + private::Sealed {
     #[doc(hidden)]
-    fn with_bodies<V: BodiesVisitor>(&self, model: &ModelSpec, faults: &FaultSpec, v: V)
-    -> V::Output;
+    fn with_bodies<V: BodiesVisitor>(
+        &self,
+        model: &ModelSpec,
+        faults: &FaultSpec,
+        v: V,
+    ) -> V::Output;
 }
 
 mod private {
@@ -353,11 +357,8 @@ impl BodiesVisitor for RunOne<'_, '_> {
         let spec = &scn.controllers[self.index];
         let n = scn.dof();
         let friction = &scn.plant.friction;
-        let model_friction: &FrictionModel = self
-            .faults
-            .controller_friction
-            .as_ref()
-            .unwrap_or(friction);
+        let model_friction: &FrictionModel =
+            self.faults.controller_friction.as_ref().unwrap_or(friction);
         let mut c: Box<dyn Controller + Send> = if spec.kind == ControllerKind::ComputedTorque {
             spec.build(self.index, n, bodies.model, model_friction)?
         } else {

@@ -2,8 +2,8 @@
 //! parallel, reproducible from one seed, splittable into shards.
 //!
 //! The `[sweep]` table and the drawing of one sample are in
-//! [`crate::spec::sweep`]; writing and merging the per-sample files in
-//! [`crate::io`].
+//! [`crate::spec::sweep`]; writing and merging the per-sample files in the
+//! `io` layer.
 //!
 //! # Determinism
 //!
@@ -28,7 +28,6 @@
 //! (mean of the two middle values for an even count), 95th percentile
 //! (nearest rank: the `⌈0.95 m⌉`-th smallest of `m`) and worst (with its
 //! sample index).
-
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -179,6 +178,17 @@ pub(crate) fn one_field(s: &str) -> String {
     s.replace([',', '\n', '\r'], ";")
 }
 
+/// The number of `(sample, controller)` runs of `opts` on `scn`, the
+/// length of a progress bar; [`SimError::InvalidScenario`] at `sweep` when
+/// the scenario has no `[sweep]` table.
+pub fn job_count(scn: &Scenario, opts: &SweepOptions) -> Result<usize, SimError> {
+    let sw = scn
+        .sweep
+        .as_ref()
+        .ok_or_else(|| SimError::invalid("sweep", "the scenario has no [sweep] table"))?;
+    Ok(opts.shard.range(opts.samples).len() * controllers(scn, sw).len())
+}
+
 /// The controllers a sweep runs.
 pub fn controllers(scn: &Scenario, sw: &SweepSpec) -> Vec<String> {
     if sw.controllers.is_empty() {
@@ -313,4 +323,3 @@ pub fn summarize(seed: u64, params: &[String], records: &[Record]) -> SweepSumma
         failed,
     }
 }
-

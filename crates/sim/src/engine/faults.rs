@@ -16,8 +16,8 @@ use serde::{Deserialize, Serialize};
 use super::closed_loop::{LoopConfig, Nominal, SampleHooks, run_loop};
 use super::plant::{Disturbance, DisturbanceModel, Plant};
 use super::rng::SplitMix64;
-use super::stop::{Failure, FailureKind};
 use super::trace::Trace;
+use crate::error::{Failure, FailureKind};
 
 /// An additive disturbance `torque·cos(frequency·(t − start))` on
 /// `start ≤ t < start + duration`.
@@ -237,4 +237,3 @@ where
     let failure = halt.map(|h| h.into_failure(&trace));
     (trace, failure, hooks.saturated)
 }
-

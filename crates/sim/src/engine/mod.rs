@@ -16,6 +16,7 @@ mod rng;
 mod stop;
 mod trace;
 
+pub use crate::error::{Failure, FailureKind};
 pub use closed_loop::{Integrator, LoopConfig, intervals, simulate};
 pub use faults::{DisturbanceEvent, FaultedDisturbance, LoopFaults, NoiseSpec, simulate_faulted};
 pub use metrics::{Metrics, MetricsSpec};
@@ -23,5 +24,4 @@ pub use plant::{
     Disturbance, DisturbanceModel, NoDisturbance, Plant, PlantWorkspace, SineDisturbance,
 };
 pub use rng::SplitMix64;
-pub use stop::{Failure, FailureKind};
 pub use trace::Trace;

@@ -6,7 +6,7 @@ use crate::SimError;
 /// A first-order ODE `ẋ = f(t, x)` of fixed dimension.
 ///
 /// ```
-/// use sim::ode::{OdeSystem, Rk4};
+/// use sim::engine::ode::{OdeSystem, Rk4};
 /// use sim::SimError;
 ///
 /// /// ẋ = −x, so x(t) = e^{−t}.

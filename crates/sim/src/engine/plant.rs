@@ -2,7 +2,9 @@
 //! disturbance, `M(q) q̈ + V(q, q̇) q̇ + G(q) + F(q̇) + τ_d(t) = τ` (Eq. (1)).
 
 use nalgebra::DMatrix;
-use robot_dynamics::{DynamicsWorkspace, Friction, RigidBody, forward_dynamics_into};
+use robot_dynamics::{
+    DynamicsWorkspace, Friction, RigidBody, forward_dynamics_into, passivity_into,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
@@ -12,7 +14,7 @@ use crate::SimError;
 /// reuses the last value when evaluated twice at the same time.
 ///
 /// ```
-/// use sim::plant::{Disturbance, SineDisturbance};
+/// use sim::engine::{Disturbance, SineDisturbance};
 ///
 /// let d = SineDisturbance::paper();
 /// let mut tau = [0.0; 2];
@@ -159,12 +161,6 @@ pub struct PlantWorkspace<W> {
     pub dynamics: DynamicsWorkspace<W>,
     /// `M(q)`.
     pub m: DMatrix<f64>,
-    /// `V(q, q̇)`.
-    pub v: DMatrix<f64>,
-    /// `G(q)`.
-    pub g: Vec<f64>,
-    /// `F(q̇)`.
-    pub f: Vec<f64>,
     /// `τ_d(t)`.
     pub d: Vec<f64>,
     /// The time `d` was evaluated at (NaN: none yet). RK4 evaluates the
@@ -185,9 +181,6 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
         PlantWorkspace {
             dynamics: DynamicsWorkspace::new(&self.body),
             m: DMatrix::zeros(n, n),
-            v: DMatrix::zeros(n, n),
-            g: vec![0.0; n],
-            f: vec![0.0; n],
             d: vec![0.0; n],
             d_t: f64::NAN,
         }
@@ -224,7 +217,8 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
     }
 
     /// The true model term `f* = M q̈_r + V q̇_r + G + F(q̇)` of Eq. (5), with
-    /// `q̇_r = q̇_d + Λ e` and `q̈_r = q̈_d + Λ ė`; written into `out`.
+    /// `q̇_r = q̇_d + Λ e` and `q̈_r = q̈_d + Λ ė`; written into `out`
+    /// (`robot_dynamics::passivity_into`, as computed torque uses it).
     pub fn f_star_into(
         &self,
         ws: &mut PlantWorkspace<R::Workspace>,
@@ -234,21 +228,16 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
         qdd_r: &[f64],
         out: &mut [f64],
     ) -> Result<(), SimError> {
-        let n = self.dof();
-        self.body
-            .inertia_into(&mut ws.dynamics.model, q, &mut ws.m)?;
-        self.body
-            .coriolis_into(&mut ws.dynamics.model, q, qd, &mut ws.v)?;
-        self.body
-            .gravity_into(&mut ws.dynamics.model, q, &mut ws.g)?;
-        self.friction.friction_into(qd, &mut ws.f)?;
-        for i in 0..n {
-            let mut acc = ws.g[i] + ws.f[i];
-            for j in 0..n {
-                acc += ws.m[(i, j)] * qdd_r[j] + ws.v[(i, j)] * qd_r[j];
-            }
-            out[i] = acc;
-        }
+        passivity_into(
+            &self.body,
+            &self.friction,
+            &mut ws.dynamics,
+            q,
+            qd,
+            qd_r,
+            qdd_r,
+            out,
+        )?;
         Ok(())
     }
 
@@ -266,10 +255,11 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
     ) -> Result<f64, SimError> {
         self.f_star_into(ws, q, qd, qd_r, qdd_r, out)?;
         let n = self.dof();
+        let m = ws.dynamics.last_inertia();
         let mut acc = 0.0;
         for i in 0..n {
             for j in 0..n {
-                acc += alpha[i] * ws.m[(i, j)] * alpha[j];
+                acc += alpha[i] * m[(i, j)] * alpha[j];
             }
         }
         Ok(0.5 * acc)

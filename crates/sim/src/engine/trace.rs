@@ -1,5 +1,5 @@
-//! Time series recorded by a closed-loop run (their CSV form is in
-//! [`crate::io`]).
+//! Time series recorded by a closed-loop run (their CSV form is in the
+//! `io` layer).
 
 use serde::{Deserialize, Serialize};
 

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 pub use crate::atomic::write_atomic;
-pub use records::{merge, read_records_csv, write_records_csv, write_summary_files, write_sweep_files};
+pub use records::{
+    merge, read_records_csv, write_records_csv, write_summary_files, write_sweep_files,
+};
 
 use crate::SimError;
 use crate::build::{Run, RunOutput};

@@ -4,9 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use crate::SimError;
+use crate::atomic::write_atomic;
 use crate::build::{Record, Shard, SweepOptions, SweepSummary, one_field, summarize};
 use crate::spec::Scenario;
-use crate::atomic::write_atomic;
 
 /// Header line of the per-sample CSV: `# sim sweep seed=S samples=N shard=i/n`.
 fn meta_line(seed: u64, opts_samples: usize, shard: Shard) -> String {

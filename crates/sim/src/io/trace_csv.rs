@@ -19,8 +19,8 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 use crate::SimError;
-use crate::engine::Trace;
 use crate::atomic::write_atomic;
+use crate::engine::Trace;
 
 impl Trace {
     /// Writes the trace as CSV (format in the module docs), atomically.
@@ -57,7 +57,7 @@ impl Trace {
     /// ```
     /// let e = sim::Trace::read_csv(std::path::Path::new("/no/such/trace.csv")).unwrap_err();
     /// assert!(matches!(e, sim::SimError::Input { .. }));
-    /// assert_eq!(e.exit_code(), 2);
+    /// assert_eq!(e.kind(), sim::ErrorKind::BadInput);
     /// ```
     pub fn read_csv(path: &Path) -> Result<Self, SimError> {
         let input = |source| SimError::Input {
@@ -150,7 +150,6 @@ impl Trace {
         }
         Ok(trace)
     }
-
 }
 
 #[cfg(test)]

@@ -6,7 +6,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::{ImageFormat, Labelled, fonts};
-use crate::{SimError, Trace};
+use crate::SimError;
+use crate::engine::Trace;
 
 /// The most points drawn per curve; longer signals are reduced by keeping
 /// each bucket's minimum and maximum.

@@ -30,7 +30,8 @@ use std::path::{Path, PathBuf};
 
 pub use draw::MAX_POINTS;
 
-use crate::{SimError, Trace};
+use crate::SimError;
+use crate::engine::Trace;
 
 /// An output image format, chosen from a file's extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -5,7 +5,10 @@ use adaptive_control::{
     AdaptOptions, ComputedTorque, Controller, Gains, InputVector, LearningRates, NeuralController,
     Pd,
 };
-use fcmac::{Approximator, Cmac, CmacSpec, Rbf, RbfSpec, RecurrentCmac, RecurrentCmacSpec, Tfcmac, TfcmacSpec};
+use fcmac::{
+    Approximator, Cmac, CmacSpec, Rbf, RbfSpec, RecurrentCmac, RecurrentCmacSpec, Tfcmac,
+    TfcmacSpec,
+};
 use robot_dynamics::{FrictionModel, RigidBody};
 use serde::{Deserialize, Serialize};
 
@@ -214,7 +217,10 @@ impl ControllerSpec {
             ControllerKind::Neural => {
                 let input = self.input.unwrap_or_default();
                 let approx = self.approximator.as_ref().ok_or_else(|| {
-                    SimError::invalid(format!("{key}.approximator"), "required for kind = \"neural\"")
+                    SimError::invalid(
+                        format!("{key}.approximator"),
+                        "required for kind = \"neural\"",
+                    )
                 })?;
                 let akey = format!("{key}.approximator.{}", approx.tag());
                 let want_in = input.len(n);

@@ -1,8 +1,7 @@
 //! The `[faults]` table: faults and uncertainty of a run.
 //!
 //! A scenario may carry an optional `[faults]` table. Every key is optional;
-//! with the table absent (or empty) a run is the nominal one, and
-//! [`run_robust`] gives a trace bit-identical to [`crate::run`].
+//! with the table absent (or empty) a run is the nominal one.
 //!
 //! | key | meaning | default |
 //! |---|---|---|
@@ -17,8 +16,8 @@
 //!
 //!
 //! The sample loop that injects them is [`crate::engine::simulate_faulted`];
-//! [`crate::Experiment`] builds the faulted plant and controller from this
-//! table.
+//! the build layer (`Experiment`) makes the faulted plant and controller
+//! from this table.
 
 use robot_dynamics::{Friction, FrictionModel, TwoLinkArm};
 use serde::{Deserialize, Serialize};
@@ -132,11 +131,7 @@ impl ModelScale {
 
 /// Checks the `[faults]` table against a plant with `n` joints; errors name
 /// the key path.
-pub(crate) fn validate(
-    f: &FaultSpec,
-    model: &ModelSpec,
-    intervals: usize,
-) -> Result<(), SimError> {
+pub(crate) fn validate(f: &FaultSpec, model: &ModelSpec, intervals: usize) -> Result<(), SimError> {
     let n = model.dof();
     let two_link = matches!(model, ModelSpec::TwoLink(_));
     let pos = |key: &str, v: f64| {
@@ -230,7 +225,10 @@ pub(crate) fn validate(
     if f.delay_samples > intervals {
         return Err(SimError::invalid(
             "faults.delay_samples",
-            format!("{} exceeds the run's {intervals} intervals", f.delay_samples),
+            format!(
+                "{} exceeds the run's {intervals} intervals",
+                f.delay_samples
+            ),
         ));
     }
     if let Some(l) = &f.torque_limit {
@@ -254,4 +252,3 @@ fn finite_all(key: &str, v: &[f64]) -> Result<(), SimError> {
         None => Ok(()),
     }
 }
-

@@ -64,4 +64,3 @@ pub(crate) fn approximator_key(prefix: &str, e: FcmacError) -> SimError {
         _ => SimError::invalid(prefix, e.to_string()),
     }
 }
-

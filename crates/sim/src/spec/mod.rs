@@ -250,7 +250,6 @@ pub struct InitialState {
     pub qd: Vec<f64>,
 }
 
-
 /// A checked scenario: what runs, sweeps and the `sim` command take.
 ///
 /// Made only by [`Scenario::new`] (or [`Scenario::load`],

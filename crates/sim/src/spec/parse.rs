@@ -201,7 +201,11 @@ pub(super) fn collect_table(table: &toml::de::DeTable<'_>, prefix: &str, out: &m
     }
 }
 
-pub(super) fn collect_value(v: &toml::Spanned<toml::de::DeValue<'_>>, path: &str, out: &mut Vec<Entry>) {
+pub(super) fn collect_value(
+    v: &toml::Spanned<toml::de::DeValue<'_>>,
+    path: &str,
+    out: &mut Vec<Entry>,
+) {
     use toml::de::DeValue;
     let leaf = match v.get_ref() {
         DeValue::String(s) => Leaf::Str(s.to_string()),
@@ -227,4 +231,3 @@ pub(super) fn collect_value(v: &toml::Spanned<toml::de::DeValue<'_>>, path: &str
         _ => {}
     }
 }
-

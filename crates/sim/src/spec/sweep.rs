@@ -21,7 +21,7 @@
 //!
 //! Sample `i` draws its values from a [`SplitMix64`] seeded with
 //! [`sample_seed`]`(seed, i)`, in the order of `params` ([`draw_sample`]);
-//! running the samples is [`crate::sweep`].
+//! running the samples is the build layer's `sweep`.
 
 use serde::{Deserialize, Serialize};
 
@@ -209,4 +209,3 @@ pub fn draw_sample(
         .and_then(Scenario::new);
     Ok((drawn, values))
 }
-

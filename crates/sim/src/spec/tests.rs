@@ -3,79 +3,82 @@
     reason = "tests check exact (bit-identical) values on purpose"
 )]
 
-    use super::*;
+use super::parse::{entries, key_path_at, line_column, refine};
+use super::*;
+use crate::ErrorKind;
+use adaptive_control::Gains;
 
-    const PAPER: &str = include_str!("../../scenarios/paper.toml");
+const PAPER: &str = include_str!("../../scenarios/paper.toml");
 
-    /// Inserts `line` after the first line of `text` that starts with `prefix`.
-    fn insert_after(text: &str, prefix: &str, line: &str) -> String {
-        let mut out = String::new();
-        let mut done = false;
-        for l in text.lines() {
-            out.push_str(l);
+/// Inserts `line` after the first line of `text` that starts with `prefix`.
+fn insert_after(text: &str, prefix: &str, line: &str) -> String {
+    let mut out = String::new();
+    let mut done = false;
+    for l in text.lines() {
+        out.push_str(l);
+        out.push('\n');
+        if !done && l.starts_with(prefix) {
+            out.push_str(line);
             out.push('\n');
-            if !done && l.starts_with(prefix) {
-                out.push_str(line);
-                out.push('\n');
-                done = true;
-            }
+            done = true;
         }
-        assert!(done, "no line starts with {prefix}");
-        out
     }
+    assert!(done, "no line starts with {prefix}");
+    out
+}
 
-    fn parse_err(text: &str) -> SimError {
-        Scenario::from_toml_str(text).expect_err("must be rejected")
-    }
+fn parse_err(text: &str) -> SimError {
+    Scenario::from_toml_str(text).expect_err("must be rejected")
+}
 
-    /// Asserts that `text` is rejected with an error naming `key` (a prefix
-    /// match on the reported key path) and whose message contains `reason`.
-    #[track_caller]
-    fn assert_rejected(text: &str, key: &str, reason: &str) {
-        let err = parse_err(text);
-        let (k, msg) = match &err {
-            SimError::ScenarioParse { key, message, .. } => {
-                (key.clone().unwrap_or_default(), message.clone())
-            }
-            SimError::InvalidScenario { key, reason } => (key.clone(), reason.clone()),
-            other => panic!("unexpected error kind: {other:?}"),
-        };
-        assert!(
-            k.starts_with(key),
-            "key `{k}` does not start with `{key}` ({err})"
-        );
-        assert!(msg.contains(reason), "message `{msg}` lacks `{reason}`");
-        assert_eq!(err.exit_code(), 2);
-    }
-
-    #[test]
-    fn paper_scenario_parses_with_the_papers_values() {
-        let s = Scenario::from_toml_str(PAPER).unwrap();
-        assert_eq!(
-            s.controller_names(),
-            ["pd", "computed-torque", "rbf", "cmac", "rcmac", "tfcmac"]
-        );
-        assert_eq!(s.dof(), 2);
-        assert_eq!(s.plant.model, ModelSpec::TwoLink(TwoLinkArm::paper()));
-        assert_eq!(s.initial_state.q, [0.09, -0.09]);
-        for c in &s.controllers {
-            assert_eq!(c.gains, Gains::paper(), "{}", c.name);
+/// Asserts that `text` is rejected with an error naming `key` (a prefix
+/// match on the reported key path) and whose message contains `reason`.
+#[track_caller]
+fn assert_rejected(text: &str, key: &str, reason: &str) {
+    let err = parse_err(text);
+    let (k, msg) = match &err {
+        SimError::ScenarioParse { key, message, .. } => {
+            (key.clone().unwrap_or_default(), message.clone())
         }
-        assert_eq!(s.duration, 10.0);
-        assert_eq!(s.sample_time, 1e-3);
-    }
+        SimError::InvalidScenario { key, reason } => (key.clone(), reason.clone()),
+        other => panic!("unexpected error kind: {other:?}"),
+    };
+    assert!(
+        k.starts_with(key),
+        "key `{k}` does not start with `{key}` ({err})"
+    );
+    assert!(msg.contains(reason), "message `{msg}` lacks `{reason}`");
+    assert_eq!(err.kind(), ErrorKind::BadInput);
+}
 
-    #[test]
-    fn toml_round_trip() {
-        let s = Scenario::from_toml_str(PAPER).unwrap();
-        let text = s.to_toml_string().unwrap();
-        let back = Scenario::from_toml_str(&text).unwrap();
-        assert_eq!(back, s);
+#[test]
+fn paper_scenario_parses_with_the_papers_values() {
+    let s = Scenario::from_toml_str(PAPER).unwrap();
+    assert_eq!(
+        s.controller_names(),
+        ["pd", "computed-torque", "rbf", "cmac", "rcmac", "tfcmac"]
+    );
+    assert_eq!(s.dof(), 2);
+    assert_eq!(s.plant.model, ModelSpec::TwoLink(TwoLinkArm::paper()));
+    assert_eq!(s.initial_state.q, [0.09, -0.09]);
+    for c in &s.controllers {
+        assert_eq!(c.gains, Gains::paper(), "{}", c.name);
     }
+    assert_eq!(s.duration, 10.0);
+    assert_eq!(s.sample_time, 1e-3);
+}
 
-    #[test]
-    fn defaults_apply() {
-        let minimal = r#"
+#[test]
+fn toml_round_trip() {
+    let s = Scenario::from_toml_str(PAPER).unwrap();
+    let text = s.to_toml_string().unwrap();
+    let back = Scenario::from_toml_str(&text).unwrap();
+    assert_eq!(back, s);
+}
+
+#[test]
+fn defaults_apply() {
+    let minimal = r#"
 [plant.model.two_link]
 l1 = 1.0
 l2 = 1.0
@@ -95,554 +98,549 @@ name = "pd"
 kind = "pd"
 gains = { kv = [20.0, 20.0], lambda = [40.0, 40.0], mu = 0.3 }
 "#;
-        let s = Scenario::from_toml_str(minimal).unwrap();
-        assert_eq!(s.duration, 10.0);
-        assert_eq!(s.sample_time, 1e-3);
-        assert_eq!(s.integrator, Integrator::Rk4 { substeps: 1 });
-        assert_eq!(s.plant.friction, FrictionModel::None);
-        assert_eq!(s.plant.disturbance, DisturbanceModel::None);
-        assert_eq!(s.metrics, MetricsSpec::default());
-    }
+    let s = Scenario::from_toml_str(minimal).unwrap();
+    assert_eq!(s.duration, 10.0);
+    assert_eq!(s.sample_time, 1e-3);
+    assert_eq!(s.integrator, Integrator::Rk4 { substeps: 1 });
+    assert_eq!(s.plant.friction, FrictionModel::None);
+    assert_eq!(s.plant.disturbance, DisturbanceModel::None);
+    assert_eq!(s.metrics, MetricsSpec::default());
+}
 
-    #[test]
-    fn unknown_keys_name_their_path() {
-        assert_rejected(
-            &PAPER.replace("duration = 10.0", "durashun = 10.0"),
-            "durashun",
-            "unknown field",
-        );
-        assert_rejected(
-            &PAPER.replace("m2 = 2.3", "m2 = 2.3\nm3 = 1.0"),
-            "plant.model.two_link",
-            "unknown field",
-        );
-        assert_rejected(
-            &insert_after(PAPER, "[controllers.rates]", "etaa = 1.0"),
-            "controllers[2].rates",
-            "unknown field",
-        );
-        assert_rejected(
-            &insert_after(PAPER, "[controllers.approximator.tfcmac]", "layerz = 3"),
-            "controllers[5].approximator",
-            "unknown field",
-        );
-        assert_rejected(
-            &PAPER.replace("[plant.friction.coulomb]", "[plant.friction.coulombe]"),
-            "plant.friction",
-            "unknown variant",
-        );
-    }
+#[test]
+fn unknown_keys_name_their_path() {
+    assert_rejected(
+        &PAPER.replace("duration = 10.0", "durashun = 10.0"),
+        "durashun",
+        "unknown field",
+    );
+    assert_rejected(
+        &PAPER.replace("m2 = 2.3", "m2 = 2.3\nm3 = 1.0"),
+        "plant.model.two_link",
+        "unknown field",
+    );
+    assert_rejected(
+        &insert_after(PAPER, "[controllers.rates]", "etaa = 1.0"),
+        "controllers[2].rates",
+        "unknown field",
+    );
+    assert_rejected(
+        &insert_after(PAPER, "[controllers.approximator.tfcmac]", "layerz = 3"),
+        "controllers[5].approximator",
+        "unknown field",
+    );
+    assert_rejected(
+        &PAPER.replace("[plant.friction.coulomb]", "[plant.friction.coulombe]"),
+        "plant.friction",
+        "unknown variant",
+    );
+}
 
-    #[test]
-    fn wrong_types_and_syntax_name_their_path() {
-        assert_rejected(
-            &PAPER.replace("substeps = 1", "substeps = \"one\""),
-            "integrator",
-            "",
-        );
-        assert_rejected(
-            &PAPER.replace("q = [0.09, -0.09]", "q = 0.09"),
+#[test]
+fn wrong_types_and_syntax_name_their_path() {
+    assert_rejected(
+        &PAPER.replace("substeps = 1", "substeps = \"one\""),
+        "integrator",
+        "",
+    );
+    assert_rejected(
+        &PAPER.replace("q = [0.09, -0.09]", "q = 0.09"),
+        "initial_state.q",
+        "",
+    );
+    assert_rejected(
+        &PAPER.replace("kind = \"pd\"", "kind = \"pid\""),
+        "controllers[0].kind",
+        "unknown variant",
+    );
+    // Broken TOML syntax: reported with its line.
+    match parse_err(&PAPER.replace("l1 = 1.0", "l1 = = 1.0")) {
+        SimError::ScenarioParse { line, .. } => {
+            let want = PAPER
+                .lines()
+                .position(|l| l.starts_with("l1 = 1.0"))
+                .unwrap()
+                + 1;
+            assert_eq!(line, want);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn bad_values_name_key_and_reason() {
+    let cases: &[(&str, &str, &str, &str)] = &[
+        (
+            "m1 = 0.8",
+            "m1 = -0.8",
+            "plant.model.two_link.m1",
+            "positive",
+        ),
+        (
+            "m1 = 0.8",
+            "m1 = nan",
+            "plant.model.two_link.m1",
+            "positive",
+        ),
+        ("c = [0.02, 0.02]", "c = [0.02, -1.0]", "plant.friction", ""),
+        (
+            "amplitude = [0.2, 0.2]",
+            "amplitude = [0.2]",
+            "plant.disturbance.sine.amplitude",
+            "2 entries",
+        ),
+        (
+            "sample_time = 0.001",
+            "sample_time = 0.0",
+            "sample_time",
+            "positive",
+        ),
+        (
+            "duration = 10.0",
+            "duration = 10.0005",
+            "duration",
+            "multiple",
+        ),
+        ("duration = 10.0", "duration = -1.0", "duration", "positive"),
+        (
+            "substeps = 1",
+            "substeps = 0",
+            "integrator.substeps",
+            "at least 1",
+        ),
+        (
+            "q = [0.09, -0.09]",
+            "q = [0.09]",
             "initial_state.q",
+            "2 entries",
+        ),
+        (
+            "qd = [0.0, 0.0]",
+            "qd = [0.0, inf]",
+            "initial_state.qd[1]",
+            "finite",
+        ),
+        ("band = 0.005", "band = 0.0", "metrics.band", "positive"),
+        (
+            "amplitude = [0.1, 0.1]",
+            "amplitude = [0.1, 0.1, 0.1]",
+            "reference.sine",
             "",
-        );
-        assert_rejected(
-            &PAPER.replace("kind = \"pd\"", "kind = \"pid\""),
-            "controllers[0].kind",
-            "unknown variant",
-        );
-        // Broken TOML syntax: reported with its line.
-        match parse_err(&PAPER.replace("l1 = 1.0", "l1 = = 1.0")) {
-            SimError::ScenarioParse { line, .. } => {
-                let want = PAPER
-                    .lines()
-                    .position(|l| l.starts_with("l1 = 1.0"))
-                    .unwrap()
-                    + 1;
-                assert_eq!(line, want);
+        ),
+    ];
+    for (from, to, key, reason) in cases {
+        assert!(PAPER.contains(from), "{from}");
+        assert_rejected(&PAPER.replacen(from, to, 1), key, reason);
+    }
+}
+
+#[test]
+fn bad_controller_values_name_key_and_reason() {
+    let s = Scenario::from_toml_str(PAPER).unwrap();
+    let check = |edit: &dyn Fn(&mut ScenarioSpec), key: &str, reason: &str| match s.edit(edit) {
+        Err(SimError::InvalidScenario { key: k, reason: r }) => {
+            assert!(k.starts_with(key), "key `{k}` vs `{key}`");
+            assert!(r.contains(reason), "reason `{r}` lacks `{reason}`");
+        }
+        other => panic!("expected InvalidScenario at {key}, got {other:?}"),
+    };
+    check(
+        &|t| t.controllers[0].gains.kv = vec![20.0, -1.0],
+        "controllers[0].gains.kv[1]",
+        "",
+    );
+    check(
+        &|t| t.controllers[1].gains.kv = vec![20.0],
+        "controllers[1].gains",
+        "",
+    );
+    check(
+        &|t| t.controllers[5].rates.as_mut().unwrap().consequents = -1.0,
+        "controllers[5].rates.consequents",
+        "",
+    );
+    check(
+        &|t| t.controllers[5].rates = None,
+        "controllers[5].rates",
+        "required",
+    );
+    check(
+        &|t| t.controllers[5].approximator = None,
+        "controllers[5].approximator",
+        "required",
+    );
+    check(
+        &|t| t.controllers[0].rates = s.controllers[5].rates.clone(),
+        "controllers[0].rates",
+        "only allowed",
+    );
+    check(
+        &|t| t.controllers[3].name = "pd".into(),
+        "controllers[3].name",
+        "already used",
+    );
+    check(
+        &|t| t.controllers[3].name = "Bad Name".into(),
+        "controllers[3].name",
+        "a-z",
+    );
+    check(&|t| t.controllers.clear(), "controllers", "at least one");
+    check(
+        &|t| {
+            if let Some(ApproximatorSpec::Tfcmac(a)) = &mut t.controllers[5].approximator {
+                a.ranges.pop();
             }
-            other => panic!("{other:?}"),
-        }
-    }
-
-    #[test]
-    fn bad_values_name_key_and_reason() {
-        let cases: &[(&str, &str, &str, &str)] = &[
-            (
-                "m1 = 0.8",
-                "m1 = -0.8",
-                "plant.model.two_link.m1",
-                "positive",
-            ),
-            (
-                "m1 = 0.8",
-                "m1 = nan",
-                "plant.model.two_link.m1",
-                "positive",
-            ),
-            ("c = [0.02, 0.02]", "c = [0.02, -1.0]", "plant.friction", ""),
-            (
-                "amplitude = [0.2, 0.2]",
-                "amplitude = [0.2]",
-                "plant.disturbance.sine.amplitude",
-                "2 entries",
-            ),
-            (
-                "sample_time = 0.001",
-                "sample_time = 0.0",
-                "sample_time",
-                "positive",
-            ),
-            (
-                "duration = 10.0",
-                "duration = 10.0005",
-                "duration",
-                "multiple",
-            ),
-            ("duration = 10.0", "duration = -1.0", "duration", "positive"),
-            (
-                "substeps = 1",
-                "substeps = 0",
-                "integrator.substeps",
-                "at least 1",
-            ),
-            (
-                "q = [0.09, -0.09]",
-                "q = [0.09]",
-                "initial_state.q",
-                "2 entries",
-            ),
-            (
-                "qd = [0.0, 0.0]",
-                "qd = [0.0, inf]",
-                "initial_state.qd[1]",
-                "finite",
-            ),
-            ("band = 0.005", "band = 0.0", "metrics.band", "positive"),
-            (
-                "amplitude = [0.1, 0.1]",
-                "amplitude = [0.1, 0.1, 0.1]",
-                "reference.sine",
-                "",
-            ),
-        ];
-        for (from, to, key, reason) in cases {
-            assert!(PAPER.contains(from), "{from}");
-            assert_rejected(&PAPER.replacen(from, to, 1), key, reason);
-        }
-    }
-
-    #[test]
-    fn bad_controller_values_name_key_and_reason() {
-        let s = Scenario::from_toml_str(PAPER).unwrap();
-        let check = |edit: &dyn Fn(&mut Scenario), key: &str, reason: &str| {
-            let mut t = s.clone();
-            edit(&mut t);
-            match t.validate() {
-                Err(SimError::InvalidScenario { key: k, reason: r }) => {
-                    assert!(k.starts_with(key), "key `{k}` vs `{key}`");
-                    assert!(r.contains(reason), "reason `{r}` lacks `{reason}`");
-                }
-                other => panic!("expected InvalidScenario at {key}, got {other:?}"),
+        },
+        "controllers[5].approximator.tfcmac.ranges",
+        "ranges",
+    );
+    check(
+        &|t| {
+            if let Some(ApproximatorSpec::Tfcmac(a)) = &mut t.controllers[5].approximator {
+                a.layers = 0;
             }
-        };
-        check(
-            &|t| t.controllers[0].gains.kv = vec![20.0, -1.0],
-            "controllers[0].gains.kv[1]",
-            "",
-        );
-        check(
-            &|t| t.controllers[1].gains.kv = vec![20.0],
-            "controllers[1].gains",
-            "",
-        );
-        check(
-            &|t| t.controllers[5].rates.as_mut().unwrap().consequents = -1.0,
-            "controllers[5].rates.consequents",
-            "",
-        );
-        check(
-            &|t| t.controllers[5].rates = None,
-            "controllers[5].rates",
-            "required",
-        );
-        check(
-            &|t| t.controllers[5].approximator = None,
-            "controllers[5].approximator",
-            "required",
-        );
-        check(
-            &|t| t.controllers[0].rates = s.controllers[5].rates.clone(),
-            "controllers[0].rates",
-            "only allowed",
-        );
-        check(
-            &|t| t.controllers[3].name = "pd".into(),
-            "controllers[3].name",
-            "already used",
-        );
-        check(
-            &|t| t.controllers[3].name = "Bad Name".into(),
-            "controllers[3].name",
-            "a-z",
-        );
-        check(&|t| t.controllers.clear(), "controllers", "at least one");
-        check(
-            &|t| {
-                if let Some(ApproximatorSpec::Tfcmac(a)) = &mut t.controllers[5].approximator {
-                    a.ranges.pop();
-                }
-            },
-            "controllers[5].approximator.tfcmac.ranges",
-            "ranges",
-        );
-        check(
-            &|t| {
-                if let Some(ApproximatorSpec::Tfcmac(a)) = &mut t.controllers[5].approximator {
-                    a.layers = 0;
-                }
-            },
-            "controllers[5].approximator.tfcmac.layers",
-            "",
-        );
-        check(
-            &|t| {
-                if let Some(ApproximatorSpec::Cmac(a)) = &mut t.controllers[3].approximator {
-                    a.n_outputs = 3;
-                }
-            },
-            "controllers[3].approximator.cmac.n_outputs",
-            "joints",
-        );
-        check(
-            &|t| t.controllers[4].options.width_floor = Some(-1.0),
-            "controllers[4].options.width_floor",
-            "",
-        );
-    }
-
-    /// Asserts that `text` is rejected naming exactly `key`, with `reason`
-    /// in the message, and (for parse errors) at the line of `line_of`.
-    #[track_caller]
-    fn assert_key(text: &str, key: &str, reason: &str, line_of: Option<&str>) {
-        let err = parse_err(text);
-        let (k, msg, line) = match &err {
-            SimError::ScenarioParse {
-                key, message, line, ..
-            } => (
-                key.clone().unwrap_or_default(),
-                message.clone(),
-                Some(*line),
-            ),
-            SimError::InvalidScenario { key, reason } => (key.clone(), reason.clone(), None),
-            other => panic!("unexpected error kind: {other:?}"),
-        };
-        assert_eq!(k, key, "{err}");
-        assert!(msg.contains(reason), "message `{msg}` lacks `{reason}`");
-        if let (Some(needle), Some(line)) = (line_of, line) {
-            let want = text.lines().position(|l| l.contains(needle)).unwrap() + 1;
-            assert_eq!(line, want, "{err}");
-        }
-        assert_eq!(err.exit_code(), 2);
-    }
-
-    const RK4: &str = "method = \"rk4\"\nsubsteps = 1\n";
-
-    /// The paper's scenario with its `[integrator]` body replaced.
-    fn with_integrator(body: &str) -> String {
-        assert!(PAPER.contains(RK4));
-        PAPER.replacen(RK4, body, 1)
-    }
-
-    #[test]
-    fn every_integrator_error_names_its_key() {
-        let dp = |rtol: &str, atol: &str, max_steps: &str| {
-            with_integrator(&format!(
-                "method = \"dormand-prince\"\nrtol = {rtol}\natol = {atol}\nmax_steps = {max_steps}\n"
-            ))
-        };
-        // Parse errors: the internally tagged table used to be reported as
-        // a whole (`integrator`, at its header line).
-        let rk4 = |line: &str| with_integrator(&format!("method = \"rk4\"\n{line}\n"));
-        let cases: Vec<(String, &str, &str, Option<&str>)> = vec![
-            (
-                rk4("substeps = \"one\""),
-                "integrator.substeps",
-                "invalid type: string",
-                Some("substeps"),
-            ),
-            (
-                rk4("substeps = -1"),
-                "integrator.substeps",
-                "integer `-1`",
-                Some("substeps"),
-            ),
-            (
-                rk4("substeps = 1.5"),
-                "integrator.substeps",
-                "floating point `1.5`",
-                Some("substeps"),
-            ),
-            (
-                rk4("substepz = 1"),
-                "integrator.substepz",
-                "unknown field",
-                Some("substepz"),
-            ),
-            (
-                rk4("substeps = 1\nrtol = 1e-6"),
-                "integrator.rtol",
-                "unknown field `rtol`, expected `substeps`",
-                Some("rtol"),
-            ),
-            (
-                with_integrator("method = \"dormand-prince\"\natol = 1e-9\nmax_steps = 10\n"),
-                "integrator.rtol",
-                "missing field `rtol`",
-                None,
-            ),
-            (
-                with_integrator("method = \"dormand-prince\"\nsubsteps = 1\n"),
-                "integrator.substeps",
-                "unknown field `substeps`",
-                Some("substeps"),
-            ),
-            (
-                dp("1e-6", "\"tiny\"", "10"),
-                "integrator.atol",
-                "expected f64",
-                Some("atol"),
-            ),
-            (
-                dp("1e-6", "1e-9", "-10"),
-                "integrator.max_steps",
-                "integer `-10`",
-                Some("max_steps"),
-            ),
-            (
-                dp("1e-6", "1e-9", "true"),
-                "integrator.max_steps",
-                "boolean `true`",
-                Some("max_steps"),
-            ),
-            (
-                dp("[1e-6]", "1e-9", "10"),
-                "integrator.rtol",
-                "sequence",
-                Some("rtol"),
-            ),
-            (
-                with_integrator("substeps = 1\n"),
-                "integrator.method",
-                "missing field `method`",
-                None,
-            ),
-            (
-                with_integrator("method = \"euler\"\nsubsteps = 1\n"),
-                "integrator.method",
-                "unknown variant `euler`",
-                Some("euler"),
-            ),
-            // Validation errors: key and why.
-            (
-                rk4("substeps = 0"),
-                "integrator.substeps",
-                "at least 1",
-                None,
-            ),
-            (
-                dp("-1e-6", "1e-9", "10"),
-                "integrator.rtol",
-                "must be finite and positive, got -0.000001",
-                None,
-            ),
-            (
-                dp("nan", "1e-9", "10"),
-                "integrator.rtol",
-                "finite and positive, got NaN",
-                None,
-            ),
-            (
-                dp("1e-6", "0.0", "10"),
-                "integrator.atol",
-                "finite and positive, got 0",
-                None,
-            ),
-            (
-                dp("1e-6", "inf", "10"),
-                "integrator.atol",
-                "finite and positive, got inf",
-                None,
-            ),
-            (
-                dp("1e-6", "1e-9", "0"),
-                "integrator.max_steps",
-                "at least 1",
-                None,
-            ),
-        ];
-        for (text, key, reason, line_of) in &cases {
-            assert_key(text, key, reason, *line_of);
-        }
-        // The well-formed Dormand–Prince table is accepted.
-        let ok = Scenario::from_toml_str(&dp("1e-6", "1e-9", "10")).unwrap();
-        assert_eq!(
-            ok.integrator,
-            Integrator::DormandPrince {
-                rtol: 1e-6,
-                atol: 1e-9,
-                max_steps: 10
+        },
+        "controllers[5].approximator.tfcmac.layers",
+        "",
+    );
+    check(
+        &|t| {
+            if let Some(ApproximatorSpec::Cmac(a)) = &mut t.controllers[3].approximator {
+                a.n_outputs = 3;
             }
-        );
-    }
+        },
+        "controllers[3].approximator.cmac.n_outputs",
+        "joints",
+    );
+    check(
+        &|t| t.controllers[4].options.width_floor = Some(-1.0),
+        "controllers[4].options.width_floor",
+        "",
+    );
+}
 
-    #[test]
-    fn friction_errors_name_the_coefficient() {
-        let coulomb = "c = [0.02, 0.02]";
-        assert!(PAPER.contains(coulomb));
-        // Validated while deserialised upstream: used to be `plant.friction`.
-        assert_key(
-            &PAPER.replacen(coulomb, "c = [0.02, -1.0]", 1),
-            "plant.friction.coulomb.c[1]",
-            "non-negative",
-            Some("c = [0.02, -1.0]"),
-        );
-        // One entry per joint: used to be a `qd` dimension mismatch at `plant.friction`.
-        assert_key(
-            &PAPER.replacen(coulomb, "c = [0.02]", 1),
-            "plant.friction.coulomb.c",
-            "needs 2 entries (one per joint), got 1",
+/// Asserts that `text` is rejected naming exactly `key`, with `reason`
+/// in the message, and (for parse errors) at the line of `line_of`.
+#[track_caller]
+fn assert_key(text: &str, key: &str, reason: &str, line_of: Option<&str>) {
+    let err = parse_err(text);
+    let (k, msg, line) = match &err {
+        SimError::ScenarioParse {
+            key, message, line, ..
+        } => (
+            key.clone().unwrap_or_default(),
+            message.clone(),
+            Some(*line),
+        ),
+        SimError::InvalidScenario { key, reason } => (key.clone(), reason.clone(), None),
+        other => panic!("unexpected error kind: {other:?}"),
+    };
+    assert_eq!(k, key, "{err}");
+    assert!(msg.contains(reason), "message `{msg}` lacks `{reason}`");
+    if let (Some(needle), Some(line)) = (line_of, line) {
+        let want = text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+        assert_eq!(line, want, "{err}");
+    }
+    assert_eq!(err.kind(), ErrorKind::BadInput);
+}
+
+const RK4: &str = "method = \"rk4\"\nsubsteps = 1\n";
+
+/// The paper's scenario with its `[integrator]` body replaced.
+fn with_integrator(body: &str) -> String {
+    assert!(PAPER.contains(RK4));
+    PAPER.replacen(RK4, body, 1)
+}
+
+#[test]
+fn every_integrator_error_names_its_key() {
+    let dp = |rtol: &str, atol: &str, max_steps: &str| {
+        with_integrator(&format!(
+            "method = \"dormand-prince\"\nrtol = {rtol}\natol = {atol}\nmax_steps = {max_steps}\n"
+        ))
+    };
+    // Parse errors: the internally tagged table used to be reported as
+    // a whole (`integrator`, at its header line).
+    let rk4 = |line: &str| with_integrator(&format!("method = \"rk4\"\n{line}\n"));
+    let cases: Vec<(String, &str, &str, Option<&str>)> = vec![
+        (
+            rk4("substeps = \"one\""),
+            "integrator.substeps",
+            "invalid type: string",
+            Some("substeps"),
+        ),
+        (
+            rk4("substeps = -1"),
+            "integrator.substeps",
+            "integer `-1`",
+            Some("substeps"),
+        ),
+        (
+            rk4("substeps = 1.5"),
+            "integrator.substeps",
+            "floating point `1.5`",
+            Some("substeps"),
+        ),
+        (
+            rk4("substepz = 1"),
+            "integrator.substepz",
+            "unknown field",
+            Some("substepz"),
+        ),
+        (
+            rk4("substeps = 1\nrtol = 1e-6"),
+            "integrator.rtol",
+            "unknown field `rtol`, expected `substeps`",
+            Some("rtol"),
+        ),
+        (
+            with_integrator("method = \"dormand-prince\"\natol = 1e-9\nmax_steps = 10\n"),
+            "integrator.rtol",
+            "missing field `rtol`",
             None,
-        );
-        let header =
-            "[plant.friction.coulomb] # Eq. (31): F(q') = 0.02 sgn(q')\nc = [0.02, 0.02]\n";
-        assert!(PAPER.contains(header));
-        let sum = |b: &str| {
-            PAPER.replacen(
+        ),
+        (
+            with_integrator("method = \"dormand-prince\"\nsubsteps = 1\n"),
+            "integrator.substeps",
+            "unknown field `substeps`",
+            Some("substeps"),
+        ),
+        (
+            dp("1e-6", "\"tiny\"", "10"),
+            "integrator.atol",
+            "expected f64",
+            Some("atol"),
+        ),
+        (
+            dp("1e-6", "1e-9", "-10"),
+            "integrator.max_steps",
+            "integer `-10`",
+            Some("max_steps"),
+        ),
+        (
+            dp("1e-6", "1e-9", "true"),
+            "integrator.max_steps",
+            "boolean `true`",
+            Some("max_steps"),
+        ),
+        (
+            dp("[1e-6]", "1e-9", "10"),
+            "integrator.rtol",
+            "sequence",
+            Some("rtol"),
+        ),
+        (
+            with_integrator("substeps = 1\n"),
+            "integrator.method",
+            "missing field `method`",
+            None,
+        ),
+        (
+            with_integrator("method = \"euler\"\nsubsteps = 1\n"),
+            "integrator.method",
+            "unknown variant `euler`",
+            Some("euler"),
+        ),
+        // Validation errors: key and why.
+        (
+            rk4("substeps = 0"),
+            "integrator.substeps",
+            "at least 1",
+            None,
+        ),
+        (
+            dp("-1e-6", "1e-9", "10"),
+            "integrator.rtol",
+            "must be finite and positive, got -0.000001",
+            None,
+        ),
+        (
+            dp("nan", "1e-9", "10"),
+            "integrator.rtol",
+            "finite and positive, got NaN",
+            None,
+        ),
+        (
+            dp("1e-6", "0.0", "10"),
+            "integrator.atol",
+            "finite and positive, got 0",
+            None,
+        ),
+        (
+            dp("1e-6", "inf", "10"),
+            "integrator.atol",
+            "finite and positive, got inf",
+            None,
+        ),
+        (
+            dp("1e-6", "1e-9", "0"),
+            "integrator.max_steps",
+            "at least 1",
+            None,
+        ),
+    ];
+    for (text, key, reason, line_of) in &cases {
+        assert_key(text, key, reason, *line_of);
+    }
+    // The well-formed Dormand–Prince table is accepted.
+    let ok = Scenario::from_toml_str(&dp("1e-6", "1e-9", "10")).unwrap();
+    assert_eq!(
+        ok.integrator,
+        Integrator::DormandPrince {
+            rtol: 1e-6,
+            atol: 1e-9,
+            max_steps: 10
+        }
+    );
+}
+
+#[test]
+fn friction_errors_name_the_coefficient() {
+    let coulomb = "c = [0.02, 0.02]";
+    assert!(PAPER.contains(coulomb));
+    // Validated while deserialised upstream: used to be `plant.friction`.
+    assert_key(
+        &PAPER.replacen(coulomb, "c = [0.02, -1.0]", 1),
+        "plant.friction.coulomb.c[1]",
+        "non-negative",
+        Some("c = [0.02, -1.0]"),
+    );
+    // One entry per joint: used to be a `qd` dimension mismatch at `plant.friction`.
+    assert_key(
+        &PAPER.replacen(coulomb, "c = [0.02]", 1),
+        "plant.friction.coulomb.c",
+        "needs 2 entries (one per joint), got 1",
+        None,
+    );
+    let header = "[plant.friction.coulomb] # Eq. (31): F(q') = 0.02 sgn(q')\nc = [0.02, 0.02]\n";
+    assert!(PAPER.contains(header));
+    let sum = |b: &str| {
+        PAPER.replacen(
                 header,
                 &format!(
                     "[plant.friction]\nsum = [{{ coulomb = {{ c = [0.02, 0.02] }} }}, {{ viscous = {{ b = {b} }} }}]\n"
                 ),
                 1,
             )
-        };
-        assert!(Scenario::from_toml_str(&sum("[0.1, 0.1]")).is_ok());
-        assert_key(
-            &sum("[0.1]"),
-            "plant.friction.sum[1].viscous.b",
-            "needs 2 entries",
-            None,
-        );
-        assert_key(
-            &sum("[0.1, -0.1]"),
-            "plant.friction.sum[1].viscous.b[1]",
-            "non-negative",
-            None,
-        );
-    }
+    };
+    assert!(Scenario::from_toml_str(&sum("[0.1, 0.1]")).is_ok());
+    assert_key(
+        &sum("[0.1]"),
+        "plant.friction.sum[1].viscous.b",
+        "needs 2 entries",
+        None,
+    );
+    assert_key(
+        &sum("[0.1, -0.1]"),
+        "plant.friction.sum[1].viscous.b[1]",
+        "non-negative",
+        None,
+    );
+}
 
-    #[test]
-    fn tagged_approximator_tables_name_the_inner_key() {
-        let centres = "centres = { kind = \"diagonal\", count = 9 }";
-        let init = "init = { kind = \"zeros\" }";
-        assert!(PAPER.contains(centres) && PAPER.contains(init));
-        let rbf = "controllers[2].approximator.rbf";
-        let cases = [
-            (
-                PAPER.replacen(
-                    centres,
-                    "centres = { kind = \"diagonal\", count = \"x\" }",
-                    1,
-                ),
-                format!("{rbf}.centres.count"),
-                "invalid type",
-            ),
-            (
-                PAPER.replacen(centres, "centres = { kind = \"diagonal\", cont = 9 }", 1),
-                format!("{rbf}.centres.cont"),
-                "unknown field",
-            ),
-            (
-                PAPER.replacen(init, "init = { kind = \"constant\", value = \"x\" }", 1),
-                format!("{rbf}.init.value"),
-                "expected f64",
-            ),
-            (
-                PAPER.replacen(init, "init = { kind = \"constant\" }", 1),
-                format!("{rbf}.init.value"),
-                "missing field `value`",
-            ),
-        ];
-        for (text, key, reason) in &cases {
-            assert_key(text, key, reason, None);
-        }
-        // A huge diagonal count is an error, not an overflow panic in fcmac.
-        assert_key(
-            &PAPER.replacen(
+#[test]
+fn tagged_approximator_tables_name_the_inner_key() {
+    let centres = "centres = { kind = \"diagonal\", count = 9 }";
+    let init = "init = { kind = \"zeros\" }";
+    assert!(PAPER.contains(centres) && PAPER.contains(init));
+    let rbf = "controllers[2].approximator.rbf";
+    let cases = [
+        (
+            PAPER.replacen(
                 centres,
-                "centres = { kind = \"diagonal\", count = 9223372036854775807 }",
+                "centres = { kind = \"diagonal\", count = \"x\" }",
                 1,
             ),
-            &format!("{rbf}.centres.count"),
-            "at most",
-            None,
-        );
+            format!("{rbf}.centres.count"),
+            "invalid type",
+        ),
+        (
+            PAPER.replacen(centres, "centres = { kind = \"diagonal\", cont = 9 }", 1),
+            format!("{rbf}.centres.cont"),
+            "unknown field",
+        ),
+        (
+            PAPER.replacen(init, "init = { kind = \"constant\", value = \"x\" }", 1),
+            format!("{rbf}.init.value"),
+            "expected f64",
+        ),
+        (
+            PAPER.replacen(init, "init = { kind = \"constant\" }", 1),
+            format!("{rbf}.init.value"),
+            "missing field `value`",
+        ),
+    ];
+    for (text, key, reason) in &cases {
+        assert_key(text, key, reason, None);
     }
+    // A huge diagonal count is an error, not an overflow panic in fcmac.
+    assert_key(
+        &PAPER.replacen(
+            centres,
+            "centres = { kind = \"diagonal\", count = 9223372036854775807 }",
+            1,
+        ),
+        &format!("{rbf}.centres.count"),
+        "at most",
+        None,
+    );
+}
 
-    #[test]
-    fn refinement_needs_exactly_one_fitting_key() {
-        let text = "[t]\nkind = \"k\"\na = \"x\"\nb = \"x\"\nc = 1.5\n[u]\nd = 2\n";
-        let all = entries(text).unwrap();
-        // Two keys hold the string "x": ambiguous, the table is kept.
-        assert_eq!(
-            refine(&all, "t", "invalid type: string \"x\", expected f64"),
-            None
-        );
-        let line = |p: Option<(String, usize)>| p.map(|(k, at)| (k, line_column(text, at).0));
-        assert_eq!(
-            line(refine(
-                &all,
-                "t",
-                "invalid type: floating point `1.5`, expected usize"
-            )),
-            Some(("t.c".to_owned(), 5))
-        );
-        // Only keys under the table count (`u.d` is not under `t`).
-        assert_eq!(
-            refine(&all, "t", "invalid value: integer `2`, expected u8"),
-            None
-        );
-        assert_eq!(
-            line(refine(&all, "t", "unknown field `b`, expected `a`")),
-            Some(("t.b".to_owned(), 4))
-        );
-        assert_eq!(
-            refine(&all, "t", "missing field `e`").map(|r| r.0),
-            Some("t.e".to_owned())
-        );
-        assert_eq!(refine(&all, "t", "something else entirely"), None);
-    }
+#[test]
+fn refinement_needs_exactly_one_fitting_key() {
+    let text = "[t]\nkind = \"k\"\na = \"x\"\nb = \"x\"\nc = 1.5\n[u]\nd = 2\n";
+    let all = entries(text).unwrap();
+    // Two keys hold the string "x": ambiguous, the table is kept.
+    assert_eq!(
+        refine(&all, "t", "invalid type: string \"x\", expected f64"),
+        None
+    );
+    let line = |p: Option<(String, usize)>| p.map(|(k, at)| (k, line_column(text, at).0));
+    assert_eq!(
+        line(refine(
+            &all,
+            "t",
+            "invalid type: floating point `1.5`, expected usize"
+        )),
+        Some(("t.c".to_owned(), 5))
+    );
+    // Only keys under the table count (`u.d` is not under `t`).
+    assert_eq!(
+        refine(&all, "t", "invalid value: integer `2`, expected u8"),
+        None
+    );
+    assert_eq!(
+        line(refine(&all, "t", "unknown field `b`, expected `a`")),
+        Some(("t.b".to_owned(), 4))
+    );
+    assert_eq!(
+        refine(&all, "t", "missing field `e`").map(|r| r.0),
+        Some("t.e".to_owned())
+    );
+    assert_eq!(refine(&all, "t", "something else entirely"), None);
+}
 
-    #[test]
-    fn unknown_controller_lists_the_available_ones() {
-        let s = Scenario::from_toml_str(PAPER).unwrap();
-        match s.controller("lqr") {
-            Err(SimError::UnknownController { name, available }) => {
-                assert_eq!(name, "lqr");
-                assert_eq!(available.len(), 6);
-            }
-            other => panic!("{other:?}"),
+#[test]
+fn unknown_controller_lists_the_available_ones() {
+    let s = Scenario::from_toml_str(PAPER).unwrap();
+    match s.controller("lqr") {
+        Err(SimError::UnknownController { name, available }) => {
+            assert_eq!(name, "lqr");
+            assert_eq!(available.len(), 6);
         }
+        other => panic!("{other:?}"),
     }
+}
 
-    #[test]
-    fn key_path_lookup_is_exact_on_known_offsets() {
-        let text = "a = 1\n[b]\nc = [1, 2]\n[[d]]\ne = 3\n[[d]]\nf = { g = 4 }\n";
-        let all = entries(text).unwrap();
-        let at = |needle: &str| key_path_at(&all, text.find(needle).unwrap()).unwrap();
-        assert_eq!(at("a ="), "a");
-        assert_eq!(at("c ="), "b.c");
-        assert_eq!(at("2]"), "b.c[1]");
-        assert_eq!(at("e ="), "d[0].e");
-        assert_eq!(at("g ="), "d[1].f.g");
-        assert_eq!(at("4 }"), "d[1].f.g");
-    }
+#[test]
+fn key_path_lookup_is_exact_on_known_offsets() {
+    let text = "a = 1\n[b]\nc = [1, 2]\n[[d]]\ne = 3\n[[d]]\nf = { g = 4 }\n";
+    let all = entries(text).unwrap();
+    let at = |needle: &str| key_path_at(&all, text.find(needle).unwrap()).unwrap();
+    assert_eq!(at("a ="), "a");
+    assert_eq!(at("c ="), "b.c");
+    assert_eq!(at("2]"), "b.c[1]");
+    assert_eq!(at("e ="), "d[0].e");
+    assert_eq!(at("g ="), "d[1].f.g");
+    assert_eq!(at("4 }"), "d[1].f.g");
+}

@@ -24,7 +24,10 @@ fn paper(duration: f64) -> Scenario {
 }
 
 fn arm_of(s: &Scenario) -> TwoLinkArm {
-    *s.plant.model.two_link().expect("the paper's plant is the two-link arm")
+    *s.plant
+        .model
+        .two_link()
+        .expect("the paper's plant is the two-link arm")
 }
 
 /// The completed run of `name` (a run that stopped is an error).

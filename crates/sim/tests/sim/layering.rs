@@ -1,15 +1,16 @@
 //! The library's layers import only downwards: `engine` (the sample loop,
 //! plant, trace, metrics) knows nothing above it, `spec` (scenario tables
 //! and their checks) builds on `engine`'s types, `build` (the one
-//! construction of a run) on both, `io` (files) and `plot` (figures) on
-//! everything below. `error` is shared by all. The checker reads the
+//! construction of a run) on both, `plot` (figures) and `io` (files) on
+//! everything below. `error` and `atomic` (atomic file writing) are shared
+//! by all. The checker reads the
 //! sources; `a_checker_that_sees_an_upward_import_fails` shows that it
 //! flags one.
 
 use std::path::{Path, PathBuf};
 
 /// The layers, bottom first.
-const LAYERS: &[&str] = &["error", "engine", "spec", "build", "io", "plot"];
+const LAYERS: &[&str] = &["error", "atomic", "engine", "spec", "build", "plot", "io"];
 
 fn layer_of(module: &str) -> Option<usize> {
     LAYERS.iter().position(|l| *l == module)
@@ -88,7 +89,12 @@ fn every_layer_imports_only_the_layers_below_it() {
     let mut bad = Vec::new();
     for f in &files {
         let rel = f.strip_prefix(&src).unwrap();
-        let top = rel.components().next().unwrap().as_os_str().to_string_lossy();
+        let top = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy();
         let module = top.trim_end_matches(".rs");
         if module == "lib" {
             continue;
@@ -116,5 +122,9 @@ fn a_checker_that_sees_an_upward_import_fails() {
             (4, "Experiment".to_owned())
         ]
     );
-    assert!(upward(layer_of("plot").unwrap(), "use crate::io::write_atomic;").is_empty());
+    assert!(upward(layer_of("io").unwrap(), "use crate::plot::boxplot;").is_empty());
+    assert_eq!(
+        upward(layer_of("plot").unwrap(), "use crate::io::write_json;"),
+        [(1, "io".to_owned())]
+    );
 }

@@ -27,7 +27,8 @@ fn allocations<C: Controller>(controller: &mut C, duration: f64, integrator: Int
     };
     let reference = SineReference::paper();
     let info = allocation_counter::measure(|| {
-        let trace = sim::engine::simulate(&plant, controller, &reference, &cfg, &mut |_, _| {}).unwrap();
+        let trace =
+            sim::engine::simulate(&plant, controller, &reference, &cfg, &mut |_, _| {}).unwrap();
         assert_eq!(trace.len(), (duration / 1e-3).round() as usize + 1);
     });
     info.count_total

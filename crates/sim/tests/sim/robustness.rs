@@ -270,10 +270,7 @@ fn measurement_noise_has_the_stated_statistics_and_is_seeded() {
     );
     // Seeded: the same seed reproduces the run bit for bit, another does not.
     assert_eq!(run_robust(&s, "pd").unwrap().trace, r.trace);
-    assert_ne!(
-        run_robust(&mk(12), "pd").unwrap().trace.tau,
-        r.trace.tau
-    );
+    assert_ne!(run_robust(&mk(12), "pd").unwrap().trace.tau, r.trace.tau);
 }
 
 #[test]
@@ -582,7 +579,8 @@ fn sweep_results_do_not_depend_on_the_thread_count() {
     );
     assert_ne!(bits(&one), bits(&other));
     // A drawn value lands in the scenario: sample 0's m2 is the one drawn.
-    let (drawn, values) = sim::spec::sweep::draw_sample(&s, s.sweep.as_ref().unwrap(), 42, 0).unwrap();
+    let (drawn, values) =
+        sim::spec::sweep::draw_sample(&s, s.sweep.as_ref().unwrap(), 42, 0).unwrap();
     let drawn = drawn.unwrap();
     assert_eq!(arm(&drawn).m2, values[0]);
     assert_eq!(drawn.initial_state.q[0], values[1]);
@@ -717,7 +715,11 @@ fn summary_statistics_match_their_definitions() {
 
 /// A sweep (or shard) of `s` with its files written into `dir`, as `sim
 /// sweep` does.
-fn sweep_to_dir(s: &Scenario, opts: &SweepOptions, dir: &Path) -> (sim::build::SweepSummary, PathBuf) {
+fn sweep_to_dir(
+    s: &Scenario,
+    opts: &SweepOptions,
+    dir: &Path,
+) -> (sim::build::SweepSummary, PathBuf) {
     let records = sim::sweep(s, opts, &|| {}).unwrap();
     sim::io::write_sweep_files(s, opts, &records, dir).unwrap()
 }

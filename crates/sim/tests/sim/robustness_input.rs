@@ -155,7 +155,10 @@ fn good_tables_are_accepted() {
         "{PAPER}\n[faults]\ntorque_limit = [60.0, 30.0]\nerror_bound = 1.0\n\n[sweep]\n[[sweep.params]]\nkey = \"initial_state.q[0]\"\ndist = {{ normal = [0.09, 0.01] }}\n"
     );
     let s = Scenario::from_toml_str(&text).unwrap();
-    assert_eq!(s.faults.unwrap().torque_limit, Some(vec![60.0, 30.0]));
+    assert_eq!(
+        s.faults.clone().unwrap().torque_limit,
+        Some(vec![60.0, 30.0])
+    );
     // And the fault and sweep tables survive the TOML round trip.
     let s = Scenario::from_toml_str(&text).unwrap();
     let back = Scenario::from_toml_str(&s.to_toml_string().unwrap()).unwrap();
