@@ -68,10 +68,11 @@ fn mse(net: &mut dyn Approximator) -> f64 {
     let mut y = [0.0; 2];
     let pts = samples();
     let mut s = 0.0;
+    let mut ws = net.workspace();
     net.reset_state();
     for x in &pts {
-        net.evaluate_into(x, &mut y).unwrap();
-        net.advance();
+        net.evaluate_into(&mut ws, x, &mut y).unwrap();
+        net.advance(&ws);
         let t = target(x);
         s += (y[0] - t[0]).powi(2) + (y[1] - t[1]).powi(2);
     }
@@ -84,6 +85,7 @@ fn train(net: &mut dyn Approximator, epochs: usize, sign: f64) {
     let mut y = [0.0; 2];
     let mut g = vec![0.0; net.n_params()];
     let mut step = vec![0.0; net.n_params()];
+    let mut ws = net.workspace();
     let rates: Vec<f64> = (0..net.n_params())
         .map(|k| {
             let kind = net
@@ -101,20 +103,20 @@ fn train(net: &mut dyn Approximator, epochs: usize, sign: f64) {
     for _ in 0..epochs {
         net.reset_state();
         for x in samples() {
-            net.evaluate_into(&x, &mut y).unwrap();
+            net.evaluate_into(&mut ws, &x, &mut y).unwrap();
             let t = target(&x);
             let c = [y[0] - t[0], y[1] - t[1]];
-            net.vjp_into(&x, &c, &mut g).unwrap();
+            net.vjp_into(&mut ws, &x, &c, &mut g).unwrap();
             for k in 0..g.len() {
                 step[k] = sign * rates[k] * g[k];
             }
-            if net.apply_step(&step).is_err() {
+            if net.apply_step(&mut ws, &step).is_err() {
                 // A step that would make a width non-positive is refused and
                 // θ kept; stop this run (only the wrong-direction run gets here).
                 return;
             }
             // The recurrent memory follows the sequence (the gradient holds it fixed).
-            net.advance();
+            net.advance(&ws);
         }
     }
 }
@@ -172,11 +174,12 @@ fn trained_tfcmac_saves_and_loads() {
     let mut net = Tfcmac::from_spec(&spec).unwrap();
     train(&mut net, 20, -1.0);
     let json = serde_json::to_string(&net).unwrap();
-    let mut back: Tfcmac = serde_json::from_str(&json).unwrap();
+    let back: Tfcmac = serde_json::from_str(&json).unwrap();
     let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+    let (mut ws_a, mut ws_b) = (net.workspace(), back.workspace());
     for x in samples() {
-        net.evaluate_into(&x, &mut a).unwrap();
-        back.evaluate_into(&x, &mut b).unwrap();
+        net.evaluate_into(&mut ws_a, &x, &mut a).unwrap();
+        back.evaluate_into(&mut ws_b, &x, &mut b).unwrap();
         for o in 0..2 {
             // serde_json's default parser may differ from the written value
             // by one ulp; the fcmac crate's own tests check bit-exactness.

@@ -88,14 +88,18 @@ fn bench_approximator(c: &mut Criterion) {
     let mut y = [0.0; 2];
     let mut g = vec![0.0; net.params().len()];
     let step = vec![0.0; net.params().len()];
+    let mut ws = net.workspace();
     c.bench_function("tfcmac_evaluate/10in_20rules_2out", |b| {
-        b.iter(|| net.evaluate_into(black_box(&x), &mut y).unwrap())
+        b.iter(|| net.evaluate_into(&mut ws, black_box(&x), &mut y).unwrap())
     });
     c.bench_function("tfcmac_vjp/10in_20rules_2out", |b| {
-        b.iter(|| net.vjp_into(black_box(&x), &[0.1, -0.2], &mut g).unwrap())
+        b.iter(|| {
+            net.vjp_into(&mut ws, black_box(&x), &[0.1, -0.2], &mut g)
+                .unwrap()
+        })
     });
     c.bench_function("tfcmac_apply_step/10in_20rules_2out", |b| {
-        b.iter(|| net.apply_step(black_box(&step)).unwrap())
+        b.iter(|| net.apply_step(&mut ws, black_box(&step)).unwrap())
     });
 }
 

@@ -1,7 +1,7 @@
 //! The neural/fuzzy adaptive controller of Eq. (19) and its gradient-form
 //! update laws (22)–(24), generic over [`fcmac::Approximator`].
 
-use fcmac::{Approximator, ParamKind};
+use fcmac::{ApproxWorkspace, Approximator, ParamKind};
 use serde::{Deserialize, Serialize};
 
 use crate::check::{check_len, check_update, non_negative, positive};
@@ -372,28 +372,30 @@ impl AdaptationLaw {
     }
 
     /// Writes the continuous-time parameter rate `θ̇` at input `x` and
-    /// sliding variable `alpha` into `theta_dot` (length `params().len()`).
-    /// Does not allocate.
+    /// sliding variable `alpha` into `theta_dot` (length `params().len()`),
+    /// with `ws` the approximator's workspace. Does not allocate.
     pub fn rate_into<A: Approximator>(
         &mut self,
-        approx: &mut A,
+        approx: &A,
+        ws: &mut ApproxWorkspace,
         x: &[f64],
         alpha: &[f64],
         theta_dot: &mut [f64],
     ) -> Result<(), ControlError> {
-        self.scaled_rate_into(approx, x, alpha, 1.0, theta_dot)
+        self.scaled_rate_into(approx, ws, x, alpha, 1.0, theta_dot)
     }
 
     /// `scale · θ̇` into `out` (the forward-Euler step for `scale = T_s`).
     pub(crate) fn scaled_rate_into<A: Approximator>(
         &mut self,
-        approx: &mut A,
+        approx: &A,
+        ws: &mut ApproxWorkspace,
         x: &[f64],
         alpha: &[f64],
         scale: f64,
         theta_dot: &mut [f64],
     ) -> Result<(), ControlError> {
-        self.step_into(approx, x, alpha, scale, Projection::NONE, theta_dot)
+        self.step_into(approx, ws, x, alpha, scale, Projection::NONE, theta_dot)
     }
 
     /// The whole parameter step of one update in one pass over θ: `scale · θ̇`
@@ -401,7 +403,8 @@ impl AdaptationLaw {
     /// (`Π(θ + step) − θ`), into `step`.
     pub(crate) fn step_into<A: Approximator>(
         &mut self,
-        approx: &mut A,
+        approx: &A,
+        ws: &mut ApproxWorkspace,
         x: &[f64],
         alpha: &[f64],
         scale: f64,
@@ -410,7 +413,7 @@ impl AdaptationLaw {
     ) -> Result<(), ControlError> {
         check_len("theta_dot", step.len(), self.grad.len())?;
         check_len("theta", approx.params().len(), self.grad.len())?;
-        approx.vjp_into(x, alpha, &mut self.grad)?;
+        approx.vjp_into(ws, x, alpha, &mut self.grad)?;
         let c = self.leakage.coefficient(alpha);
         let theta = approx.params();
         for g in &self.groups {
@@ -544,6 +547,10 @@ impl AdaptationLaw {
 /// optional projection of [`AdaptOptions`]. After each update
 /// [`Approximator::advance`] shifts the recurrent memory.
 ///
+/// The controller owns the approximator (the model) and its
+/// [`ApproxWorkspace`] (the scratch), allocated once in
+/// [`NeuralController::new`], so that an update does not allocate.
+///
 /// The paper's four controllers are this type with different approximators
 /// and rates (one generic law; see [`AdaptationLaw`]):
 /// RATFC (TSK fuzzy CMAC, [`LearningRates::ratfc`]), CMAC
@@ -556,6 +563,8 @@ impl AdaptationLaw {
 #[derive(Debug)]
 pub struct NeuralController<A: Approximator> {
     approx: A,
+    /// Scratch of `approx` (evaluation, VJP, validated step).
+    ws: ApproxWorkspace,
     input: InputVector,
     gains: Gains,
     rates: LearningRates,
@@ -619,6 +628,7 @@ impl<A: Approximator> NeuralController<A> {
         let param_norm = norm(&theta0);
         Ok(Self {
             x: vec![0.0; input.len(n)],
+            ws: approx.workspace(),
             approx,
             input,
             gains,
@@ -711,8 +721,13 @@ impl<A: Approximator> NeuralController<A> {
     /// continuous-time closed-loop analyses; `update` with `period = 0`
     /// computes `X` and `α` without adapting).
     pub fn parameter_rate_into(&mut self, theta_dot: &mut [f64]) -> Result<(), ControlError> {
-        self.law
-            .rate_into(&mut self.approx, &self.x, &self.sliding.alpha, theta_dot)
+        self.law.rate_into(
+            &self.approx,
+            &mut self.ws,
+            &self.x,
+            &self.sliding.alpha,
+            theta_dot,
+        )
     }
 }
 
@@ -742,7 +757,8 @@ impl<A: Approximator> Controller for NeuralController<A> {
             .compute(&self.gains.lambda, &measured, &reference)?;
         self.input
             .fill(&self.sliding, &measured, &reference, &mut self.x);
-        self.approx.evaluate_into(&self.x, &mut self.f_hat)?;
+        self.approx
+            .evaluate_into(&mut self.ws, &self.x, &mut self.f_hat)?;
         if let Some(i) = self.f_hat.iter().position(|v| !v.is_finite()) {
             return Err(ControlError::NonFinite {
                 what: "f_hat",
@@ -774,19 +790,20 @@ impl<A: Approximator> Controller for NeuralController<A> {
         if period > 0.0 && self.law.is_adaptive() {
             // The step and its projection `Π` in one pass.
             self.law.step_into(
-                &mut self.approx,
+                &self.approx,
+                &mut self.ws,
                 &self.x,
                 &self.sliding.alpha,
                 period,
                 Projection::of(&self.options),
                 &mut self.theta_dot,
             )?;
-            self.approx.apply_step(&self.theta_dot)?;
+            self.approx.apply_step(&mut self.ws, &self.theta_dot)?;
             // ‖θ‖ for the telemetry: the sum of squares comes from the pass
             // that applied the step (`fcmac::sum_of_squares`, the same bits as `norm`).
             self.param_norm = self.approx.param_norm_squared().sqrt();
         }
-        self.approx.advance();
+        self.approx.advance(&self.ws);
         self.saturated = saturated;
         tau.copy_from_slice(&self.tau);
         Ok(())
@@ -864,17 +881,31 @@ mod tests {
         fn param_groups(&self) -> &[ParamGroup] {
             &self.groups
         }
-        fn evaluate_into(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), FcmacError> {
-            self.net.evaluate_into(x, y)
+        fn workspace(&self) -> ApproxWorkspace {
+            self.net.workspace()
         }
-        fn vjp_into(&mut self, x: &[f64], c: &[f64], grad: &mut [f64]) -> Result<(), FcmacError> {
-            self.net.vjp_into(x, c, grad)
+        fn evaluate_into(
+            &self,
+            ws: &mut ApproxWorkspace,
+            x: &[f64],
+            y: &mut [f64],
+        ) -> Result<(), FcmacError> {
+            self.net.evaluate_into(ws, x, y)
+        }
+        fn vjp_into(
+            &self,
+            ws: &mut ApproxWorkspace,
+            x: &[f64],
+            c: &[f64],
+            grad: &mut [f64],
+        ) -> Result<(), FcmacError> {
+            self.net.vjp_into(ws, x, c, grad)
         }
         fn set_params(&mut self, theta: &[f64]) -> Result<(), FcmacError> {
             self.net.set_params(theta)
         }
-        fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError> {
-            self.net.apply_step(step)
+        fn apply_step(&mut self, ws: &mut ApproxWorkspace, step: &[f64]) -> Result<(), FcmacError> {
+            self.net.apply_step(ws, step)
         }
     }
 

@@ -258,7 +258,7 @@ fn generic_law_equals_eqs_22_to_24() {
         }
     }
     // The torque used the parameters before the step.
-    let mut before = net.clone();
+    let before = net.clone();
     let f = before.evaluate(&x).unwrap();
     assert_relative_eq!(ctl.f_hat()[0], f[0], epsilon = 1e-14);
 }
@@ -402,7 +402,7 @@ fn rcmac_adapts_recurrent_weights_and_advances_memory() {
     assert!(ctl.approximator().memory().iter().all(|&m| m == 0.0));
     let mut tau = [0.0; 2];
     // The step on the recurrent weights is T_s η_r (∂f̂/∂wʳ)ᵀ α, from the VJP.
-    let mut probe = net.clone();
+    let probe = net.clone();
     let (alpha, _) = alpha_and_x(&Gains::paper().lambda);
     let x = [Q[0], Q[1], QD[0], QD[1]];
     let g = probe.vjp(&x, &alpha).unwrap();

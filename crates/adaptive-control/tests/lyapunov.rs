@@ -244,7 +244,7 @@ fn ratfc_run(
         AdaptOptions::default(),
     )
     .unwrap();
-    let mut opt = star.clone();
+    let opt = star.clone();
     let theta_star = star.params().to_vec();
     let reference = SineReference::paper();
     let sample = |t: f64| {
@@ -386,7 +386,7 @@ fn identity_27_pointwise() {
     let alpha = ctl.telemetry().alpha.to_vec();
     let u_r = ctl.telemetry().u_r.to_vec();
     let (eps, taud) = ([0.03, -0.02], [0.1, 0.05]);
-    let mut opt = star.clone();
+    let opt = star.clone();
     let g = opt.evaluate(ctl.input()).unwrap();
     let (m, v, _) = mvg(&arm, &q, &qd);
     let mut rhs = [0.0; 2];
@@ -452,10 +452,10 @@ fn final_params(star: &Tfcmac, ts: Option<f64>, t_end: f64, h: f64) -> Vec<f64> 
         options,
     )
     .unwrap();
-    let mut opt = star.clone();
+    let opt = star.clone();
     let reference = SineReference::paper();
     // q̈ of the (b) plant for a torque τ: M α̇ = −V α − τ + g*(X).
-    let mut plant = |t: f64, q: [f64; 2], qd: [f64; 2], tau: &[f64]| -> [f64; 2] {
+    let plant = |t: f64, q: [f64; 2], qd: [f64; 2], tau: &[f64]| -> [f64; 2] {
         let (mut rq, mut rqd, mut rqdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
         reference.sample_into(t, &mut rq, &mut rqd, &mut rqdd);
         let e = [rq[0] - q[0], rq[1] - q[1]];

@@ -114,15 +114,16 @@ fn bench(c: &mut Criterion) {
         let mut group = c.benchmark_group(s.name);
         let x: Vec<f64> = (0..s.n_i).map(|i| 0.8 * ((i as f64) * 0.7).sin()).collect();
         let cot: Vec<f64> = (0..s.n_o).map(|o| 1.0 - 0.2 * o as f64).collect();
-        for (name, mut net) in nets(s) {
+        for (name, net) in nets(s) {
             let mut y = vec![0.0; s.n_o];
             let mut g = vec![0.0; net.n_params()];
+            let mut ws = net.workspace();
             group.bench_function(BenchmarkId::new("evaluate", name), |b| {
-                b.iter(|| net.evaluate_into(black_box(&x), &mut y).unwrap())
+                b.iter(|| net.evaluate_into(&mut ws, black_box(&x), &mut y).unwrap())
             });
             group.bench_function(BenchmarkId::new("vjp", name), |b| {
                 b.iter(|| {
-                    net.vjp_into(black_box(&x), black_box(&cot), &mut g)
+                    net.vjp_into(&mut ws, black_box(&x), black_box(&cot), &mut g)
                         .unwrap()
                 })
             });

@@ -13,6 +13,7 @@
 //! `[1, X_1 … X_ni]` (affine TSK). Only this module holds numeric kernels.
 
 use std::ops::Range;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::{FcmacError, ParamGroup, ParamKind};
 
@@ -45,9 +46,46 @@ enum Store {
     Fixed(Vec<f64>),
 }
 
-/// Per-evaluation scratch memory (allocated once).
-#[derive(Debug, Clone, PartialEq)]
-struct Scratch {
+/// The shape a workspace is allocated for: two networks with equal layouts
+/// can share one [`ApproxWorkspace`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Layout {
+    n_i: usize,
+    n_o: usize,
+    n_l: usize,
+    n_t: usize,
+    n_theta: usize,
+    /// Adaptive widths in θ (`n_l · n_i`) or none (`0`).
+    n_cand_inv: usize,
+}
+
+/// A value no model holds: a workspace that has computed nothing yet.
+const NO_STAMP: u64 = 0;
+
+/// Source of [`Core::stamp`] and [`Core::epoch`] values: every draw is new
+/// (across all networks of the process), so a stamp identifies one state of
+/// one network (and its clones while they stay equal).
+static STAMPS: AtomicU64 = AtomicU64::new(NO_STAMP + 1);
+
+#[inline]
+fn fresh_stamp() -> u64 {
+    STAMPS.fetch_add(1, Ordering::Relaxed)
+}
+
+/// Scratch memory of the networks of this crate: the forward pass (`F`, `r`,
+/// `φ`, the rule outputs `w`) cached for the VJP that follows an evaluation,
+/// the VJP's per-rule scales, and the candidate θ of a validated step.
+///
+/// Get one from [`crate::Approximator::workspace`] (allocated once, then
+/// reused: no evaluation allocates) and pass it to every call of the
+/// network that computes something. It holds no parameters and no state
+/// of the network: any workspace of the same layout (inputs, outputs, rules,
+/// terms and parameter groups) gives the same bits. A workspace that does
+/// not fit is rejected with [`FcmacError::DimensionMismatch`]
+/// (`what: "workspace"`).
+#[derive(Debug, Clone)]
+pub struct ApproxWorkspace {
+    layout: Layout,
     /// F_il, rule-major.
     f: Vec<f64>,
     /// r_l.
@@ -62,17 +100,21 @@ struct Scratch {
     gs: Vec<f64>,
     /// The X of the last `forward` (valid while `fwd` is).
     x: Vec<f64>,
-    /// Whether `f`, `r` and `phi` are those of `forward(x)` at the present θ
-    /// and recurrent memory (cleared by every change of either).
-    fwd: bool,
+    /// The [`Core::stamp`] of the network state whose `forward(x)` `f`, `r`
+    /// and `phi` hold ([`NO_STAMP`]: none).
+    fwd: u64,
     /// w_ol = Σ_t p_olt φ_t of the last evaluation, output-major.
     w: Vec<f64>,
-    /// Whether `w` belongs to the valid forward pass.
+    /// Whether `w` belongs to the forward pass held.
     w_ok: bool,
+    /// The [`Core::epoch`] in which `f` was computed ([`NO_STAMP`]: none):
+    /// what [`Core::advance`] may move into the recurrent memory.
+    last_epoch: u64,
 }
 
-/// Numeric core: the generic Gaussian receptive-field network.
-#[derive(Debug, Clone, PartialEq)]
+/// Numeric core: the generic Gaussian receptive-field network (the model:
+/// parameters, structure, values derived from θ, and the recurrent memory).
+#[derive(Debug, Clone)]
 pub(crate) struct Core {
     n_i: usize,
     n_o: usize,
@@ -85,17 +127,23 @@ pub(crate) struct Core {
     means: Store,
     widths: Store,
     rec: Option<Range<usize>>,
-    /// μ_il(t−T): membership values of the previous evaluation (recurrent only).
-    prev: Vec<f64>,
-    /// Whether `s.f` holds the F_il of an evaluation since construction or
-    /// the last `reset_state` (what `advance` moves into `prev`).
-    has_last: bool,
+    /// The recurrent memory μ_il(t−T): membership values of the previous
+    /// time step (recurrent only; dynamic state of the network, not scratch).
+    memory: Vec<f64>,
     /// 1 / v_il, refreshed whenever the widths change (no division in the
     /// hot paths).
     inv_w: Vec<f64>,
     /// `Σ θ_k²` by [`crate::sum_of_squares`], kept in step with θ.
     sq_norm: f64,
-    s: Scratch,
+    /// Identifies θ and the memory: fresh on construction and on every
+    /// change of either (a workspace's cached forward pass is valid while
+    /// the stamp it recorded is this one).
+    stamp: u64,
+    /// Identifies the recurrent run: fresh on construction and on
+    /// `reset_state` (the firing a workspace computed in an earlier run is
+    /// not moved into the memory).
+    epoch: u64,
+    layout: Layout,
 }
 
 /// Construction parameters of [`Core`].
@@ -261,25 +309,82 @@ impl Core {
             means,
             widths,
             rec,
-            prev: vec![0.0; mem],
-            has_last: false,
+            memory: vec![0.0; mem],
             inv_w: vec![0.0; n_mem],
             sq_norm,
-            s: Scratch {
-                f: vec![0.0; n_mem],
-                r: vec![0.0; n_l],
-                phi: vec![0.0; n_t],
-                cand: vec![0.0; n_theta],
-                cand_inv: vec![0.0; n_cand_inv],
-                gs: vec![0.0; n_l],
-                x: vec![0.0; p.n_i],
-                fwd: false,
-                w: vec![0.0; p.n_o * n_l],
-                w_ok: false,
+            stamp: fresh_stamp(),
+            epoch: fresh_stamp(),
+            layout: Layout {
+                n_i: p.n_i,
+                n_o: p.n_o,
+                n_l,
+                n_t,
+                n_theta,
+                n_cand_inv,
             },
         };
         core.refresh_inv();
         Ok(core)
+    }
+
+    /// A workspace for this network (and every network of the same layout).
+    pub(crate) fn workspace(&self) -> ApproxWorkspace {
+        let Layout {
+            n_i,
+            n_o,
+            n_l,
+            n_t,
+            n_theta,
+            n_cand_inv,
+        } = self.layout;
+        ApproxWorkspace {
+            layout: self.layout,
+            f: vec![0.0; n_l * n_i],
+            r: vec![0.0; n_l],
+            phi: vec![0.0; n_t],
+            cand: vec![0.0; n_theta],
+            cand_inv: vec![0.0; n_cand_inv],
+            gs: vec![0.0; n_l],
+            x: vec![0.0; n_i],
+            fwd: NO_STAMP,
+            w: vec![0.0; n_o * n_l],
+            w_ok: false,
+            last_epoch: NO_STAMP,
+        }
+    }
+
+    /// Rejects a workspace allocated for another layout.
+    #[inline]
+    fn check_ws(&self, ws: &ApproxWorkspace) -> Result<(), FcmacError> {
+        if ws.layout == self.layout {
+            Ok(())
+        } else {
+            Err(self.ws_mismatch(ws))
+        }
+    }
+
+    /// The error for a workspace of another layout: the first dimension
+    /// that differs, as `expected` (this network) and `got` (the workspace)
+    /// of `what: "workspace"`.
+    #[cold]
+    fn ws_mismatch(&self, ws: &ApproxWorkspace) -> FcmacError {
+        let (a, b) = (self.layout, ws.layout);
+        let (expected, got) = [
+            (a.n_i, b.n_i),
+            (a.n_o, b.n_o),
+            (a.n_l, b.n_l),
+            (a.n_t, b.n_t),
+            (a.n_theta, b.n_theta),
+            (a.n_cand_inv, b.n_cand_inv),
+        ]
+        .into_iter()
+        .find(|(e, g)| e != g)
+        .unwrap_or((0, 0));
+        FcmacError::DimensionMismatch {
+            what: "workspace",
+            expected,
+            got,
+        }
     }
 
     /// Recomputes `inv_w` from the widths.
@@ -338,7 +443,7 @@ impl Core {
     }
     /// μ(t−T), the recurrent memory (empty when not recurrent).
     pub(crate) fn memory(&self) -> &[f64] {
-        &self.prev
+        &self.memory
     }
 
     fn check_x(&self, x: &[f64]) -> Result<(), FcmacError> {
@@ -346,33 +451,29 @@ impl Core {
         check_finite("x", x)
     }
 
-    /// Drops the cached forward pass (θ or the recurrent memory changed).
+    /// Marks θ or the recurrent memory changed: every workspace's cached
+    /// forward pass of this network is stale.
     #[inline]
     fn invalidate(&mut self) {
-        self.s.fwd = false;
-        self.s.w_ok = false;
+        self.stamp = fresh_stamp();
     }
 
-    /// Computes F_il and r_l into the scratch buffers, and φ(X); reuses them
-    /// when X is bitwise the X of the last pass and nothing changed since
-    /// (an evaluation followed by a VJP at the same input computes the
-    /// exponentials once; the values are the same bits either way).
-    fn forward(&mut self, x: &[f64]) {
-        if self.s.fwd
-            && self.s.x.len() == x.len()
-            && self
-                .s
-                .x
-                .iter()
-                .zip(x)
-                .all(|(a, b)| a.to_bits() == b.to_bits())
+    /// Computes F_il and r_l into the workspace, and φ(X); reuses them
+    /// when X is bitwise the X of the last pass of `ws`, made for this
+    /// network with nothing changed since (an evaluation followed by a VJP
+    /// at the same input computes the exponentials once; the values are the
+    /// same bits either way).
+    fn forward(&self, ws: &mut ApproxWorkspace, x: &[f64]) {
+        ws.last_epoch = self.epoch;
+        if ws.fwd == self.stamp
+            && ws.x.len() == x.len()
+            && ws.x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits())
         {
-            self.has_last = true;
             return;
         }
-        self.s.w_ok = false;
-        self.s.x.copy_from_slice(x);
-        self.s.fwd = true;
+        ws.w_ok = false;
+        ws.x.copy_from_slice(x);
+        ws.fwd = self.stamp;
         let n_i = self.n_i;
         let means: &[f64] = match &self.means {
             Store::Theta(r) => &self.theta[r.clone()],
@@ -382,11 +483,11 @@ impl Core {
             Some(r) => &self.theta[r.clone()],
             None => &[],
         };
-        let f_all = &mut self.s.f[..self.n_l * n_i];
+        let f_all = &mut ws.f[..self.n_l * n_i];
         let means = &means[..f_all.len()];
         let inv = &self.inv_w[..f_all.len()];
         if wr.is_empty() {
-            for (l, r) in self.s.r.iter_mut().enumerate() {
+            for (l, r) in ws.r.iter_mut().enumerate() {
                 let span = l * n_i..(l + 1) * n_i;
                 let mut s = 0.0;
                 for (((f, m), q), xi) in f_all[span.clone()]
@@ -402,8 +503,8 @@ impl Core {
             }
         } else {
             let wr = &wr[..f_all.len()];
-            let prev = &self.prev[..f_all.len()];
-            for (l, r) in self.s.r.iter_mut().enumerate() {
+            let prev = &self.memory[..f_all.len()];
+            for (l, r) in ws.r.iter_mut().enumerate() {
                 let mut s = 0.0;
                 for i in 0..n_i {
                     let idx = l * n_i + i;
@@ -415,48 +516,55 @@ impl Core {
                 *r = (-s).exp();
             }
         }
-        self.has_last = true;
         match self.terms {
-            Terms::Constant => self.s.phi[0] = 1.0,
-            Terms::Linear => self.s.phi.copy_from_slice(x),
+            Terms::Constant => ws.phi[0] = 1.0,
+            Terms::Linear => ws.phi.copy_from_slice(x),
             Terms::Affine => {
-                self.s.phi[0] = 1.0;
-                self.s.phi[1..].copy_from_slice(x);
+                ws.phi[0] = 1.0;
+                ws.phi[1..].copy_from_slice(x);
             }
         }
     }
 
-    pub(crate) fn evaluate_into(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), FcmacError> {
+    pub(crate) fn evaluate_into(
+        &self,
+        ws: &mut ApproxWorkspace,
+        x: &[f64],
+        y: &mut [f64],
+    ) -> Result<(), FcmacError> {
+        self.check_ws(ws)?;
         self.check_x(x)?;
         check_len("y", self.n_o, y.len())?;
-        self.forward(x);
+        self.forward(ws, x);
         let p = &self.theta[self.cons.clone()];
         let (n_l, n_t) = (self.n_l, self.n_t);
         for (o, yo) in y.iter_mut().enumerate() {
             let mut acc = 0.0;
             for l in 0..n_l {
                 let base = (o * n_l + l) * n_t;
-                let w = dot(&p[base..base + n_t], &self.s.phi);
-                self.s.w[o * n_l + l] = w;
-                acc += w * self.s.r[l];
+                let w = dot(&p[base..base + n_t], &ws.phi);
+                ws.w[o * n_l + l] = w;
+                acc += w * ws.r[l];
             }
             *yo = acc;
         }
-        self.s.w_ok = true;
+        ws.w_ok = true;
         check_finite("y", y)
     }
 
     pub(crate) fn vjp_into(
-        &mut self,
+        &self,
+        ws: &mut ApproxWorkspace,
         x: &[f64],
         c: &[f64],
         grad: &mut [f64],
     ) -> Result<(), FcmacError> {
+        self.check_ws(ws)?;
         self.check_x(x)?;
         check_len("c", self.n_o, c.len())?;
         check_finite("c", c)?;
         check_len("grad", self.theta.len(), grad.len())?;
-        self.forward(x);
+        self.forward(ws, x);
         let (n_i, n_l, n_t) = (self.n_i, self.n_l, self.n_t);
         // Finiteness of the gradient without a second pass over it: `bad`
         // collects a sufficient condition for a non-finite entry, and only
@@ -467,14 +575,14 @@ impl Core {
         // an entry `c_o r_l · φ_t` is non-finite only if `c_o r_l` is or the
         // product overflows; rounding is monotone, so
         // `|c_o r_l| · max_t |φ_t|` finite rules both out for the block.
-        let phi_max = self.s.phi.iter().fold(0.0f64, |m, p| m.max(p.abs()));
+        let phi_max = ws.phi.iter().fold(0.0f64, |m, p| m.max(p.abs()));
         let cons = self.cons.clone();
         for o in 0..self.n_o {
             for l in 0..n_l {
                 let base = cons.start + (o * n_l + l) * n_t;
-                let cr = c[o] * self.s.r[l];
+                let cr = c[o] * ws.r[l];
                 bad |= !(cr.abs() * phi_max).is_finite();
-                for (gt, ph) in grad[base..base + n_t].iter_mut().zip(&self.s.phi) {
+                for (gt, ph) in grad[base..base + n_t].iter_mut().zip(&ws.phi) {
                     *gt = cr * ph;
                 }
             }
@@ -492,27 +600,25 @@ impl Core {
             for l in 0..n_l {
                 let mut g = 0.0;
                 for o in 0..self.n_o {
-                    let w = if self.s.w_ok {
-                        self.s.w[o * n_l + l]
+                    let w = if ws.w_ok {
+                        ws.w[o * n_l + l]
                     } else {
                         let base = (o * n_l + l) * n_t;
-                        dot(&p[base..base + n_t], &self.s.phi)
+                        dot(&p[base..base + n_t], &ws.phi)
                     };
                     g += c[o] * w;
                 }
-                self.s.gs[l] = 2.0 * g * self.s.r[l];
+                ws.gs[l] = 2.0 * g * ws.r[l];
             }
             let rest = &mut grad[cons.end..];
             let (gm, rest) = rest.split_at_mut(if has_m { n_mem } else { 0 });
             let (gv, rest) = rest.split_at_mut(if has_v { n_mem } else { 0 });
             let gw = &mut rest[..if has_r { n_mem } else { 0 }];
-            let rows = self
-                .s
-                .f
-                .chunks_exact(n_i)
-                .zip(self.inv_w.chunks_exact(n_i))
-                .zip(&self.s.gs)
-                .enumerate();
+            let rows =
+                ws.f.chunks_exact(n_i)
+                    .zip(self.inv_w.chunks_exact(n_i))
+                    .zip(&ws.gs)
+                    .enumerate();
             for (l, ((f, q), &sl)) in rows {
                 let span = l * n_i..(l + 1) * n_i;
                 // ∂r_l/∂m_il = 2 r_l F_il / v_il and ∂r_l/∂v_il = 2 r_l F_il² / v_il
@@ -547,7 +653,7 @@ impl Core {
                 }
                 // ∂r_l/∂wʳ_il = −2 r_l F_il μ_il(t−T) / v_il
                 if has_r {
-                    let prev = &self.prev[span.clone()];
+                    let prev = &self.memory[span.clone()];
                     for (((g, f), q), m) in gw[span].iter_mut().zip(f).zip(q).zip(prev) {
                         let v = -sl * f * q * m;
                         *g = v;
@@ -565,36 +671,40 @@ impl Core {
 
     /// r_l into `r` (length n_l).
     pub(crate) fn receptive_fields_into(
-        &mut self,
+        &self,
+        ws: &mut ApproxWorkspace,
         x: &[f64],
         r: &mut [f64],
     ) -> Result<(), FcmacError> {
+        self.check_ws(ws)?;
         self.check_x(x)?;
         check_len("r", self.n_l, r.len())?;
-        self.forward(x);
-        r.copy_from_slice(&self.s.r);
+        self.forward(ws, x);
+        r.copy_from_slice(&ws.r);
         Ok(())
     }
 
     /// r, and the compact Jacobians ∂r_l/∂m_il, ∂r_l/∂v_il (rule-major).
     pub(crate) fn receptive_field_jacobians_into(
-        &mut self,
+        &self,
+        ws: &mut ApproxWorkspace,
         x: &[f64],
         r: &mut [f64],
         r_m: &mut [f64],
         r_v: &mut [f64],
     ) -> Result<(), FcmacError> {
+        self.check_ws(ws)?;
         self.check_x(x)?;
         check_len("r", self.n_l, r.len())?;
         check_len("r_m", self.n_l * self.n_i, r_m.len())?;
         check_len("r_v", self.n_l * self.n_i, r_v.len())?;
-        self.forward(x);
+        self.forward(ws, x);
         for l in 0..self.n_l {
-            r[l] = self.s.r[l];
+            r[l] = ws.r[l];
             for i in 0..self.n_i {
                 let idx = l * self.n_i + i;
-                let f = self.s.f[idx];
-                let dm = 2.0 * self.s.r[l] * f * self.inv_w[idx];
+                let f = ws.f[idx];
+                let dm = 2.0 * ws.r[l] * f * self.inv_w[idx];
                 r_m[idx] = dm;
                 r_v[idx] = dm * f;
             }
@@ -621,7 +731,12 @@ impl Core {
         Ok(())
     }
 
-    pub(crate) fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError> {
+    pub(crate) fn apply_step(
+        &mut self,
+        ws: &mut ApproxWorkspace,
+        step: &[f64],
+    ) -> Result<(), FcmacError> {
+        self.check_ws(ws)?;
         check_len("step", self.theta.len(), step.len())?;
         // Three branch-free passes that vectorise: the candidate θ + step;
         // over the adaptive widths, their positivity and 1 / v; and
@@ -632,8 +747,7 @@ impl Core {
         // a sum that overflows with every entry finite only sends the step
         // through the full checks, which then accept it. On any failure the
         // full checks below run to report the same error as before.
-        let mut cand = std::mem::take(&mut self.s.cand);
-        let mut cand_inv = std::mem::take(&mut self.s.cand_inv);
+        let (cand, cand_inv) = (&mut ws.cand, &mut ws.cand_inv);
         let n = self.theta.len();
         let (theta, step, out) = (&self.theta[..n], &step[..n], &mut cand[..n]);
         for ((c, t), s) in out.iter_mut().zip(theta).zip(step) {
@@ -652,51 +766,52 @@ impl Core {
         let sq = crate::sum_of_squares(out);
         bad |= !sq.is_finite();
         let res = if bad {
-            check_finite("step", step).and_then(|()| self.validate(&cand))
+            check_finite("step", step).and_then(|()| self.validate(cand))
         } else {
             Ok(())
         };
         if res.is_ok() {
-            std::mem::swap(&mut self.theta, &mut cand);
+            std::mem::swap(&mut self.theta, cand);
             if !wr.is_empty() {
-                std::mem::swap(&mut self.inv_w, &mut cand_inv);
+                std::mem::swap(&mut self.inv_w, cand_inv);
             }
             self.sq_norm = sq;
             self.invalidate();
         }
-        self.s.cand = cand;
-        self.s.cand_inv = cand_inv;
         res
     }
 
-    /// μ(t−T) ← exp(−F²) of the last evaluation (zeros if none since the
-    /// last reset). The memberships are computed here, once per time step,
-    /// rather than in every evaluation.
-    pub(crate) fn advance(&mut self) {
-        if self.prev.is_empty() {
+    /// μ(t−T) ← exp(−F²) of the last evaluation of this network through
+    /// `ws` (zeros if `ws` holds none since construction or the last reset).
+    /// The memberships are computed here, once per time step, rather than in
+    /// every evaluation.
+    pub(crate) fn advance(&mut self, ws: &ApproxWorkspace) {
+        if self.memory.is_empty() {
             return;
         }
         self.invalidate();
-        if self.has_last {
-            for (p, f) in self.prev.iter_mut().zip(&self.s.f) {
+        // The epoch is fresh per network and run, so a match means `ws.f`
+        // was computed by this network (same layout) since the last reset.
+        if ws.last_epoch == self.epoch {
+            for (p, f) in self.memory.iter_mut().zip(&ws.f) {
                 *p = (-(f * f)).exp();
             }
         } else {
-            self.prev.fill(0.0);
+            self.memory.fill(0.0);
         }
     }
 
     pub(crate) fn reset_state(&mut self) {
-        self.prev.fill(0.0);
-        self.has_last = false;
+        self.memory.fill(0.0);
+        self.epoch = fresh_stamp();
         self.invalidate();
     }
 
     /// Replaces the recurrent memory (validated: finite, right length).
     pub(crate) fn set_memory(&mut self, mem: &[f64]) -> Result<(), FcmacError> {
-        check_len("memory", self.prev.len(), mem.len())?;
+        check_len("memory", self.memory.len(), mem.len())?;
         check_finite("memory", mem)?;
-        self.prev.copy_from_slice(mem);
+        self.memory.copy_from_slice(mem);
         self.invalidate();
         Ok(())
     }
@@ -737,22 +852,26 @@ mod tests {
     #[test]
     fn vjp_reports_an_overflowing_consequent_gradient() {
         // One rule, r = exp(−0.01); ∂y/∂p_0 = c r x_0 = 1e10 · 0.99 · 1e300 = ∞.
-        let mut net = core(
+        let net = core(
             Terms::Linear,
             &[0.0, 0.0],
             &[1e301, 1.0],
             &[0.0, 0.0],
             false,
         );
+        let mut ws = net.workspace();
         let mut grad = [0.0; 2];
-        let err = net.vjp_into(&[1e300, 0.0], &[1e10], &mut grad).unwrap_err();
+        let err = net
+            .vjp_into(&mut ws, &[1e300, 0.0], &[1e10], &mut grad)
+            .unwrap_err();
         assert_eq!(Err(err), full_scan(&grad));
         assert!(matches!(
             full_scan(&grad),
             Err(FcmacError::NonFinite { index: 0, value, .. }) if value == f64::INFINITY
         ));
         // The same network at a moderate cotangent: finite, no error.
-        net.vjp_into(&[1e300, 0.0], &[1e-10], &mut grad).unwrap();
+        net.vjp_into(&mut ws, &[1e300, 0.0], &[1e-10], &mut grad)
+            .unwrap();
         assert!(grad.iter().all(|g| g.is_finite()) && grad[0] != 0.0);
     }
 
@@ -760,9 +879,12 @@ mod tests {
     fn vjp_reports_an_overflowing_antecedent_gradient() {
         // Finite consequent gradient (c r = e⁻¹), but ∂y/∂m = 2 p r F / v
         // = 2 · 1e10 · e⁻¹ · 1 · 1e300 = ∞ (and ∂y/∂v likewise).
-        let mut net = core(Terms::Constant, &[0.0], &[1e-300], &[1e10], true);
+        let net = core(Terms::Constant, &[0.0], &[1e-300], &[1e10], true);
+        let mut ws = net.workspace();
         let mut grad = [0.0; 3];
-        let err = net.vjp_into(&[1e-300], &[1.0], &mut grad).unwrap_err();
+        let err = net
+            .vjp_into(&mut ws, &[1e-300], &[1.0], &mut grad)
+            .unwrap_err();
         assert!(grad[0].is_finite());
         assert_eq!(Err(err), full_scan(&grad));
         assert!(matches!(
@@ -780,12 +902,13 @@ mod tests {
             &[0.3, -1.0, 2.5],
             true,
         );
+        let mut ws = net.workspace();
         let in_order = crate::sum_of_squares;
         let step: Vec<f64> = (0..net.params().len())
             .map(|k| 1e-3 * (k as f64 + 0.5).sin())
             .collect();
         for _ in 0..5 {
-            net.apply_step(&step).unwrap();
+            net.apply_step(&mut ws, &step).unwrap();
             assert_eq!(
                 net.param_norm_squared().to_bits(),
                 in_order(net.params()).to_bits()
@@ -795,7 +918,7 @@ mod tests {
         let before = net.params().to_vec();
         let mut bad = vec![0.0; before.len()];
         bad[net.cons.end + 2] = -10.0;
-        assert!(net.apply_step(&bad).is_err());
+        assert!(net.apply_step(&mut ws, &bad).is_err());
         assert_eq!(net.params(), &before[..]);
         assert_eq!(
             net.param_norm_squared().to_bits(),

@@ -10,6 +10,7 @@ mod spec;
 mod tfcmac;
 
 pub use cmac::{Cmac, CmacParts, CmacSpec};
+pub use core::ApproxWorkspace;
 pub use error::FcmacError;
 pub use norm::sum_of_squares;
 pub use rbf::{MAX_GRID_CENTRES, Rbf, RbfCentres, RbfParts, RbfSpec};
@@ -48,23 +49,36 @@ pub struct ParamGroup {
 /// A parametric function approximator `y = f(x; θ)` with exact derivatives,
 /// driven by adaptive laws through this trait alone.
 ///
-/// Scratch memory lives inside the approximator (allocated at construction),
-/// so that [`Approximator::evaluate_into`] and [`Approximator::vjp_into`] do
-/// not allocate.
+/// The model/workspace split (as in `robot-dynamics` and Pinocchio's
+/// `Model`/`Data`): the approximator is the model (structure, θ, values
+/// derived from θ and, for the recurrent CMAC, the recurrent memory, which is
+/// dynamic state); every buffer a computation writes lives in an
+/// [`ApproxWorkspace`] from [`Approximator::workspace`], allocated once and
+/// passed to each call. Evaluation takes `&self`, so that
+/// [`Approximator::evaluate_into`], [`Approximator::vjp_into`] and
+/// [`Approximator::apply_step`] do not allocate. The workspace caches the
+/// forward pass of the last evaluation for a VJP at the same input; it never
+/// changes the result (any fitting workspace gives the same bits).
 ///
 /// # Example: one gradient step on `½‖y − y*‖²`, for any approximator
 ///
 /// ```
-/// use fcmac::{Approximator, Tfcmac, TfcmacSpec, ConsequentForm, Init};
+/// use fcmac::{ApproxWorkspace, Approximator, Tfcmac, TfcmacSpec, ConsequentForm, Init};
 ///
-/// fn descend(net: &mut dyn Approximator, x: &[f64], target: &[f64], rate: f64) {
+/// fn descend(
+///     net: &mut dyn Approximator,
+///     ws: &mut ApproxWorkspace,
+///     x: &[f64],
+///     target: &[f64],
+///     rate: f64,
+/// ) {
 ///     let mut y = vec![0.0; net.n_outputs()];
-///     net.evaluate_into(x, &mut y).unwrap();
+///     net.evaluate_into(ws, x, &mut y).unwrap();
 ///     let c: Vec<f64> = y.iter().zip(target).map(|(a, b)| a - b).collect();
 ///     let mut g = vec![0.0; net.params().len()];
-///     net.vjp_into(x, &c, &mut g).unwrap();
+///     net.vjp_into(ws, x, &c, &mut g).unwrap();
 ///     let step: Vec<f64> = g.iter().map(|gi| -rate * gi).collect();
-///     net.apply_step(&step).unwrap();
+///     net.apply_step(ws, &step).unwrap();
 /// }
 ///
 /// let spec = TfcmacSpec {
@@ -77,10 +91,11 @@ pub struct ParamGroup {
 ///     init: Init::Zeros,
 /// };
 /// let mut net = Tfcmac::from_spec(&spec).unwrap();
+/// let mut ws = net.workspace(); // allocate once, reuse for every call
 /// let (x, target) = ([0.3, -0.2], [0.5]);
 /// let before = (net.evaluate(&x).unwrap()[0] - target[0]).abs();
 /// for _ in 0..50 {
-///     descend(&mut net, &x, &target, 0.5);
+///     descend(&mut net, &mut ws, &x, &target, 0.5);
 /// }
 /// let after = (net.evaluate(&x).unwrap()[0] - target[0]).abs();
 /// assert!(after < 1e-3 * before);
@@ -96,19 +111,36 @@ pub trait Approximator {
     fn params(&self) -> &[f64];
     /// How θ splits into groups.
     fn param_groups(&self) -> &[ParamGroup];
+    /// Allocates a workspace for this approximator (it also fits every
+    /// approximator of the same layout).
+    fn workspace(&self) -> ApproxWorkspace;
     /// Evaluates `y = f(x; θ)`. Recurrent approximators use their stored
-    /// previous firing and do not change it (see [`Approximator::advance`]).
-    fn evaluate_into(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), FcmacError>;
+    /// memory and do not change it (see [`Approximator::advance`]).
+    fn evaluate_into(
+        &self,
+        ws: &mut ApproxWorkspace,
+        x: &[f64],
+        y: &mut [f64],
+    ) -> Result<(), FcmacError>;
     /// Vector–Jacobian product: writes `(∂y/∂θ)ᵀ c` at input `x` into `grad`
     /// (length `params().len()`).
-    fn vjp_into(&mut self, x: &[f64], c: &[f64], grad: &mut [f64]) -> Result<(), FcmacError>;
+    fn vjp_into(
+        &self,
+        ws: &mut ApproxWorkspace,
+        x: &[f64],
+        c: &[f64],
+        grad: &mut [f64],
+    ) -> Result<(), FcmacError>;
     /// Replaces θ after validation (finite; widths positive).
     fn set_params(&mut self, theta: &[f64]) -> Result<(), FcmacError>;
-    /// `θ ← θ + step`, validated like [`Approximator::set_params`]; on error θ is unchanged.
-    fn apply_step(&mut self, step: &[f64]) -> Result<(), FcmacError>;
-    /// Shifts the firing computed by the last evaluation into the recurrent
-    /// memory (no-op for static approximators).
-    fn advance(&mut self) {}
+    /// `θ ← θ + step`, validated like [`Approximator::set_params`]; on error
+    /// θ is unchanged. The candidate θ is built in `ws`.
+    fn apply_step(&mut self, ws: &mut ApproxWorkspace, step: &[f64]) -> Result<(), FcmacError>;
+    /// Shifts the firing computed by the last evaluation through `ws` into
+    /// the recurrent memory (no-op for static approximators).
+    fn advance(&mut self, ws: &ApproxWorkspace) {
+        let _ = ws;
+    }
     /// Clears recurrent memory (no-op for static approximators).
     fn reset_state(&mut self) {}
 
@@ -131,16 +163,20 @@ pub trait Approximator {
             .find(|g| g.kind == kind)
             .map(|g| g.range.clone())
     }
-    /// Allocating wrapper of [`Approximator::evaluate_into`].
-    fn evaluate(&mut self, x: &[f64]) -> Result<Vec<f64>, FcmacError> {
+    /// Allocating wrapper of [`Approximator::evaluate_into`] (with a fresh
+    /// workspace).
+    fn evaluate(&self, x: &[f64]) -> Result<Vec<f64>, FcmacError> {
+        let mut ws = self.workspace();
         let mut y = vec![0.0; self.n_outputs()];
-        self.evaluate_into(x, &mut y)?;
+        self.evaluate_into(&mut ws, x, &mut y)?;
         Ok(y)
     }
-    /// Allocating wrapper of [`Approximator::vjp_into`].
-    fn vjp(&mut self, x: &[f64], c: &[f64]) -> Result<Vec<f64>, FcmacError> {
+    /// Allocating wrapper of [`Approximator::vjp_into`] (with a fresh
+    /// workspace).
+    fn vjp(&self, x: &[f64], c: &[f64]) -> Result<Vec<f64>, FcmacError> {
+        let mut ws = self.workspace();
         let mut g = vec![0.0; self.params().len()];
-        self.vjp_into(x, c, &mut g)?;
+        self.vjp_into(&mut ws, x, c, &mut g)?;
         Ok(g)
     }
 }
@@ -180,11 +216,12 @@ macro_rules! common_impl {
             }
             /// Writes the receptive-field vector `r` of Eq. (14) (length `n_rules`).
             pub fn receptive_fields_into(
-                &mut self,
+                &self,
+                ws: &mut $crate::ApproxWorkspace,
                 x: &[f64],
                 r: &mut [f64],
             ) -> Result<(), $crate::FcmacError> {
-                self.core.receptive_fields_into(x, r)
+                self.core.receptive_fields_into(ws, x, r)
             }
             /// Writes `r` and the receptive-field Jacobians of Eq. (21):
             /// `r_m[l · n_i + i] = ∂r_l/∂m_il = 2 r_l F_il / v_il` and
@@ -193,13 +230,14 @@ macro_rules! common_impl {
             /// `(n_i·n_l) × n_l` matrices (row `l · n_i + i`, column `l`): `r_l`
             /// depends on its own means and widths only.
             pub fn receptive_field_jacobians_into(
-                &mut self,
+                &self,
+                ws: &mut $crate::ApproxWorkspace,
                 x: &[f64],
                 r: &mut [f64],
                 r_m: &mut [f64],
                 r_v: &mut [f64],
             ) -> Result<(), $crate::FcmacError> {
-                self.core.receptive_field_jacobians_into(x, r, r_m, r_v)
+                self.core.receptive_field_jacobians_into(ws, x, r, r_m, r_v)
             }
         }
 
@@ -219,32 +257,41 @@ macro_rules! common_impl {
             fn param_groups(&self) -> &[$crate::ParamGroup] {
                 self.core.param_groups()
             }
+            fn workspace(&self) -> $crate::ApproxWorkspace {
+                self.core.workspace()
+            }
             fn evaluate_into(
-                &mut self,
+                &self,
+                ws: &mut $crate::ApproxWorkspace,
                 x: &[f64],
                 y: &mut [f64],
             ) -> Result<(), $crate::FcmacError> {
-                self.core.evaluate_into(x, y)
+                self.core.evaluate_into(ws, x, y)
             }
             fn vjp_into(
-                &mut self,
+                &self,
+                ws: &mut $crate::ApproxWorkspace,
                 x: &[f64],
                 c: &[f64],
                 grad: &mut [f64],
             ) -> Result<(), $crate::FcmacError> {
-                self.core.vjp_into(x, c, grad)
+                self.core.vjp_into(ws, x, c, grad)
             }
             fn set_params(&mut self, theta: &[f64]) -> Result<(), $crate::FcmacError> {
                 self.core.set_params(theta)
             }
-            fn apply_step(&mut self, step: &[f64]) -> Result<(), $crate::FcmacError> {
-                self.core.apply_step(step)
+            fn apply_step(
+                &mut self,
+                ws: &mut $crate::ApproxWorkspace,
+                step: &[f64],
+            ) -> Result<(), $crate::FcmacError> {
+                self.core.apply_step(ws, step)
             }
             fn param_norm_squared(&self) -> f64 {
                 self.core.param_norm_squared()
             }
-            fn advance(&mut self) {
-                self.core.advance()
+            fn advance(&mut self, ws: &$crate::ApproxWorkspace) {
+                self.core.advance(ws)
             }
             fn reset_state(&mut self) {
                 self.core.reset_state()

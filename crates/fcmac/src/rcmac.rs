@@ -56,10 +56,13 @@ pub struct RecurrentCmacParts {
 /// the previous step; output `y_o = Σ_l w_ol r_l`.
 ///
 /// θ = `[weights | means | widths | recurrent weights]`. The memory `μ(t−T)`
-/// starts at zero, is read (not written) by [`crate::Approximator::evaluate_into`]
-/// and [`crate::Approximator::vjp_into`], and is replaced by the memberships of
-/// the last evaluation (the most recent of `evaluate_into`, `vjp_into` and the
-/// receptive-field queries) on [`crate::Approximator::advance`]. The derivatives hold
+/// is the network's dynamic state (part of the model, not of the
+/// [`crate::ApproxWorkspace`]): it starts at zero, is read (not written) by
+/// [`crate::Approximator::evaluate_into`] and [`crate::Approximator::vjp_into`],
+/// and is replaced on [`crate::Approximator::advance`]`(ws)` by the memberships
+/// of this network's last evaluation through `ws` (the most recent of
+/// `evaluate_into`, `vjp_into` and the receptive-field queries; zeros if `ws`
+/// holds none since construction or the last reset). The derivatives hold
 /// `μ(t−T)` fixed (see the crate docs).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(try_from = "RecurrentCmacParts", into = "RecurrentCmacParts")]

@@ -1,6 +1,6 @@
-//! The hot paths do not heap-allocate once a network exists (counting
-//! allocator from `allocation-counter`, which replaces the global allocator in
-//! this test binary only).
+//! The hot paths do not heap-allocate once a network and its workspace exist
+//! (counting allocator from `allocation-counter`, which replaces the global
+//! allocator in this test binary only; see `main.rs`).
 
 use fcmac::{
     Approximator, Cmac, CmacSpec, ConsequentForm, Init, Rbf, RbfCentres, RbfSpec, RecurrentCmac,
@@ -100,17 +100,18 @@ fn hot_paths_do_not_allocate() {
         let mut bad_step = step.clone();
         bad_step[0] = f64::NAN;
         let theta = net.params().to_vec();
+        let mut ws = net.workspace();
         let info = allocation_counter::measure(|| {
             for _ in 0..10 {
-                net.evaluate_into(&x, &mut y).unwrap();
-                net.vjp_into(&x, &c, &mut g).unwrap();
-                net.apply_step(&step).unwrap();
-                net.advance();
+                net.evaluate_into(&mut ws, &x, &mut y).unwrap();
+                net.vjp_into(&mut ws, &x, &c, &mut g).unwrap();
+                net.apply_step(&mut ws, &step).unwrap();
+                net.advance(&ws);
             }
             net.set_params(&theta).unwrap();
             net.reset_state();
             // The error path for a non-finite step does not allocate either.
-            assert!(net.apply_step(&bad_step).is_err());
+            assert!(net.apply_step(&mut ws, &bad_step).is_err());
         });
         assert_eq!(info.count_total, 0, "{} allocations", info.count_total);
         assert!(y.iter().all(|v| v.is_finite()));
@@ -120,7 +121,7 @@ fn hot_paths_do_not_allocate() {
 /// The counter does see allocations: the allocating wrapper is caught.
 #[test]
 fn counter_detects_allocating_wrapper() {
-    let mut net = nets().remove(0);
+    let net = nets().remove(0);
     let x = [0.0; 10];
     let info = allocation_counter::measure(|| {
         let y = net.evaluate(&x).unwrap();

@@ -2,9 +2,7 @@
 //! specs, inputs, cotangents and parameters, for all four approximators; and
 //! the receptive-field Jacobians r_m, r_v of Eq. (21).
 
-mod common;
-
-use common::{check_gradient, config, shaped_theta};
+use crate::common::{check_gradient, config, shaped_theta};
 use fcmac::{
     Approximator, Cmac, CmacSpec, ConsequentForm, Init, ParamKind, Rbf, RbfCentres, RbfSpec,
     RecurrentCmac, RecurrentCmacSpec, Tfcmac, TfcmacSpec,
@@ -116,17 +114,18 @@ proptest! {
         let mut net = build(kind, n_i, layers, blocks, n_o);
         let theta = shaped_theta(net.as_ref(), &raw);
         net.set_params(&theta).unwrap();
+        let mut ws = net.workspace();
         if let Kind::Rcmac = kind {
             // Give the memory non-trivial values through the public path: an
             // evaluation at a random point followed by advance().
             let x0: Vec<f64> = memory[..n_i].iter().map(|m| 2.0 * m - 1.0).collect();
             let mut y = vec![0.0; n_o];
-            net.evaluate_into(&x0, &mut y).unwrap();
-            net.advance();
+            net.evaluate_into(&mut ws, &x0, &mut y).unwrap();
+            net.advance(&ws);
         }
         let (x, c) = (&x[..n_i], &c[..n_o]);
         let mut g = vec![0.0; net.n_params()];
-        net.vjp_into(x, c, &mut g).unwrap();
+        net.vjp_into(&mut ws, x, c, &mut g).unwrap();
         prop_assert!(check_gradient(net.as_mut(), x, c, &g).is_ok(),
             "{:?}: {}", kind, check_gradient(net.as_mut(), x, c, &g).unwrap_err());
     }
@@ -155,8 +154,9 @@ proptest! {
         t.set_params(&theta).unwrap();
         let x = &x[..n_i];
         let n_l = t.n_rules();
+        let mut ws = t.workspace();
         let (mut r, mut r_m, mut r_v) = (vec![0.0; n_l], vec![0.0; n_l * n_i], vec![0.0; n_l * n_i]);
-        t.receptive_field_jacobians_into(x, &mut r, &mut r_m, &mut r_v).unwrap();
+        t.receptive_field_jacobians_into(&mut ws, x, &mut r, &mut r_m, &mut r_v).unwrap();
         let base = t.params().to_vec();
         for (kind, jac) in [(ParamKind::Means, &r_m), (ParamKind::Widths, &r_v)] {
             let range = t.group(kind).unwrap();
@@ -166,11 +166,11 @@ proptest! {
                 th[range.start + idx] += h;
                 t.set_params(&th).unwrap();
                 let mut rp = vec![0.0; n_l];
-                t.receptive_fields_into(x, &mut rp).unwrap();
+                t.receptive_fields_into(&mut ws, x, &mut rp).unwrap();
                 th[range.start + idx] -= 2.0 * h;
                 t.set_params(&th).unwrap();
                 let mut rm = vec![0.0; n_l];
-                t.receptive_fields_into(x, &mut rm).unwrap();
+                t.receptive_fields_into(&mut ws, x, &mut rm).unwrap();
                 for l in 0..n_l {
                     let fd = (rp[l] - rm[l]) / (2.0 * h);
                     let expect = if l == idx / n_i { jac[idx] } else { 0.0 };
@@ -192,7 +192,7 @@ proptest! {
 /// A fixed affine TFCMAC with random consequents, an input, a cotangent and
 /// the analytic gradient there.
 fn sample_tfcmac() -> (Tfcmac, Vec<f64>, Vec<f64>, Vec<f64>) {
-    let mut net = Tfcmac::from_spec(&TfcmacSpec {
+    let net = Tfcmac::from_spec(&TfcmacSpec {
         ranges: vec![[-1.0, 1.0], [0.0, 2.0], [-0.5, 0.5]],
         layers: 3,
         blocks: 2,
@@ -242,7 +242,7 @@ fn checker_rejects_missing_factor_two() {
 /// vjp is linear in the cotangent: one output at a time sums to the whole.
 #[test]
 fn vjp_is_linear_in_cotangent() {
-    let (mut net, x, c, g) = sample_tfcmac();
+    let (net, x, c, g) = sample_tfcmac();
     let g0 = net.vjp(&x, &[c[0], 0.0]).unwrap();
     let g1 = net.vjp(&x, &[0.0, c[1]]).unwrap();
     for k in 0..g.len() {
@@ -263,7 +263,7 @@ proptest! {
         x in prop::collection::vec(-1.3f64..1.3, 4),
         alpha in prop::collection::vec(-1.0f64..1.0, 3),
     ) {
-        let mut net = Tfcmac::from_spec(&TfcmacSpec {
+        let net = Tfcmac::from_spec(&TfcmacSpec {
             ranges: vec![[-1.0, 1.0]; n_i],
             layers,
             blocks,
@@ -275,8 +275,9 @@ proptest! {
         let (x, alpha) = (&x[..n_i], &alpha[..n_o]);
         let n_l = net.n_rules();
         let g = net.vjp(x, alpha).unwrap();
+        let mut ws = net.workspace();
         let (mut r, mut r_m, mut r_v) = (vec![0.0; n_l], vec![0.0; n_l * n_i], vec![0.0; n_l * n_i]);
-        net.receptive_field_jacobians_into(x, &mut r, &mut r_m, &mut r_v).unwrap();
+        net.receptive_field_jacobians_into(&mut ws, x, &mut r, &mut r_m, &mut r_v).unwrap();
         let p = net.consequents().to_vec();
         // (P̂ X α)_l = Σ_o α_o Σ_i p_oli X_i
         let pxa: Vec<f64> = (0..n_l)

@@ -256,9 +256,10 @@ fn bad_parts_lengths() {
 #[test]
 fn wrong_dimensions_at_evaluation() {
     let mut net = Tfcmac::from_spec(&good()).unwrap();
+    let mut ws = net.workspace();
     let mut y = [0.0; 2];
     assert_eq!(
-        net.evaluate_into(&[0.0; 3], &mut y),
+        net.evaluate_into(&mut ws, &[0.0; 3], &mut y),
         Err(FcmacError::DimensionMismatch {
             what: "x",
             expected: 2,
@@ -266,7 +267,7 @@ fn wrong_dimensions_at_evaluation() {
         })
     );
     assert_eq!(
-        net.evaluate_into(&[0.0; 2], &mut [0.0; 1]),
+        net.evaluate_into(&mut ws, &[0.0; 2], &mut [0.0; 1]),
         Err(FcmacError::DimensionMismatch {
             what: "y",
             expected: 2,
@@ -276,7 +277,7 @@ fn wrong_dimensions_at_evaluation() {
     let n = net.n_params();
     let mut g = vec![0.0; n];
     assert_eq!(
-        net.vjp_into(&[0.0; 2], &[1.0], &mut g),
+        net.vjp_into(&mut ws, &[0.0; 2], &[1.0], &mut g),
         Err(FcmacError::DimensionMismatch {
             what: "c",
             expected: 2,
@@ -284,7 +285,7 @@ fn wrong_dimensions_at_evaluation() {
         })
     );
     assert_eq!(
-        net.vjp_into(&[0.0; 2], &[1.0, 0.0], &mut g[..n - 1]),
+        net.vjp_into(&mut ws, &[0.0; 2], &[1.0, 0.0], &mut g[..n - 1]),
         Err(FcmacError::DimensionMismatch {
             what: "grad",
             expected: n,
@@ -292,7 +293,7 @@ fn wrong_dimensions_at_evaluation() {
         })
     );
     assert_eq!(
-        net.apply_step(&vec![0.0; n + 1]),
+        net.apply_step(&mut ws, &vec![0.0; n + 1]),
         Err(FcmacError::DimensionMismatch {
             what: "step",
             expected: n,
@@ -307,7 +308,7 @@ fn wrong_dimensions_at_evaluation() {
 
 #[test]
 fn nan_input_and_cotangent() {
-    let mut net = Tfcmac::from_spec(&good()).unwrap();
+    let net = Tfcmac::from_spec(&good()).unwrap();
     let e = net.evaluate(&[0.0, f64::NAN]).unwrap_err();
     assert!(
         matches!(
@@ -351,19 +352,20 @@ fn nan_input_and_cotangent() {
 #[test]
 fn rejected_step_leaves_theta_unchanged() {
     let mut net = Tfcmac::from_spec(&good()).unwrap();
+    let mut ws = net.workspace();
     let before = net.params().to_vec();
     let widths = net.group(ParamKind::Widths).unwrap();
     // A step that drives width 3 to −0.1.
     let mut step = vec![0.01; net.n_params()];
     step[widths.start + 3] = -(before[widths.start + 3] + 0.1);
-    let e = net.apply_step(&step).unwrap_err();
+    let e = net.apply_step(&mut ws, &step).unwrap_err();
     assert_eq!(spec_field(e), "widths[3]");
     assert_eq!(net.params(), &before[..]);
     // Non-finite step entries are named.
     let mut step = vec![0.0; net.n_params()];
     step[7] = f64::NAN;
     assert!(matches!(
-        net.apply_step(&step),
+        net.apply_step(&mut ws, &step),
         Err(FcmacError::NonFinite {
             what: "step",
             index: 7,
@@ -379,13 +381,13 @@ fn rejected_step_leaves_theta_unchanged() {
     net.set_params(&big).unwrap();
     let mut step = vec![0.0; net.n_params()];
     step[cons.start] = 1e308;
-    assert!(net.apply_step(&step).is_err());
+    assert!(net.apply_step(&mut ws, &step).is_err());
     assert_eq!(net.params(), &big[..]);
     net.set_params(&before).unwrap();
     // Every entry finite but Σθ² beyond f64: accepted, and the norm says ∞.
     let mut step = vec![0.0; net.n_params()];
     step[cons.start] = 1e200;
-    net.apply_step(&step).unwrap();
+    net.apply_step(&mut ws, &step).unwrap();
     assert_eq!(
         net.params()[cons.start].to_bits(),
         (before[cons.start] + 1e200).to_bits()
@@ -394,7 +396,7 @@ fn rejected_step_leaves_theta_unchanged() {
     net.set_params(&before).unwrap();
     // A valid step is applied exactly.
     let step: Vec<f64> = (0..net.n_params()).map(|k| 1e-3 * k as f64).collect();
-    net.apply_step(&step).unwrap();
+    net.apply_step(&mut ws, &step).unwrap();
     for k in 0..before.len() {
         assert_eq!(net.params()[k].to_bits(), (before[k] + step[k]).to_bits());
     }

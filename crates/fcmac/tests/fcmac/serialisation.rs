@@ -77,9 +77,9 @@ fn round_trip_is_exact_and_validated() {
     .unwrap();
     // Train a little so that θ is not the spec's.
     let step: Vec<f64> = (0..t.n_params()).map(|k| 1e-3 * (k as f64).sin()).collect();
-    t.apply_step(&step).unwrap();
+    t.apply_step(&mut t.workspace(), &step).unwrap();
     let json = serde_json::to_string(&t).unwrap();
-    let mut back: Tfcmac = serde_json::from_str(&json).unwrap();
+    let back: Tfcmac = serde_json::from_str(&json).unwrap();
     assert_eq!(back.parts(), t.parts());
     assert_eq!(back.params(), t.params());
     let x = [0.2, -0.4, 0.9];

@@ -1,12 +1,10 @@
 //! Networks against independent, directly-written references of the paper's
 //! equations; CMAC-style placement; and the reductions named after Eq. (17).
 
-mod common;
-
-use common::config;
+use crate::common::config;
 use fcmac::{
-    Approximator, Cmac, CmacParts, CmacSpec, ConsequentForm, Init, ParamKind, Rbf, RbfCentres,
-    RbfSpec, RecurrentCmac, RecurrentCmacParts, Tfcmac, TfcmacParts, TfcmacSpec,
+    ApproxWorkspace, Approximator, Cmac, CmacParts, CmacSpec, ConsequentForm, Init, ParamKind, Rbf,
+    RbfCentres, RbfSpec, RecurrentCmac, RecurrentCmacParts, Tfcmac, TfcmacParts, TfcmacSpec,
 };
 use proptest::prelude::*;
 
@@ -120,7 +118,7 @@ proptest! {
         x in prop::collection::vec(-2.0f64..2.0, 4),
     ) {
         let form = if affine { ConsequentForm::Affine } else { ConsequentForm::PaperLinear };
-        let mut net = Tfcmac::from_spec(&spec(n_i, layers, blocks, n_o, form, seed)).unwrap();
+        let net = Tfcmac::from_spec(&spec(n_i, layers, blocks, n_o, form, seed)).unwrap();
         let reference = PaperTfcmac::from_flat(n_i, layers, blocks, &net.parts());
         let x = &x[..n_i];
         let y = net.evaluate(x).unwrap();
@@ -154,7 +152,7 @@ proptest! {
             }
         }
         t.set_params(&theta).unwrap();
-        let mut cmac = Cmac::from_parts(CmacParts {
+        let cmac = Cmac::from_parts(CmacParts {
             n_inputs: n_i,
             n_outputs: n_o,
             means: t.means().to_vec(),
@@ -187,7 +185,7 @@ proptest! {
         x in prop::collection::vec(-2.0f64..2.0, 4),
     ) {
         let sp = spec(n_i, 1, blocks, 1, ConsequentForm::PaperLinear, seed);
-        let mut net = Tfcmac::from_spec(&sp).unwrap();
+        let net = Tfcmac::from_spec(&sp).unwrap();
         let p = net.consequents().to_vec();
         let x = &x[..n_i];
         // Independent TSK FNN: rule k, membership centred at the middle of block k.
@@ -223,7 +221,7 @@ fn reduction_check_detects_a_linear_term() {
     }
     theta[2 * 3 + 1] = 0.5; // rule 2, coefficient of X_1
     t.set_params(&theta).unwrap();
-    let mut cmac = Cmac::from_parts(CmacParts {
+    let cmac = Cmac::from_parts(CmacParts {
         n_inputs: 2,
         n_outputs: 1,
         means: t.means().to_vec(),
@@ -322,7 +320,7 @@ fn rcmac_parts() -> RecurrentCmacParts {
 fn recurrent_cmac_semantics() {
     let parts = rcmac_parts();
     let mut rc = RecurrentCmac::from_parts(parts.clone()).unwrap();
-    let mut cmac = Cmac::from_parts(CmacParts {
+    let cmac = Cmac::from_parts(CmacParts {
         n_inputs: 2,
         n_outputs: 2,
         means: parts.means.clone(),
@@ -332,11 +330,17 @@ fn recurrent_cmac_semantics() {
     .unwrap();
     let x1 = [0.4, -0.3];
     let x2 = [-0.1, 0.6];
-    assert_eq!(rc.evaluate(&x1).unwrap(), cmac.evaluate(&x1).unwrap());
+    let mut ws = rc.workspace();
+    let eval = |rc: &RecurrentCmac, ws: &mut ApproxWorkspace, x: &[f64]| {
+        let mut y = vec![0.0; 2];
+        rc.evaluate_into(ws, x, &mut y).unwrap();
+        y
+    };
+    assert_eq!(eval(&rc, &mut ws, &x1), cmac.evaluate(&x1).unwrap());
     // Evaluating again without advance gives the same (memory unchanged).
-    assert_eq!(rc.evaluate(&x1).unwrap(), cmac.evaluate(&x1).unwrap());
+    assert_eq!(eval(&rc, &mut ws, &x1), cmac.evaluate(&x1).unwrap());
     assert!(rc.memory().iter().all(|&m| m == 0.0));
-    rc.advance();
+    rc.advance(&ws);
     let (n_i, n_l) = (2, rc.n_rules());
     for l in 0..n_l {
         for i in 0..n_i {
@@ -359,22 +363,22 @@ fn recurrent_cmac_semantics() {
             want[o] += parts.weights[o * n_l + l] * (-s).exp();
         }
     }
-    let y2 = rc.evaluate(&x2).unwrap();
+    let y2 = eval(&rc, &mut ws, &x2);
     for o in 0..2 {
         assert!((y2[o] - want[o]).abs() < 1e-14);
     }
     let plain = cmac.evaluate(&x2).unwrap();
     assert!((y2[0] - plain[0]).abs() > 1e-6, "memory must matter");
     rc.reset_state();
-    assert_eq!(rc.evaluate(&x2).unwrap(), plain);
+    assert_eq!(eval(&rc, &mut ws, &x2), plain);
     // advance() after a reset with no evaluation leaves zero memory ...
     rc.reset_state();
-    rc.advance();
+    rc.advance(&ws);
     assert!(rc.memory().iter().all(|&m| m == 0.0));
     // ... and a VJP counts as an evaluation: its memberships are stored.
     let mut g = vec![0.0; rc.n_params()];
-    rc.vjp_into(&x1, &[1.0, -1.0], &mut g).unwrap();
-    rc.advance();
+    rc.vjp_into(&mut ws, &x1, &[1.0, -1.0], &mut g).unwrap();
+    rc.advance(&ws);
     for k in 0..n_l * n_i {
         let want = (-((x1[k % n_i] - parts.means[k]) / parts.widths[k]).powi(2)).exp();
         assert!((rc.memory()[k] - want).abs() < 1e-15);
@@ -385,7 +389,7 @@ fn recurrent_cmac_semantics() {
 /// Σ_l w_l exp(−‖x − c_l‖²/σ²) with σ = width_scale · 1.
 #[test]
 fn rbf_grid_matches_closed_form() {
-    let mut net = Rbf::from_spec(&RbfSpec {
+    let net = Rbf::from_spec(&RbfSpec {
         ranges: vec![[0.0, 3.0], [0.0, 3.0]],
         centres: RbfCentres::Grid { points: 3 },
         n_outputs: 1,

@@ -1,12 +1,10 @@
-//! Helpers shared by the test binaries: finite differences and parameter shaping.
-
-#![allow(dead_code, unreachable_pub)] // reason: each test binary uses a subset of the helpers
+//! Helpers shared by the test modules: finite differences and parameter shaping.
 
 use fcmac::{Approximator, ParamKind};
 use proptest::test_runner::{Config, RngSeed};
 
 /// Deterministic proptest configuration (fixed seed, `cases` cases).
-pub fn config(cases: u32) -> Config {
+pub(crate) fn config(cases: u32) -> Config {
     Config {
         cases,
         rng_seed: RngSeed::Fixed(0x5EED_F00D),
@@ -15,15 +13,15 @@ pub fn config(cases: u32) -> Config {
 }
 
 /// `cᵀ f(x; θ)` at the approximator's current θ.
-pub fn dot_output(net: &mut dyn Approximator, x: &[f64], c: &[f64]) -> f64 {
+pub(crate) fn dot_output(net: &dyn Approximator, x: &[f64], c: &[f64]) -> f64 {
     let mut y = vec![0.0; net.n_outputs()];
-    net.evaluate_into(x, &mut y).unwrap();
+    net.evaluate_into(&mut net.workspace(), x, &mut y).unwrap();
     y.iter().zip(c).map(|(a, b)| a * b).sum()
 }
 
 /// Central finite differences of `cᵀ f(x; θ)` with respect to every θ_k
 /// (step `h · max(1, |θ_k|)`); θ is restored afterwards.
-pub fn fd_gradient(net: &mut dyn Approximator, x: &[f64], c: &[f64], h: f64) -> Vec<f64> {
+pub(crate) fn fd_gradient(net: &mut dyn Approximator, x: &[f64], c: &[f64], h: f64) -> Vec<f64> {
     let theta0 = net.params().to_vec();
     let mut g = vec![0.0; theta0.len()];
     let mut theta = theta0.clone();
@@ -43,7 +41,7 @@ pub fn fd_gradient(net: &mut dyn Approximator, x: &[f64], c: &[f64], h: f64) -> 
 }
 
 /// Largest mismatch `|a − b| / (abs_tol + rel_tol·max(|a|, |b|))`; ≤ 1 means agreement.
-pub fn worst_mismatch(a: &[f64], b: &[f64], abs_tol: f64, rel_tol: f64) -> f64 {
+pub(crate) fn worst_mismatch(a: &[f64], b: &[f64], abs_tol: f64, rel_tol: f64) -> f64 {
     assert_eq!(a.len(), b.len());
     a.iter()
         .zip(b)
@@ -52,7 +50,7 @@ pub fn worst_mismatch(a: &[f64], b: &[f64], abs_tol: f64, rel_tol: f64) -> f64 {
 }
 
 /// Checks an analytic gradient against central differences; `Err` names the worst entry.
-pub fn check_gradient(
+pub(crate) fn check_gradient(
     net: &mut dyn Approximator,
     x: &[f64],
     c: &[f64],
@@ -79,7 +77,7 @@ pub fn check_gradient(
 
 /// Builds a valid θ for `net` from raw numbers in [−1, 1]: consequents and
 /// recurrent weights as given, means scaled to ±1.2, widths in [0.35, 0.95].
-pub fn shaped_theta(net: &dyn Approximator, raw: &[f64]) -> Vec<f64> {
+pub(crate) fn shaped_theta(net: &dyn Approximator, raw: &[f64]) -> Vec<f64> {
     let n = net.n_params();
     assert!(raw.len() >= n, "raw vector too short: {} < {n}", raw.len());
     let mut theta = raw[..n].to_vec();
