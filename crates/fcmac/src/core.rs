@@ -59,17 +59,37 @@ struct Layout {
     n_cand_inv: usize,
 }
 
-/// A value no model holds: a workspace that has computed nothing yet.
-const NO_STAMP: u64 = 0;
+/// Which state of which network a workspace's contents belong to: the
+/// network instance and a count (of its changes of θ and memory, or of its
+/// resets).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Stamp {
+    id: u64,
+    count: u64,
+}
 
-/// Source of [`Core::stamp`] and [`Core::epoch`] values: every draw is new
-/// (across all networks of the process), so a stamp identifies one state of
-/// one network (and its clones while they stay equal).
-static STAMPS: AtomicU64 = AtomicU64::new(NO_STAMP + 1);
+/// A stamp no network has: a workspace that has computed nothing yet.
+const NO_STAMP: Stamp = Stamp { id: 0, count: 0 };
 
-#[inline]
-fn fresh_stamp() -> u64 {
-    STAMPS.fetch_add(1, Ordering::Relaxed)
+/// Source of [`InstanceId`]s (never 0).
+static IDS: AtomicU64 = AtomicU64::new(1);
+
+/// The identity of one network instance, unique in the process: fresh on
+/// construction and on clone (a clone is a network of its own, whose
+/// changes are counted apart from the original's).
+#[derive(Debug)]
+struct InstanceId(u64);
+
+impl InstanceId {
+    fn fresh() -> Self {
+        Self(IDS.fetch_add(1, Ordering::Relaxed))
+    }
+}
+
+impl Clone for InstanceId {
+    fn clone(&self) -> Self {
+        Self::fresh()
+    }
 }
 
 /// Scratch memory of the networks of this crate: the forward pass (`F`, `r`,
@@ -100,16 +120,17 @@ pub struct ApproxWorkspace {
     gs: Vec<f64>,
     /// The X of the last `forward` (valid while `fwd` is).
     x: Vec<f64>,
-    /// The [`Core::stamp`] of the network state whose `forward(x)` `f`, `r`
-    /// and `phi` hold ([`NO_STAMP`]: none).
-    fwd: u64,
+    /// The network state (`Core::state`) whose `forward(x)` `f`, `r` and
+    /// `phi` hold ([`NO_STAMP`]: none).
+    fwd: Stamp,
     /// w_ol = Σ_t p_olt φ_t of the last evaluation, output-major.
     w: Vec<f64>,
     /// Whether `w` belongs to the forward pass held.
     w_ok: bool,
-    /// The [`Core::epoch`] in which `f` was computed ([`NO_STAMP`]: none):
-    /// what [`Core::advance`] may move into the recurrent memory.
-    last_epoch: u64,
+    /// The network run (`Core::run`) in which `f` was computed
+    /// ([`NO_STAMP`]: none): what [`Core::advance`] may move into the
+    /// recurrent memory.
+    last_run: Stamp,
 }
 
 /// Numeric core: the generic Gaussian receptive-field network (the model:
@@ -135,13 +156,13 @@ pub(crate) struct Core {
     inv_w: Vec<f64>,
     /// `Σ θ_k²` by [`crate::sum_of_squares`], kept in step with θ.
     sq_norm: f64,
-    /// Identifies θ and the memory: fresh on construction and on every
-    /// change of either (a workspace's cached forward pass is valid while
-    /// the stamp it recorded is this one).
-    stamp: u64,
-    /// Identifies the recurrent run: fresh on construction and on
-    /// `reset_state` (the firing a workspace computed in an earlier run is
-    /// not moved into the memory).
+    /// This network instance.
+    id: InstanceId,
+    /// Counts the changes of θ and of the memory: with `id`, the state a
+    /// workspace's cached forward pass belongs to.
+    version: u64,
+    /// Counts the resets of the recurrent memory: with `id`, the run whose
+    /// firing [`Core::advance`] may move into the memory.
     epoch: u64,
     layout: Layout,
 }
@@ -312,8 +333,9 @@ impl Core {
             memory: vec![0.0; mem],
             inv_w: vec![0.0; n_mem],
             sq_norm,
-            stamp: fresh_stamp(),
-            epoch: fresh_stamp(),
+            id: InstanceId::fresh(),
+            version: 0,
+            epoch: 0,
             layout: Layout {
                 n_i: p.n_i,
                 n_o: p.n_o,
@@ -349,7 +371,7 @@ impl Core {
             fwd: NO_STAMP,
             w: vec![0.0; n_o * n_l],
             w_ok: false,
-            last_epoch: NO_STAMP,
+            last_run: NO_STAMP,
         }
     }
 
@@ -455,7 +477,25 @@ impl Core {
     /// forward pass of this network is stale.
     #[inline]
     fn invalidate(&mut self) {
-        self.stamp = fresh_stamp();
+        self.version += 1;
+    }
+
+    /// The present state of θ and the memory.
+    #[inline]
+    fn state(&self) -> Stamp {
+        Stamp {
+            id: self.id.0,
+            count: self.version,
+        }
+    }
+
+    /// The present run (since construction or the last reset).
+    #[inline]
+    fn run(&self) -> Stamp {
+        Stamp {
+            id: self.id.0,
+            count: self.epoch,
+        }
     }
 
     /// Computes F_il and r_l into the workspace, and φ(X); reuses them
@@ -464,8 +504,8 @@ impl Core {
     /// at the same input computes the exponentials once; the values are the
     /// same bits either way).
     fn forward(&self, ws: &mut ApproxWorkspace, x: &[f64]) {
-        ws.last_epoch = self.epoch;
-        if ws.fwd == self.stamp
+        ws.last_run = self.run();
+        if ws.fwd == self.state()
             && ws.x.len() == x.len()
             && ws.x.iter().zip(x).all(|(a, b)| a.to_bits() == b.to_bits())
         {
@@ -473,7 +513,7 @@ impl Core {
         }
         ws.w_ok = false;
         ws.x.copy_from_slice(x);
-        ws.fwd = self.stamp;
+        ws.fwd = self.state();
         let n_i = self.n_i;
         let means: &[f64] = match &self.means {
             Store::Theta(r) => &self.theta[r.clone()],
@@ -790,9 +830,9 @@ impl Core {
             return;
         }
         self.invalidate();
-        // The epoch is fresh per network and run, so a match means `ws.f`
-        // was computed by this network (same layout) since the last reset.
-        if ws.last_epoch == self.epoch {
+        // A match means `ws.f` was computed by this network (so of its
+        // layout) since the last reset.
+        if ws.last_run == self.run() {
             for (p, f) in self.memory.iter_mut().zip(&ws.f) {
                 *p = (-(f * f)).exp();
             }
@@ -803,7 +843,7 @@ impl Core {
 
     pub(crate) fn reset_state(&mut self) {
         self.memory.fill(0.0);
-        self.epoch = fresh_stamp();
+        self.epoch += 1;
         self.invalidate();
     }
 

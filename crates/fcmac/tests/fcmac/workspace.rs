@@ -144,7 +144,8 @@ fn cached_forward_pass_follows_every_change_of_the_network() {
         vjp(&net, &mut ws, &x, &c),
         vjp(&net, &mut net.workspace(), &x, &c)
     );
-    // A clone shares the cache until one of the two changes.
+    // A clone is a network of its own: before and after it changes, each
+    // gets its own values through the shared workspace.
     eval(&net, &mut ws, &x);
     let mut twin = net.clone();
     assert_eq!(eval(&twin, &mut ws, &x), eval(&net, &mut ws, &x));
