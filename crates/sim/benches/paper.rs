@@ -16,7 +16,10 @@ fn paper_run(c: &mut Criterion) {
     group.sample_size(20);
     for name in scenario.controller_names() {
         group.bench_with_input(BenchmarkId::from_parameter(&name), &name, |b, name| {
-            b.iter(|| black_box(sim::run(&scenario, name).unwrap()));
+            b.iter(|| {
+                let run = sim::Experiment::new(&scenario).run(name, sim::RunOptions::new());
+                black_box(run.unwrap().completed().unwrap())
+            });
         });
     }
     group.finish();

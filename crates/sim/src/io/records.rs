@@ -204,10 +204,6 @@ pub fn merge(paths: &[&Path]) -> Result<SweepSummary, SimError> {
     Ok(summarize(seed, &params, &all))
 }
 
-/// Runs a sweep with a progress counter and writes `DIR/samples[-shard-i-of-n].csv`
-/// and (for an unsharded sweep) `DIR/summary.json` and `DIR/boxplot.svg`;
-/// returns the summary of the records run and the CSV path.
-
 /// Writes the files of a sweep (or of one shard) of `scn` into `dir`:
 /// `samples.csv` (`samples-shard-I-of-N.csv` for a shard) and, for a whole
 /// sweep, `summary.json` and `boxplot.svg`. Returns the summary of
