@@ -309,18 +309,8 @@ where
     check_vector("qd", qd, n)?;
     check_vector("qdd", qdd, n)?;
     check_out("tau", tau, n)?;
-
-    model.inertia_into(&mut ws.model, q, &mut ws.m)?;
-    model.coriolis_into(&mut ws.model, q, qd, &mut ws.v)?;
-    model.gravity_into(&mut ws.model, q, &mut ws.g)?;
-    friction.friction_into(qd, &mut ws.f)?;
-    for i in 0..n {
-        let mut t = ws.g[i] + ws.f[i];
-        for j in 0..n {
-            t += ws.m[(i, j)] * qdd[j] + ws.v[(i, j)] * qd[j];
-        }
-        tau[i] = t;
-    }
+    // Inverse dynamics is the passivity form at q̇_r = q̇, q̈_r = q̈.
+    passivity_into(model, friction, ws, q, qd, qd, qdd, tau)?;
     if tau.iter().any(|t| !t.is_finite()) {
         return Err(DynamicsError::NonFiniteResult { what: "tau" });
     }

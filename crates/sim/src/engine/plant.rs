@@ -169,6 +169,17 @@ pub struct PlantWorkspace<W> {
     d_t: f64,
 }
 
+/// `½ αᵀ M α` (the `L₁` of Eq. (8)), summed in row-major order.
+fn half_quadratic_form(m: &DMatrix<f64>, alpha: &[f64], n: usize) -> f64 {
+    let mut acc = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            acc += alpha[i] * m[(i, j)] * alpha[j];
+        }
+    }
+    0.5 * acc
+}
+
 impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
     /// Number of joints.
     pub fn dof(&self) -> usize {
@@ -255,14 +266,7 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
     ) -> Result<f64, SimError> {
         self.f_star_into(ws, q, qd, qd_r, qdd_r, out)?;
         let n = self.dof();
-        let m = ws.dynamics.last_inertia();
-        let mut acc = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                acc += alpha[i] * m[(i, j)] * alpha[j];
-            }
-        }
-        Ok(0.5 * acc)
+        Ok(half_quadratic_form(ws.dynamics.last_inertia(), alpha, n))
     }
 
     /// The Lyapunov function `L₁ = ½ αᵀ M(q) α` of Eq. (8).
@@ -275,13 +279,7 @@ impl<R: RigidBody, F: Friction, D: Disturbance> Plant<R, F, D> {
         let n = self.dof();
         self.body
             .inertia_into(&mut ws.dynamics.model, q, &mut ws.m)?;
-        let mut acc = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                acc += alpha[i] * ws.m[(i, j)] * alpha[j];
-            }
-        }
-        Ok(0.5 * acc)
+        Ok(half_quadratic_form(&ws.m, alpha, n))
     }
 }
 
