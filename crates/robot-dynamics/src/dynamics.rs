@@ -2,9 +2,6 @@
 //! of Eq. (5), built on the model traits, with a reusable
 //! [`DynamicsWorkspace`] so that an evaluation does no heap allocation.
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt;
-use faer::{Conj, MatMut, MatRef, Par};
 use nalgebra::{Cholesky, DMatrix, DVector};
 
 use crate::{DynamicsError, Friction, Model, RigidBody, check_vector};
@@ -14,53 +11,22 @@ use crate::{DynamicsError, Friction, Model, RigidBody, check_vector};
 pub const SINGULAR_PIVOT_RATIO: f64 = 1e-12;
 
 /// Degrees of freedom from which [`DynamicsWorkspace::new`] picks faer's
-/// Cholesky over nalgebra's (the crossover measured by `benches/solve.rs`,
-/// see `docs/performance.md`).
+/// Cholesky over nalgebra's when the `faer` feature is on (the crossover
+/// measured by `benches/solve.rs`, see `docs/performance.md`).
 pub const FAER_MIN_DOF: usize = 50;
 
 /// Which dense Cholesky factorisation forward dynamics uses. Both are
 /// allocation-free with a workspace.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum CholeskyBackend {
-    /// `nalgebra::Cholesky` (faster below [`FAER_MIN_DOF`] joints).
+    /// `nalgebra::Cholesky` (faster below [`FAER_MIN_DOF`] joints; the only
+    /// backend without the `faer` feature).
     Nalgebra,
     /// `faer`'s in-place `LLᵀ` with a preallocated `MemBuffer` (faster from
-    /// [`FAER_MIN_DOF`] joints).
+    /// [`FAER_MIN_DOF`] joints). Needs the `faer` feature.
+    #[cfg(feature = "faer")]
     Faer,
-}
-
-/// faer's scratch memory; `Clone` allocates a fresh buffer of the same size.
-struct FaerScratch {
-    req: StackReq,
-    buf: MemBuffer,
-}
-
-impl FaerScratch {
-    fn new(n: usize) -> Self {
-        let req = llt::factor::cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default())
-            .or(llt::solve::solve_in_place_scratch::<f64>(n, 1, Par::Seq));
-        Self {
-            req,
-            buf: MemBuffer::new(req),
-        }
-    }
-}
-
-impl Clone for FaerScratch {
-    fn clone(&self) -> Self {
-        Self {
-            req: self.req,
-            buf: MemBuffer::new(self.req),
-        }
-    }
-}
-
-impl std::fmt::Debug for FaerScratch {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FaerScratch")
-            .field("req", &self.req)
-            .finish()
-    }
 }
 
 /// Scratch memory for [`forward_dynamics_into`], [`inverse_dynamics_into`] and
@@ -72,9 +38,7 @@ impl std::fmt::Debug for FaerScratch {
 /// ```
 /// use robot_dynamics::{CholeskyBackend, DynamicsWorkspace, TwoLinkArm};
 /// let ws = DynamicsWorkspace::new(&TwoLinkArm::paper());
-/// assert_eq!(ws.backend(), CholeskyBackend::Nalgebra);
-/// let ws = DynamicsWorkspace::with_backend(&TwoLinkArm::paper(), CholeskyBackend::Faer);
-/// assert_eq!((ws.dof(), ws.backend()), (2, CholeskyBackend::Faer));
+/// assert_eq!((ws.dof(), ws.backend()), (2, CholeskyBackend::Nalgebra));
 /// ```
 #[derive(Debug, Clone)]
 pub struct DynamicsWorkspace<W> {
@@ -85,19 +49,20 @@ pub struct DynamicsWorkspace<W> {
     g: Vec<f64>,
     f: Vec<f64>,
     rhs: DVector<f64>,
-    faer: Option<FaerScratch>,
+    #[cfg(feature = "faer")]
+    faer: Option<crate::faer_backend::FaerScratch>,
 }
 
 impl<W> DynamicsWorkspace<W> {
     /// Allocates a workspace for `model`, with the faster Cholesky backend for
-    /// its size (faer from [`FAER_MIN_DOF`] joints, nalgebra below).
+    /// its size: faer from [`FAER_MIN_DOF`] joints when the `faer` feature is
+    /// on, nalgebra otherwise.
     pub fn new<R: Model<Workspace = W> + ?Sized>(model: &R) -> Self {
-        let backend = if model.dof() >= FAER_MIN_DOF {
-            CholeskyBackend::Faer
-        } else {
-            CholeskyBackend::Nalgebra
-        };
-        Self::with_backend(model, backend)
+        #[cfg(feature = "faer")]
+        if model.dof() >= FAER_MIN_DOF {
+            return Self::with_backend(model, CholeskyBackend::Faer);
+        }
+        Self::with_backend(model, CholeskyBackend::Nalgebra)
     }
 
     /// Allocates a workspace for `model` with the given Cholesky backend.
@@ -106,6 +71,8 @@ impl<W> DynamicsWorkspace<W> {
         backend: CholeskyBackend,
     ) -> Self {
         let n = model.dof();
+        #[cfg(not(feature = "faer"))]
+        let CholeskyBackend::Nalgebra = backend;
         Self {
             model: model.workspace(),
             m: DMatrix::zeros(n, n),
@@ -113,17 +80,19 @@ impl<W> DynamicsWorkspace<W> {
             g: vec![0.0; n],
             f: vec![0.0; n],
             rhs: DVector::zeros(n),
-            faer: (backend == CholeskyBackend::Faer).then(|| FaerScratch::new(n)),
+            #[cfg(feature = "faer")]
+            faer: (backend == CholeskyBackend::Faer)
+                .then(|| crate::faer_backend::FaerScratch::new(n)),
         }
     }
 
     /// The Cholesky backend in use.
     pub fn backend(&self) -> CholeskyBackend {
+        #[cfg(feature = "faer")]
         if self.faer.is_some() {
-            CholeskyBackend::Faer
-        } else {
-            CholeskyBackend::Nalgebra
+            return CholeskyBackend::Faer;
         }
+        CholeskyBackend::Nalgebra
     }
 
     /// Degrees of freedom this workspace was built for.
@@ -229,26 +198,19 @@ where
                 pivot.is_nan() || pivot < SINGULAR_PIVOT_RATIO * scale
             })
     };
-    if let Some(scratch) = &mut ws.faer {
-        let stack = MemStack::new(&mut scratch.buf);
-        let factor = llt::factor::cholesky_in_place(
-            MatMut::from_column_major_slice_mut(ws.m.as_mut_slice(), n, n),
-            Default::default(),
-            Par::Seq,
-            stack,
-            Default::default(),
-        );
-        if factor.is_err() || is_singular(&ws.m) {
-            return Err(DynamicsError::SingularInertia);
+    #[cfg(feature = "faer")]
+    let solved_by_faer = match &mut ws.faer {
+        Some(scratch) => {
+            if !scratch.solve_in_place(&mut ws.m, &mut ws.rhs, is_singular) {
+                return Err(DynamicsError::SingularInertia);
+            }
+            true
         }
-        llt::solve::solve_in_place_with_conj(
-            MatRef::from_column_major_slice(ws.m.as_slice(), n, n),
-            Conj::No,
-            MatMut::from_column_major_slice_mut(ws.rhs.as_mut_slice(), n, 1),
-            Par::Seq,
-            stack,
-        );
-    } else {
+        None => false,
+    };
+    #[cfg(not(feature = "faer"))]
+    let solved_by_faer = false;
+    if !solved_by_faer {
         // `Cholesky::new` consumes its matrix and factorises in place;
         // `unpack_dirty` hands the buffer back, so that the workspace keeps its
         // allocation.

@@ -5,6 +5,8 @@ mod checks;
 mod dual;
 mod dynamics;
 mod error;
+#[cfg(feature = "faer")]
+mod faer_backend;
 mod friction;
 mod two_link;
 

@@ -6,10 +6,10 @@ use nalgebra::DMatrix;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use robot_dynamics::{
-    ChainSpec, CholeskyBackend, Coriolis, DynamicsError, DynamicsWorkspace, Friction, Gravity,
-    Inertia, InertiaDerivative, JointKind, JointSpec, LinkSpec, Model, NoFriction, Origin,
-    PotentialEnergy, SerialChain, TwoLinkArm, ViscousFriction, check_positive_definite,
-    forward_dynamics_into, inverse_dynamics_into, skew_residual, symmetry_residual,
+    ChainSpec, Coriolis, DynamicsError, DynamicsWorkspace, Friction, Gravity, Inertia,
+    InertiaDerivative, JointKind, JointSpec, LinkSpec, Model, NoFriction, Origin, PotentialEnergy,
+    SerialChain, TwoLinkArm, ViscousFriction, check_positive_definite, forward_dynamics_into,
+    inverse_dynamics_into, skew_residual, symmetry_residual,
 };
 
 fn quad(m: &DMatrix<f64>, x: &[f64]) -> f64 {
@@ -239,13 +239,15 @@ proptest! {
         forward_dynamics_into(&chain, &friction, &mut ws, &q, &qd, tau, None, &mut qdd).unwrap();
         let mut back = vec![0.0; n];
         inverse_dynamics_into(&chain, &friction, &mut ws, &q, &qd, &qdd, &mut back).unwrap();
-        // The faer backend gives the same accelerations.
-        let mut ws_faer = DynamicsWorkspace::with_backend(&chain, CholeskyBackend::Faer);
-        let mut qdd_faer = vec![0.0; n];
-        forward_dynamics_into(&chain, &friction, &mut ws_faer, &q, &qd, tau, None, &mut qdd_faer).unwrap();
+        // Every other backend gives the same accelerations.
         let amax = qdd.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-        for i in 0..n {
-            prop_assert!((qdd[i] - qdd_faer[i]).abs() <= 1e-9 * amax, "faer {} vs nalgebra {}", qdd_faer[i], qdd[i]);
+        for backend in crate::backends() {
+            let mut ws_b = DynamicsWorkspace::with_backend(&chain, backend);
+            let mut qdd_b = vec![0.0; n];
+            forward_dynamics_into(&chain, &friction, &mut ws_b, &q, &qd, tau, None, &mut qdd_b).unwrap();
+            for i in 0..n {
+                prop_assert!((qdd[i] - qdd_b[i]).abs() <= 1e-9 * amax, "{backend:?} {} vs nalgebra {}", qdd_b[i], qdd[i]);
+            }
         }
         // Backward stability of the Cholesky solve: |τ' − τ| ≲ n ε |M| |q̈| + |rhs|.
         let m = chain.inertia(&q).unwrap();
@@ -598,6 +600,7 @@ fn evaluation_rejects_bad_input() {
 }
 
 /// A long chain (`FAER_MIN_DOF` joints or more), where the default backend is faer.
+#[cfg(feature = "faer")]
 fn long_chain(n: usize) -> SerialChain {
     let joints = (0..n)
         .map(|k| JointSpec {
@@ -628,6 +631,7 @@ fn long_chain(n: usize) -> SerialChain {
     .unwrap()
 }
 
+#[cfg(feature = "faer")]
 #[test]
 fn long_chain_uses_faer_and_agrees_with_nalgebra() {
     let n = robot_dynamics::FAER_MIN_DOF + 4;
@@ -636,8 +640,9 @@ fn long_chain_uses_faer_and_agrees_with_nalgebra() {
     let qd: Vec<f64> = (0..n).map(|i| 0.3 * (1.3 * i as f64).cos()).collect();
     let tau: Vec<f64> = (0..n).map(|i| (0.4 * i as f64).cos()).collect();
     let mut ws = DynamicsWorkspace::new(&chain);
-    assert_eq!(ws.backend(), CholeskyBackend::Faer);
-    let mut ws_na = DynamicsWorkspace::with_backend(&chain, CholeskyBackend::Nalgebra);
+    assert_eq!(ws.backend(), robot_dynamics::CholeskyBackend::Faer);
+    let mut ws_na =
+        DynamicsWorkspace::with_backend(&chain, robot_dynamics::CholeskyBackend::Nalgebra);
     let (mut a, mut b, mut back) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     forward_dynamics_into(&chain, &NoFriction, &mut ws, &q, &qd, &tau, None, &mut a).unwrap();
     forward_dynamics_into(&chain, &NoFriction, &mut ws_na, &q, &qd, &tau, None, &mut b).unwrap();

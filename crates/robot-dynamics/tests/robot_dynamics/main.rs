@@ -20,6 +20,17 @@
 // The counting global allocator (one per binary).
 use allocation_counter as _;
 
+use robot_dynamics::CholeskyBackend;
+
+/// Every Cholesky backend this build has (faer with the `faer` feature).
+fn backends() -> Vec<CholeskyBackend> {
+    vec![
+        CholeskyBackend::Nalgebra,
+        #[cfg(feature = "faer")]
+        CholeskyBackend::Faer,
+    ]
+}
+
 mod chain;
 mod no_alloc;
 mod passivity;

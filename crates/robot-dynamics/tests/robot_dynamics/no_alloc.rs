@@ -81,7 +81,7 @@ where
 fn evaluations_with_a_workspace_do_not_allocate() {
     let arm = TwoLinkArm::paper();
     let coulomb = CoulombFriction::paper();
-    for backend in [CholeskyBackend::Nalgebra, CholeskyBackend::Faer] {
+    for backend in crate::backends() {
         assert_no_alloc(&arm, &coulomb, backend);
     }
     let sum = FrictionSum(
@@ -99,8 +99,9 @@ fn evaluations_with_a_workspace_do_not_allocate() {
         FrictionModel::SmoothCoulomb(SmoothCoulomb::new(vec![0.02; 7], 1e-3).unwrap()),
         FrictionModel::Viscous(ViscousFriction::new(vec![0.1; 7]).unwrap()),
     ]);
-    assert_no_alloc(&seven, &model, CholeskyBackend::Nalgebra);
-    assert_no_alloc(&seven, &model, CholeskyBackend::Faer);
+    for backend in crate::backends() {
+        assert_no_alloc(&seven, &model, backend);
+    }
 }
 
 #[test]

@@ -7,11 +7,10 @@
 use approx::assert_relative_eq;
 use nalgebra::DMatrix;
 use robot_dynamics::{
-    CholeskyBackend, Coriolis, CoulombFriction, DynamicsError, DynamicsWorkspace, Friction,
-    FrictionModel, FrictionSum, Gravity, Inertia, InertiaDerivative, Model, NoFriction,
-    SmoothCoulomb, TwoLinkArm, ViscousFriction, check_positive_definite, check_symmetric,
-    forward_dynamics, forward_dynamics_into, inverse_dynamics, skew_residual, skew_residual_at,
-    symmetry_residual,
+    Coriolis, CoulombFriction, DynamicsError, DynamicsWorkspace, Friction, FrictionModel,
+    FrictionSum, Gravity, Inertia, InertiaDerivative, Model, NoFriction, SmoothCoulomb, TwoLinkArm,
+    ViscousFriction, check_positive_definite, check_symmetric, forward_dynamics,
+    forward_dynamics_into, inverse_dynamics, skew_residual, skew_residual_at, symmetry_residual,
 };
 
 /// Positions of the two point masses (independent forward kinematics).
@@ -609,7 +608,7 @@ fn singular_inertia_is_an_error() {
     let z = [0.0, 0.0];
     for (m22, backend) in [1.0, 1.0 + 1e-15, 0.5]
         .into_iter()
-        .flat_map(|m| [(m, CholeskyBackend::Nalgebra), (m, CholeskyBackend::Faer)])
+        .flat_map(|m| crate::backends().into_iter().map(move |b| (m, b)))
     {
         let model = Degenerate(m22);
         let mut ws = DynamicsWorkspace::with_backend(&model, backend);
