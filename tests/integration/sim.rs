@@ -447,7 +447,8 @@ fn cli(args: &[&str]) -> u8 {
     let mut v = vec!["sim".to_owned()];
     v.extend(args.iter().map(|s| (*s).to_owned()));
     v.push("--quiet".to_owned());
-    sim_cli::main_with_args(v)
+    // Clap's help and usage text stays out of the test log.
+    sim_cli::main_with_args_to(v, &mut Vec::new(), &mut Vec::new())
 }
 
 #[test]
@@ -599,6 +600,12 @@ fn cli_exit_codes_distinguish_bad_input_failed_runs_and_io() {
     assert_eq!(cli(&["compare", p.to_str().unwrap(), "--out", &bad_csv]), 1);
     // Help on every subcommand: 0.
     for sub in ["run", "compare", "plot", "check", "sweep", "merge"] {
-        assert_eq!(sim_cli::main_with_args(["sim", sub, "--help"]), 0, "{sub}");
+        let mut out = Vec::new();
+        let code = sim_cli::main_with_args_to(["sim", sub, "--help"], &mut out, &mut Vec::new());
+        assert_eq!(code, 0, "{sub}");
+        assert!(
+            String::from_utf8(out).unwrap().contains("Usage: sim"),
+            "{sub}"
+        );
     }
 }

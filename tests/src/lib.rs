@@ -9,3 +9,8 @@ pub fn workspace_root() -> PathBuf {
         .expect("tests/ lives one level below the workspace root")
         .to_path_buf()
 }
+
+/// The top-level `README.md`, so that its Rust examples run as doctests of
+/// this crate (`cargo test --workspace` runs them).
+#[doc = include_str!("../../README.md")]
+pub mod readme {}

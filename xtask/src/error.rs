@@ -30,6 +30,11 @@ pub(crate) enum Error {
         /// Why.
         reason: String,
     },
+    /// `--bless` found no results block to rewrite in the README.
+    ReadmeMarkers {
+        /// The README.
+        path: PathBuf,
+    },
 }
 
 impl std::fmt::Display for Error {
@@ -41,6 +46,13 @@ impl std::fmt::Display for Error {
             Error::RunFailed { controller, reason } => {
                 write!(f, "the run of `{controller}` failed: {reason}")
             }
+            Error::ReadmeMarkers { path } => write!(
+                f,
+                "{}: no results block to bless (the lines `{}` … `{}`)",
+                path.display(),
+                crate::readme::BEGIN,
+                crate::readme::END
+            ),
         }
     }
 }

@@ -20,10 +20,13 @@ mod check;
 mod doc;
 mod errata;
 mod error;
+#[cfg(test)]
+mod feature_sets;
 mod files;
 mod format;
 mod paper;
 mod params;
+mod readme;
 mod reproduce;
 mod setup;
 mod tune;

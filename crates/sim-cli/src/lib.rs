@@ -29,6 +29,12 @@ use sim::{ErrorKind, Experiment, RunOptions, RunOutput, Scenario, SimError};
 use progress::Progress;
 pub use progress::ProgressMode;
 
+/// The one default output directory of every command that writes files
+/// (`run`, `plot`, `sweep`): their file names do not collide, so that
+/// `sim run S` then `sim plot sim-out/NAME.csv` leaves the figures beside
+/// the trace.
+pub const DEFAULT_OUT: &str = "sim-out";
+
 /// The outcome of one controller's run among several: its name, and its
 /// output or why it failed.
 type Outcome = (String, Result<RunOutput, SimError>);
@@ -114,8 +120,9 @@ enum Command {
         /// Controller to run; every controller of the file when left out.
         #[arg(long, short)]
         controller: Option<String>,
-        /// Output directory (created if missing).
-        #[arg(long, short, default_value = "sim-out")]
+        /// Output directory (created if missing; the same default as every
+        /// command's).
+        #[arg(long, short, default_value = DEFAULT_OUT)]
         out: PathBuf,
     },
     /// Run every controller of a scenario and print one table of metrics; a
@@ -133,8 +140,9 @@ enum Command {
     Plot {
         /// Trace file (CSV) written by `sim run`.
         trace: PathBuf,
-        /// Output directory for the figures (created if missing).
-        #[arg(long, short, default_value = "sim-figures")]
+        /// Output directory for the figures (created if missing; the same
+        /// default as every command's).
+        #[arg(long, short, default_value = DEFAULT_OUT)]
         out: PathBuf,
     },
     /// Monte Carlo sweep: draw plant parameters, disturbances and initial
@@ -143,20 +151,21 @@ enum Command {
     Sweep {
         /// Scenario file (TOML) with a `[sweep]` table.
         scenario: PathBuf,
-        /// Number of samples of the whole sweep.
-        #[arg(long, short = 'n')]
+        /// Number of samples of the whole sweep (at least 1).
+        #[arg(long, short = 'n', value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
         samples: usize,
         /// Master seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// Run only shard `i/n` (0-based; merge the shards with `sim merge`).
-        #[arg(long)]
-        shard: Option<String>,
+        #[arg(long, value_name = "I/N")]
+        shard: Option<sim::build::Shard>,
         /// Worker threads (default: every core).
         #[arg(long, short = 'j')]
         threads: Option<usize>,
-        /// Output directory (created if missing).
-        #[arg(long, short, default_value = "sim-sweep")]
+        /// Output directory (created if missing; the same default as every
+        /// command's).
+        #[arg(long, short, default_value = DEFAULT_OUT)]
         out: PathBuf,
     },
     /// Merge the per-sample files of sweep shards into one summary.
@@ -182,18 +191,48 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
+    main_with_args_to(args, &mut std::io::stdout(), &mut std::io::stderr())
+}
+
+/// [`main_with_args`] with the argument parser's text (help, version, usage
+/// errors) written to `out` (help, version) and `err` (usage errors, and the
+/// final `sim: error: …` line) instead of the process's streams, for callers
+/// that capture it (tests, embedding programs). The commands' own output
+/// still goes through `println!`/`eprintln!`.
+///
+/// ```
+/// let (mut out, mut err) = (Vec::new(), Vec::new());
+/// assert_eq!(sim_cli::main_with_args_to(["sim", "frobnicate"], &mut out, &mut err), 2);
+/// assert!(String::from_utf8(err).unwrap().contains("frobnicate"));
+/// ```
+pub fn main_with_args_to<I, T>(
+    args: I,
+    out: &mut dyn std::io::Write,
+    err: &mut dyn std::io::Write,
+) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {
-            // Help and version go to stdout with 0; usage errors exit with 2.
-            let _ = e.print();
-            return if e.use_stderr() { 2 } else { 0 };
+            // Help and version go to `out` with 0; usage errors to `err`
+            // with 2.
+            let text = e.render().to_string();
+            return if e.use_stderr() {
+                let _ = write!(err, "{text}");
+                2
+            } else {
+                let _ = write!(out, "{text}");
+                0
+            };
         }
     };
     match execute(&cli) {
         Ok(()) => 0,
         Err(e) => {
-            eprintln!("sim: error: {e}");
+            let _ = writeln!(err, "sim: error: {e}");
             e.exit_code()
         }
     }
@@ -448,10 +487,7 @@ fn execute(cli: &Cli) -> Result<(), CliError> {
             threads,
             out,
         } => {
-            let shard = match shard {
-                Some(s) => sim::build::Shard::parse(s)?,
-                None => sim::build::Shard::ALL,
-            };
+            let shard = shard.unwrap_or(sim::build::Shard::ALL);
             let opts = sim::build::SweepOptions {
                 samples: *samples,
                 seed: *seed,

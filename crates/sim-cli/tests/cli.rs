@@ -455,7 +455,7 @@ fn the_shipped_sweep_runs_through_the_command_line() {
         let mut v = vec!["sim"];
         v.extend_from_slice(args);
         v.push("-q");
-        sim_cli::main_with_args(v)
+        sim_cli::main_with_args_to(v, &mut Vec::new(), &mut Vec::new())
     };
     assert_eq!(
         code(&["sweep", f, "-n", "4", "--seed", "9", "-j", "2", "-o", o]),

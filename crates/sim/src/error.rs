@@ -46,8 +46,11 @@ pub enum SimError {
     },
     /// A scenario file is not valid TOML or does not match the schema
     /// (unknown key, wrong type, missing key).
-    #[error("scenario: {}line {line}, column {column}: {message}", key.as_deref().map(|k| format!("key `{k}`, ")).unwrap_or_default())]
+    #[error("{}: {}line {line}, column {column}: {message}", scenario_name(file.as_deref()), key.as_deref().map(|k| format!("key `{k}`, ")).unwrap_or_default())]
     ScenarioParse {
+        /// The scenario file, when the scenario was read from one
+        /// (`Scenario::load`).
+        file: Option<std::path::PathBuf>,
         /// Dotted key path of the offending entry (`controllers[2].gains.kv`),
         /// where it could be located.
         key: Option<String>,
@@ -60,10 +63,22 @@ pub enum SimError {
     },
     /// A scenario value is well-typed but out of its admissible range, or the
     /// scenario is inconsistent.
-    #[error("scenario: key `{key}`: {reason}")]
+    #[error("{}: key `{key}`: {reason}", scenario_name(file.as_deref()))]
     InvalidScenario {
+        /// The scenario file, when the scenario was read from one
+        /// (`Scenario::load`).
+        file: Option<std::path::PathBuf>,
         /// Dotted key path, e.g. `controllers[5].rates.eta1`.
         key: String,
+        /// Why the value is rejected.
+        reason: String,
+    },
+    /// An argument of a library call that is not part of the scenario (a
+    /// sweep's sample count or shard, the files to merge) is unusable.
+    #[error("option `{option}`: {reason}")]
+    InvalidOption {
+        /// The option, as the call names it (`samples`, `shard`, `files`).
+        option: &'static str,
         /// Why the value is rejected.
         reason: String,
     },
@@ -132,6 +147,7 @@ impl SimError {
             Self::Input { .. }
             | Self::ScenarioParse { .. }
             | Self::InvalidScenario { .. }
+            | Self::InvalidOption { .. }
             | Self::UnknownController { .. }
             | Self::TraceFormat { .. } => ErrorKind::BadInput,
             Self::Dynamics(_) | Self::Control(_) | Self::Stopped(_) | Self::Integrator { .. } => {
@@ -146,9 +162,20 @@ impl SimError {
     /// Shorthand for [`SimError::InvalidScenario`].
     pub(crate) fn invalid(key: impl Into<String>, reason: impl Into<String>) -> Self {
         Self::InvalidScenario {
+            file: None,
             key: key.into(),
             reason: reason.into(),
         }
+    }
+
+    /// The same error, naming `path` as the scenario file it is about
+    /// (scenario parse and check errors only; others are returned as they
+    /// are).
+    pub(crate) fn in_file(mut self, path: &std::path::Path) -> Self {
+        if let Self::ScenarioParse { file, .. } | Self::InvalidScenario { file, .. } = &mut self {
+            *file = Some(path.to_path_buf());
+        }
+        self
     }
 
     /// Shorthand for [`SimError::Input`].
@@ -233,5 +260,13 @@ impl std::fmt::Display for Failure {
             self.last_finite,
             self.samples_kept.saturating_sub(1)
         )
+    }
+}
+
+/// How an error message names a scenario: its file when known.
+fn scenario_name(file: Option<&std::path::Path>) -> String {
+    match file {
+        Some(p) => format!("scenario `{}`", p.display()),
+        None => "scenario".to_owned(),
     }
 }

@@ -81,6 +81,7 @@ impl Checks {
             let json = serde_json::to_string_pretty(&e).expect("expected results serialise");
             files::write(&expected_file, &(json + "\n"))?;
             println!("blessed {}", expected_file.display());
+            crate::readme::bless(root, &table)?;
         }
         let regression =
             files::read_json_if_present::<ExpectedResults>(&expected_file)?.map(|expected| {

@@ -36,8 +36,9 @@ pub(crate) fn reproduce(
     let tuning: Option<TuningRecord> =
         files::read_json_if_present(&files::tuning_record_path(root))?;
 
+    let drawing = Instant::now();
     let figures = figures::draw(&runs.outcomes, &out.join("figures"))?;
-    eprintln!("figures: {:.2} s", start.elapsed().as_secs_f64());
+    eprintln!("figures: {:.2} s", drawing.elapsed().as_secs_f64());
 
     report::write(
         out,

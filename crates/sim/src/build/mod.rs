@@ -299,12 +299,7 @@ impl<B: BodySource> Experiment<'_, B> {
     /// [`SimError::UnknownController`] for a name the scenario does not have.
     pub fn run(&self, controller: &str, opts: RunOptions<'_>) -> Result<Run, SimError> {
         let scn = self.scenario;
-        let spec = scn.controller(controller)?;
-        let index = scn
-            .controllers
-            .iter()
-            .position(|c| c.name == spec.name)
-            .expect("found by name");
+        let index = self.index_of(controller)?;
         let mut none = |_: usize, _: usize| {};
         let progress = match opts.progress {
             Some(p) => p,
@@ -323,6 +318,62 @@ impl<B: BodySource> Experiment<'_, B> {
         )
     }
 
+    /// The controller called `name`, built exactly as [`Experiment::run`]
+    /// builds it (for `computed-torque`: on this experiment's model, with
+    /// `faults.controller_model` and `faults.controller_friction` applied),
+    /// for use in a loop of your own: on a real robot, or on another
+    /// simulator.
+    ///
+    /// ```
+    /// # fn main() -> Result<(), sim::SimError> {
+    /// use adaptive_control::{Measurement, ReferenceSample};
+    /// use sim::{Experiment, Scenario};
+    /// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml");
+    /// let scenario = Scenario::load(std::path::Path::new(path))?;
+    /// let mut ratfc = Experiment::new(&scenario).controller("tfcmac")?;
+    /// let mut tau = [0.0; 2];
+    /// ratfc
+    ///     .update(
+    ///         0.0,
+    ///         scenario.sample_time,
+    ///         Measurement { q: &[0.09, -0.09], qd: &[0.0, 0.0] },
+    ///         ReferenceSample { q: &[0.0, 0.0], qd: &[0.1, 0.1], qdd: &[0.0, 0.0] },
+    ///         &mut tau,
+    ///     )
+    ///     .expect("finite inputs give a finite torque");
+    /// assert!(tau.iter().all(|t| t.is_finite()));
+    /// # Ok(())
+    /// # }
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::UnknownController`] for a name the scenario does not have.
+    pub fn controller(&self, name: &str) -> Result<Box<dyn Controller + Send>, SimError> {
+        let scn = self.scenario;
+        let index = self.index_of(name)?;
+        let faults = scn.faults.clone().unwrap_or_default();
+        self.body.with_bodies(
+            &scn.plant.model,
+            &faults,
+            BuildOne {
+                scn,
+                index,
+                faults: &faults,
+            },
+        )
+    }
+
+    fn index_of(&self, controller: &str) -> Result<usize, SimError> {
+        let scn = self.scenario;
+        let spec = scn.controller(controller)?;
+        Ok(scn
+            .controllers
+            .iter()
+            .position(|c| c.name == spec.name)
+            .expect("found by name"))
+    }
+
     /// Runs every controller of the scenario ([`Experiment::run`], in
     /// parallel; each run is deterministic on its own) and returns each
     /// outcome with its name, in file order.
@@ -335,6 +386,35 @@ impl<B: BodySource> Experiment<'_, B> {
                 (name, r)
             })
             .collect()
+    }
+}
+
+/// Builds controller `index` of `scn` on the bodies of the run: the one
+/// place where a run's controller is made.
+struct BuildOne<'a> {
+    scn: &'a Scenario,
+    index: usize,
+    faults: &'a FaultSpec,
+}
+
+impl BodiesVisitor for BuildOne<'_> {
+    type Output = Result<Box<dyn Controller + Send>, SimError>;
+
+    fn visit<R>(self, bodies: Bodies<'_, R>) -> Self::Output
+    where
+        R: RigidBody + Clone + Send + Sync + 'static,
+        R::Workspace: Send,
+    {
+        let spec = &self.scn.controllers[self.index];
+        let n = self.scn.dof();
+        let friction = &self.scn.plant.friction;
+        if spec.kind == ControllerKind::ComputedTorque {
+            let model_friction: &FrictionModel =
+                self.faults.controller_friction.as_ref().unwrap_or(friction);
+            spec.build(self.index, n, bodies.model, model_friction)
+        } else {
+            spec.build(self.index, n, bodies.plant, friction)
+        }
     }
 }
 
@@ -355,15 +435,17 @@ impl BodiesVisitor for RunOne<'_, '_> {
     {
         let scn = self.scn;
         let spec = &scn.controllers[self.index];
-        let n = scn.dof();
         let friction = &scn.plant.friction;
-        let model_friction: &FrictionModel =
-            self.faults.controller_friction.as_ref().unwrap_or(friction);
-        let mut c: Box<dyn Controller + Send> = if spec.kind == ControllerKind::ComputedTorque {
-            spec.build(self.index, n, bodies.model, model_friction)?
-        } else {
-            spec.build(self.index, n, bodies.plant, friction)?
-        };
+        let mut c = BuildOne {
+            scn,
+            index: self.index,
+            faults: self.faults,
+        }
+        .visit(Bodies {
+            plant: bodies.plant,
+            after: None,
+            model: bodies.model,
+        })?;
         let cfg = LoopConfig {
             duration: scn.duration,
             sample_time: scn.sample_time,

@@ -51,13 +51,17 @@ impl Shard {
     /// The whole sweep.
     pub const ALL: Self = Self { index: 0, count: 1 };
 
-    /// Parses `i/n` (0 ≤ i < n).
+    /// Parses `i/n` (0 ≤ i < n); the same as `s.parse::<Shard>()`.
+    ///
+    /// ```
+    /// use sim::build::Shard;
+    /// assert_eq!(Shard::parse("1/4").unwrap().range(100), 25..50);
+    /// assert!("4/4".parse::<Shard>().is_err());
+    /// ```
     pub fn parse(s: &str) -> Result<Self, SimError> {
-        let bad = || {
-            SimError::invalid(
-                "--shard",
-                format!("`{s}` must be `i/n` with 0 ≤ i < n (0-based shard index)"),
-            )
+        let bad = || SimError::InvalidOption {
+            option: "shard",
+            reason: format!("`{s}` must be `i/n` with 0 ≤ i < n (0-based shard index)"),
         };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let index: usize = i.trim().parse().map_err(|_| bad())?;
@@ -71,6 +75,13 @@ impl Shard {
     /// The sample indices of this shard.
     pub fn range(&self, samples: usize) -> std::ops::Range<usize> {
         (self.index * samples / self.count)..((self.index + 1) * samples / self.count)
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = SimError;
+    fn from_str(s: &str) -> Result<Self, SimError> {
+        Self::parse(s)
     }
 }
 
@@ -121,7 +132,10 @@ pub fn sweep(
         .as_ref()
         .ok_or_else(|| SimError::invalid("sweep", "the scenario has no [sweep] table"))?;
     if opts.samples == 0 {
-        return Err(SimError::invalid("--samples", "must be at least 1"));
+        return Err(SimError::InvalidOption {
+            option: "samples",
+            reason: "must be at least 1".to_owned(),
+        });
     }
     let names = controllers(scn, sw);
     let range = opts.shard.range(opts.samples);

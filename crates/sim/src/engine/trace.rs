@@ -38,6 +38,12 @@ pub struct Trace {
 }
 
 impl Trace {
+    /// Bytes one sample of a `dof`-joint trace takes in memory: `t`, `l1`,
+    /// `param_norm` and nine signals of `dof` values each.
+    pub fn bytes_per_sample(dof: usize) -> usize {
+        (3 + 9 * dof) * std::mem::size_of::<f64>()
+    }
+
     /// An empty trace for `dof` joints with room for `samples` samples.
     pub fn with_capacity(dof: usize, samples: usize) -> Self {
         let v = || Vec::with_capacity(dof * samples);

@@ -50,6 +50,15 @@ pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), S
 
 /// Creates `dir` (and its parents) unless it exists.
 pub fn create_dir(dir: &Path) -> Result<(), SimError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(SimError::io(
+            dir,
+            std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                "exists and is not a directory (the output must be a directory)",
+            ),
+        ));
+    }
     std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))
 }
 

@@ -163,43 +163,48 @@ pub fn merge(paths: &[&Path]) -> Result<SweepSummary, SimError> {
             None => meta = Some((seed, samples, params)),
             Some(m) if *m == (seed, samples, params.clone()) => {}
             Some(_) => {
-                return Err(SimError::invalid(
-                    p.display().to_string(),
-                    "seed, sample count or parameters differ from the first file",
-                ));
+                return Err(SimError::InvalidOption {
+                    option: "files",
+                    reason: format!(
+                        "`{}`: seed, sample count or parameters differ from the first file",
+                        p.display()
+                    ),
+                });
             }
         }
         all.extend(recs);
     }
-    let (seed, samples, params) =
-        meta.ok_or_else(|| SimError::invalid("merge", "no files given"))?;
+    let (seed, samples, params) = meta.ok_or_else(|| SimError::InvalidOption {
+        option: "files",
+        reason: "no files to merge".to_owned(),
+    })?;
     let mut keys: Vec<(usize, &str)> = all
         .iter()
         .map(|r| (r.sample, r.controller.as_str()))
         .collect();
     keys.sort_unstable();
     if let Some(w) = keys.windows(2).find(|w| w[0] == w[1]) {
-        return Err(SimError::invalid(
-            "merge",
-            format!("sample {} of `{}` appears twice", w[0].0, w[0].1),
-        ));
+        return Err(SimError::InvalidOption {
+            option: "files",
+            reason: format!("sample {} of `{}` appears twice", w[0].0, w[0].1),
+        });
     }
     let mut seen = vec![false; samples];
     for r in &all {
         if let Some(s) = seen.get_mut(r.sample) {
             *s = true;
         } else {
-            return Err(SimError::invalid(
-                "merge",
-                format!("sample {} is outside 0..{samples}", r.sample),
-            ));
+            return Err(SimError::InvalidOption {
+                option: "files",
+                reason: format!("sample {} is outside 0..{samples}", r.sample),
+            });
         }
     }
     if let Some(m) = seen.iter().position(|s| !s) {
-        return Err(SimError::invalid(
-            "merge",
-            format!("sample {m} is missing (a shard not given?)"),
-        ));
+        return Err(SimError::InvalidOption {
+            option: "files",
+            reason: format!("sample {m} is missing (a shard not given?)"),
+        });
     }
     Ok(summarize(seed, &params, &all))
 }

@@ -50,7 +50,7 @@ use robot_dynamics::{FrictionModel, Model, RigidBody, SerialChain, TwoLinkArm};
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
-use crate::engine::{DisturbanceModel, Integrator, MetricsSpec};
+use crate::engine::{DisturbanceModel, Integrator, MetricsSpec, Trace};
 
 mod controller;
 pub mod faults;
@@ -283,6 +283,13 @@ impl Deref for Scenario {
     }
 }
 
+/// The largest trace one run may hold in memory (1 GiB; the paper's 10 s run
+/// takes 1.7 MB). [`Scenario::new`] refuses a longer run at `duration`.
+pub const MAX_TRACE_BYTES: u64 = 1 << 30;
+
+/// `scenarios/paper.toml`, embedded.
+const PAPER_TOML: &str = include_str!("../../scenarios/paper.toml");
+
 impl Scenario {
     /// Checks `spec` and makes it a scenario; errors name the key path.
     pub fn new(spec: ScenarioSpec) -> Result<Self, SimError> {
@@ -299,9 +306,23 @@ impl Scenario {
     /// Reads, parses and checks a scenario file. A file that is missing or
     /// cannot be read is [`SimError::Input`] (bad input, like a malformed
     /// file).
+    /// Parse and check errors name the file.
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let text = std::fs::read_to_string(path).map_err(|e| SimError::input(path, e))?;
-        Self::from_toml_str(&text)
+        Self::from_toml_str(&text).map_err(|e| e.in_file(path))
+    }
+
+    /// The paper's scenario, `scenarios/paper.toml` as shipped with this
+    /// crate (embedded at build time): Section V's two-link arm, reference,
+    /// timing and every controller with its tuned settings.
+    ///
+    /// ```
+    /// let paper = sim::Scenario::paper();
+    /// assert_eq!(paper.sample_time, 1e-3);
+    /// assert!(paper.controller("tfcmac").is_ok());
+    /// ```
+    pub fn paper() -> Self {
+        Self::from_toml_str(PAPER_TOML).expect("the shipped paper.toml is checked by the tests")
     }
 
     /// A copy changed by `change`, checked again.
@@ -373,10 +394,21 @@ impl ScenarioSpec {
                 ),
             ));
         }
-        if ratio.round() > 1e8 {
+        // The trace of a run is held in memory: refuse a run whose trace
+        // would not fit before it starts, not by an allocation failure in
+        // its middle.
+        let samples = ratio.round() + 1.0;
+        let bytes = samples * Trace::bytes_per_sample(n) as f64;
+        if bytes > MAX_TRACE_BYTES as f64 {
             return Err(SimError::invalid(
                 "duration",
-                "more than 10⁸ controller samples; shorten the run or raise sample_time",
+                format!(
+                    "the trace of one run would take {:.1} GB ({samples:.0} samples of {n} joints, \
+                     {} bytes each); at most {:.1} GB: shorten the run or raise sample_time",
+                    bytes / 1e9,
+                    Trace::bytes_per_sample(n),
+                    MAX_TRACE_BYTES as f64 / 1e9
+                ),
             ));
         }
         match self.integrator {
@@ -417,7 +449,7 @@ impl ScenarioSpec {
         match &self.plant.disturbance {
             DisturbanceModel::None => {}
             DisturbanceModel::Sine(s) => s.validate(n).map_err(|e| match e {
-                SimError::InvalidScenario { key, reason } => {
+                SimError::InvalidScenario { key, reason, .. } => {
                     SimError::invalid(format!("plant.disturbance.sine.{key}"), reason)
                 }
                 other => other,

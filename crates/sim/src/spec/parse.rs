@@ -27,6 +27,7 @@ pub(super) fn parse_error(text: &str, e: &toml::de::Error) -> SimError {
         None => (0, 0, None),
     };
     SimError::ScenarioParse {
+        file: None,
         key,
         line,
         column,

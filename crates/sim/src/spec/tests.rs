@@ -40,7 +40,7 @@ fn assert_rejected(text: &str, key: &str, reason: &str) {
         SimError::ScenarioParse { key, message, .. } => {
             (key.clone().unwrap_or_default(), message.clone())
         }
-        SimError::InvalidScenario { key, reason } => (key.clone(), reason.clone()),
+        SimError::InvalidScenario { key, reason, .. } => (key.clone(), reason.clone()),
         other => panic!("unexpected error kind: {other:?}"),
     };
     assert!(
@@ -238,7 +238,9 @@ fn bad_values_name_key_and_reason() {
 fn bad_controller_values_name_key_and_reason() {
     let s = Scenario::from_toml_str(PAPER).unwrap();
     let check = |edit: &dyn Fn(&mut ScenarioSpec), key: &str, reason: &str| match s.edit(edit) {
-        Err(SimError::InvalidScenario { key: k, reason: r }) => {
+        Err(SimError::InvalidScenario {
+            key: k, reason: r, ..
+        }) => {
             assert!(k.starts_with(key), "key `{k}` vs `{key}`");
             assert!(r.contains(reason), "reason `{r}` lacks `{reason}`");
         }
@@ -332,7 +334,7 @@ fn assert_key(text: &str, key: &str, reason: &str, line_of: Option<&str>) {
             message.clone(),
             Some(*line),
         ),
-        SimError::InvalidScenario { key, reason } => (key.clone(), reason.clone(), None),
+        SimError::InvalidScenario { key, reason, .. } => (key.clone(), reason.clone(), None),
         other => panic!("unexpected error kind: {other:?}"),
     };
     assert_eq!(k, key, "{err}");
@@ -643,4 +645,50 @@ fn key_path_lookup_is_exact_on_known_offsets() {
     assert_eq!(at("e ="), "d[0].e");
     assert_eq!(at("g ="), "d[1].f.g");
     assert_eq!(at("4 }"), "d[1].f.g");
+}
+
+#[test]
+fn a_run_whose_trace_would_not_fit_in_memory_is_refused_by_the_check() {
+    // 99 999 s at 1 kHz: 10⁸ samples, 16.8 GB of trace for two joints.
+    let long = PAPER.replace("duration = 10.0", "duration = 99999.0");
+    assert_ne!(long, PAPER, "the paper scenario states its duration");
+    assert_rejected(&long, "duration", "would take 16.8 GB");
+    // The largest run that fits passes: 1 GiB / 168 B ≈ 6.4·10⁶ samples.
+    let fits = PAPER.replace("duration = 10.0", "duration = 6000.0");
+    assert!(Scenario::from_toml_str(&fits).is_ok());
+}
+
+#[test]
+fn the_embedded_paper_scenario_is_the_shipped_file() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml");
+    assert_eq!(Scenario::paper(), Scenario::load(Path::new(path)).unwrap());
+}
+
+#[test]
+fn errors_of_a_loaded_scenario_name_its_file() {
+    let dir = std::env::temp_dir().join(format!("sim-spec-file-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad_toml = dir.join("bad-syntax.toml");
+    std::fs::write(&bad_toml, "duration = [\n").unwrap();
+    let e = Scenario::load(&bad_toml).unwrap_err();
+    assert!(matches!(&e, SimError::ScenarioParse { file: Some(f), .. } if f == &bad_toml));
+    assert!(e.to_string().contains("bad-syntax.toml"), "{e}");
+    let bad_value = dir.join("bad-value.toml");
+    std::fs::write(
+        &bad_value,
+        PAPER.replace("sample_time = 0.001", "sample_time = -1.0"),
+    )
+    .unwrap();
+    let e = Scenario::load(&bad_value).unwrap_err();
+    assert!(
+        e.to_string().starts_with(&format!(
+            "scenario `{}`: key `sample_time`",
+            bad_value.display()
+        )),
+        "{e}"
+    );
+    // Without a file, the message says `scenario`.
+    let e = Scenario::from_toml_str("duration = [\n").unwrap_err();
+    assert!(e.to_string().starts_with("scenario: "), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -220,7 +220,7 @@ fn with_body_rejects_bad_input_with_typed_errors() {
     let arm = arm_of(&s);
     let err = run_on_body(&s, "pd", Pendulum).unwrap_err();
     match &err {
-        SimError::InvalidScenario { key, reason } => {
+        SimError::InvalidScenario { key, reason, .. } => {
             assert_eq!(key, "plant.model");
             assert!(
                 reason.contains("1 joints") && reason.contains("scenario 2"),

@@ -13,7 +13,7 @@ fn rejected(extra: &str, key: &str, reason: &str) {
         SimError::ScenarioParse { key, message, .. } => {
             (key.clone().unwrap_or_default(), message.clone())
         }
-        SimError::InvalidScenario { key, reason } => (key.clone(), reason.clone()),
+        SimError::InvalidScenario { key, reason, .. } => (key.clone(), reason.clone()),
         other => panic!("unexpected {other:?}"),
     };
     assert!(k.starts_with(key), "key `{k}` vs `{key}` ({err})");
