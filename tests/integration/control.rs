@@ -54,12 +54,12 @@ fn run(ctl: &mut dyn Controller, t_end: f64) -> ([f64; 2], f64) {
             period,
             Measurement {
                 q: &y[..2],
-                qd: &y[2..],
+                dq: &y[2..],
             },
             ReferenceSample {
                 q: &rq,
-                qd: &rqd,
-                qdd: &rqdd,
+                dq: &rqd,
+                ddq: &rqdd,
             },
             &mut tau,
         )

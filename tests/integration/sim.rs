@@ -116,7 +116,7 @@ fn free_swing(integrator: Integrator) -> (Trace, Vec<(f64, f64)>) {
         sample_time: 1e-3,
         integrator,
         q0: vec![0.3, 0.5],
-        qd0: vec![0.0, 0.0],
+        dq0: vec![0.0, 0.0],
         lambda: vec![40.0, 40.0],
     };
     let mut c = ZeroTorque::default();
@@ -133,13 +133,13 @@ fn free_swing(integrator: Integrator) -> (Trace, Vec<(f64, f64)>) {
 
 fn max_energy_drift(trace: &Trace) -> f64 {
     let arm = TwoLinkArm::paper();
-    let e0 = energy(&arm, &trace.q[0..2], &trace.qd[0..2]);
+    let e0 = energy(&arm, &trace.q[0..2], &trace.dq[0..2]);
     (0..trace.len())
         .map(|k| {
             (energy(
                 &arm,
                 &trace.q[2 * k..2 * k + 2],
-                &trace.qd[2 * k..2 * k + 2],
+                &trace.dq[2 * k..2 * k + 2],
             ) - e0)
                 .abs()
         })
@@ -206,7 +206,7 @@ fn paper_scenario_runs_every_controller() {
         for v in m
             .rmse_q
             .iter()
-            .chain(&m.rmse_qd)
+            .chain(&m.rmse_dq)
             .chain(&m.rms_tau)
             .chain(&m.iae)
         {

@@ -59,7 +59,7 @@ pub(crate) fn rows(sc: &Scenario) -> Vec<ParamRow> {
             name: "initial state q(0), q̇(0)".to_owned(),
             value: format!(
                 "q = {:?}, q̇ = {:?}",
-                sc.initial_state.q, sc.initial_state.qd
+                sc.initial_state.q, sc.initial_state.dq
             ),
             source: "paper",
             reason: "The paper prints it as [q₁d, q̇₁d, q₂d, q̇₂d] = [0.09, 0, −0.09, 0], but \

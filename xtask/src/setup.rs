@@ -26,7 +26,7 @@ pub(crate) struct Outcome {
     /// RMSE of joint positions (rad).
     pub(crate) rmse_q: [f64; 2],
     /// RMSE of joint velocities (rad/s).
-    pub(crate) rmse_qd: [f64; 2],
+    pub(crate) rmse_dq: [f64; 2],
     /// The recorded run.
     pub(crate) trace: Trace,
 }
@@ -184,9 +184,9 @@ impl Setup {
             dof: n,
             t: cut(&tr.t, 1),
             q: cut(&tr.q, n),
-            qd: cut(&tr.qd, n),
+            dq: cut(&tr.dq, n),
             q_des: cut(&tr.q_des, n),
-            qd_des: cut(&tr.qd_des, n),
+            dq_des: cut(&tr.dq_des, n),
             e: cut(&tr.e, n),
             alpha: cut(&tr.alpha, n),
             tau: cut(&tr.tau, n),
@@ -199,7 +199,7 @@ impl Setup {
         Outcome {
             controller: outcome.controller.clone(),
             rmse_q: two(&m.rmse_q),
-            rmse_qd: two(&m.rmse_qd),
+            rmse_dq: two(&m.rmse_dq),
             trace,
         }
     }
@@ -492,7 +492,7 @@ impl Setup {
         );
         expect(
             "initial q̇(0) (rad/s)",
-            format!("{:?}", sc.initial_state.qd),
+            format!("{:?}", sc.initial_state.dq),
             format!("{:?}", stated::QD0),
         );
         for c in &sc.controllers {
@@ -577,7 +577,7 @@ fn outcome(out: sim::RunOutput) -> Outcome {
     Outcome {
         controller: out.controller,
         rmse_q: two(&out.metrics.rmse_q),
-        rmse_qd: two(&out.metrics.rmse_qd),
+        rmse_dq: two(&out.metrics.rmse_dq),
         trace: out.trace,
     }
 }
@@ -642,7 +642,7 @@ mod tests {
             ),
             (
                 "initial q̇(0) (rad/s)",
-                Box::new(|s| s.initial_state.qd[1] = 0.1),
+                Box::new(|s| s.initial_state.dq[1] = 0.1),
             ),
             (
                 "friction F(q̇)",
@@ -745,8 +745,8 @@ mod tests {
             assert_eq!(ours.trace, sims.trace, "{name}");
             assert_eq!(ours.rmse_q.map(f64::to_bits), sims.rmse_q.map(f64::to_bits));
             assert_eq!(
-                ours.rmse_qd.map(f64::to_bits),
-                sims.rmse_qd.map(f64::to_bits)
+                ours.rmse_dq.map(f64::to_bits),
+                sims.rmse_dq.map(f64::to_bits)
             );
             assert_eq!(ours.controller, name);
         }

@@ -53,12 +53,12 @@ fn bench_update(c: &mut Criterion, name: &str, ctl: &mut dyn Controller) {
                 1e-3,
                 Measurement {
                     q: black_box(&q),
-                    qd: &qd,
+                    dq: &qd,
                 },
                 ReferenceSample {
                     q: &rq,
-                    qd: &rqd,
-                    qdd: &rqdd,
+                    dq: &rqd,
+                    ddq: &rqdd,
                 },
                 &mut tau,
             )

@@ -75,9 +75,9 @@ pub(crate) fn check_update(
         return Err(ControlError::InvalidPeriod { period });
     }
     check_signal("q", measured.q, n)?;
-    check_signal("qd", measured.qd, n)?;
+    check_signal("dq", measured.dq, n)?;
     check_signal("reference.q", reference.q, n)?;
-    check_signal("reference.qd", reference.qd, n)?;
-    check_signal("reference.qdd", reference.qdd, n)?;
+    check_signal("reference.dq", reference.dq, n)?;
+    check_signal("reference.ddq", reference.ddq, n)?;
     check_len("tau", tau.len(), n)
 }

@@ -99,7 +99,7 @@ impl<R: RigidBody, F: Friction> Controller for ComputedTorque<R, F> {
             &self.friction,
             &mut self.ws,
             measured.q,
-            measured.qd,
+            measured.dq,
             &self.sliding.qd_r,
             &self.sliding.qdd_r,
             &mut self.f_star,

@@ -39,18 +39,18 @@ pub struct Measurement<'a> {
     /// Joint positions `q`.
     pub q: &'a [f64],
     /// Joint velocities `q̇`.
-    pub qd: &'a [f64],
+    pub dq: &'a [f64],
 }
 
-/// One sample of the desired trajectory.
+/// One sample of the desired trajectory (the paper's `q_d`, `q̇_d`, `q̈_d`).
 #[derive(Debug, Clone, Copy)]
 pub struct ReferenceSample<'a> {
     /// Desired positions `q_d`.
     pub q: &'a [f64],
     /// Desired velocities `q̇_d`.
-    pub qd: &'a [f64],
+    pub dq: &'a [f64],
     /// Desired accelerations `q̈_d`.
-    pub qdd: &'a [f64],
+    pub ddq: &'a [f64],
 }
 
 /// A desired trajectory `q_d(t)` with its first two derivatives.
@@ -59,16 +59,16 @@ pub struct ReferenceSample<'a> {
 /// use adaptive_control::{ReferenceTrajectory, SineReference};
 ///
 /// let r = SineReference::paper(); // 0.1 sin t on both joints
-/// let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
-/// r.sample_into(0.5, &mut q, &mut qd, &mut qdd);
+/// let (mut q, mut dq, mut ddq) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+/// r.sample_into(0.5, &mut q, &mut dq, &mut ddq);
 /// assert!((q[0] - 0.1 * 0.5f64.sin()).abs() < 1e-15);
-/// assert!((qdd[1] + q[1]).abs() < 1e-15); // q̈_d = −q_d for sin t
+/// assert!((ddq[1] + q[1]).abs() < 1e-15); // q̈_d = −q_d for sin t
 /// ```
 pub trait ReferenceTrajectory {
     /// Number of joints.
     fn dof(&self) -> usize;
     /// Writes `q_d(t)`, `q̇_d(t)`, `q̈_d(t)` into the buffers (length `dof`).
-    fn sample_into(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]);
+    fn sample_into(&self, t: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]);
 }
 
 /// What a controller computed at its last update, for traces and analysis.
@@ -98,8 +98,8 @@ pub struct Telemetry<'a> {
 /// pd.update(
 ///     0.0,
 ///     1e-3,
-///     Measurement { q: &[0.09, -0.09], qd: &[0.0, 0.0] },
-///     ReferenceSample { q: &[0.0, 0.0], qd: &[0.1, 0.1], qdd: &[0.0, 0.0] },
+///     Measurement { q: &[0.09, -0.09], dq: &[0.0, 0.0] },
+///     ReferenceSample { q: &[0.0, 0.0], dq: &[0.1, 0.1], ddq: &[0.0, 0.0] },
 ///     &mut tau,
 /// )
 /// .unwrap();

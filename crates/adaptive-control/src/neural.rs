@@ -49,12 +49,12 @@ impl InputVector {
                 x[..n].copy_from_slice(&sliding.e);
                 x[n..2 * n].copy_from_slice(&sliding.ed);
                 x[2 * n..3 * n].copy_from_slice(reference.q);
-                x[3 * n..4 * n].copy_from_slice(reference.qd);
-                x[4 * n..5 * n].copy_from_slice(reference.qdd);
+                x[3 * n..4 * n].copy_from_slice(reference.dq);
+                x[4 * n..5 * n].copy_from_slice(reference.ddq);
             }
             InputVector::State => {
                 x[..n].copy_from_slice(measured.q);
-                x[n..2 * n].copy_from_slice(measured.qd);
+                x[n..2 * n].copy_from_slice(measured.dq);
             }
         }
     }
@@ -918,11 +918,11 @@ mod tests {
         ctl.update(
             t,
             1e-3,
-            Measurement { q: &q, qd: &qd },
+            Measurement { q: &q, dq: &qd },
             ReferenceSample {
                 q: &qr,
-                qd: &qdr,
-                qdd: &qddr,
+                dq: &qdr,
+                ddq: &qddr,
             },
             &mut tau,
         )

@@ -167,18 +167,18 @@ impl Sliding {
         let n = self.dof();
         check_len("lambda", lambda.len(), n)?;
         check_len("q", measured.q.len(), n)?;
-        check_len("qd", measured.qd.len(), n)?;
+        check_len("dq", measured.dq.len(), n)?;
         check_len("reference.q", reference.q.len(), n)?;
-        check_len("reference.qd", reference.qd.len(), n)?;
-        check_len("reference.qdd", reference.qdd.len(), n)?;
+        check_len("reference.dq", reference.dq.len(), n)?;
+        check_len("reference.ddq", reference.ddq.len(), n)?;
         for i in 0..n {
             let e = reference.q[i] - measured.q[i];
-            let ed = reference.qd[i] - measured.qd[i];
+            let ed = reference.dq[i] - measured.dq[i];
             self.e[i] = e;
             self.ed[i] = ed;
             self.alpha[i] = ed + lambda[i] * e;
-            self.qd_r[i] = reference.qd[i] + lambda[i] * e;
-            self.qdd_r[i] = reference.qdd[i] + lambda[i] * ed;
+            self.qd_r[i] = reference.dq[i] + lambda[i] * e;
+            self.qdd_r[i] = reference.ddq[i] + lambda[i] * ed;
         }
         Ok(())
     }
@@ -280,11 +280,11 @@ mod tests {
         let mut s = Sliding::new(2);
         s.compute(
             &lambda,
-            &Measurement { q: &q, qd: &qd },
+            &Measurement { q: &q, dq: &qd },
             &ReferenceSample {
                 q: &rq,
-                qd: &rqd,
-                qdd: &rqdd,
+                dq: &rqd,
+                ddq: &rqdd,
             },
         )
         .unwrap();

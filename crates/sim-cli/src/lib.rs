@@ -356,7 +356,7 @@ fn print_table(outcomes: &[Outcome]) {
         header += &format!(" {:>11}", format!("rmse_q{j}"));
     }
     for j in 1..=n {
-        header += &format!(" {:>11}", format!("rmse_qd{j}"));
+        header += &format!(" {:>11}", format!("rmse_dq{j}"));
     }
     for j in 1..=n {
         header += &format!(" {:>11}", format!("max_e{j}"));
@@ -382,7 +382,7 @@ fn print_table(outcomes: &[Outcome]) {
         for v in &m.rmse_q {
             line += &format!(" {v:>11.3e}");
         }
-        for v in &m.rmse_qd {
+        for v in &m.rmse_dq {
             line += &format!(" {v:>11.3e}");
         }
         for v in &m.max_error_after_settling {

@@ -104,8 +104,8 @@ fn table1(b: &mut Vec<Block>, table: &RmseTable, outcomes: &[Outcome]) {
             .map(|o| format!(
                 "{} {:.5} / {:.5}",
                 paper::label(&o.controller),
-                o.rmse_qd[0],
-                o.rmse_qd[1]
+                o.rmse_dq[0],
+                o.rmse_dq[1]
             ))
             .collect::<Vec<_>>()
             .join("; ")

@@ -24,11 +24,11 @@ fn allocations(ctl: &mut dyn Controller) -> u64 {
     ctl.update(
         0.0,
         1e-3,
-        Measurement { q: &q, qd: &qd },
+        Measurement { q: &q, dq: &qd },
         ReferenceSample {
             q: &rq,
-            qd: &rqd,
-            qdd: &rqdd,
+            dq: &rqd,
+            ddq: &rqdd,
         },
         &mut tau,
     )
@@ -40,11 +40,11 @@ fn allocations(ctl: &mut dyn Controller) -> u64 {
             ctl.update(
                 t,
                 1e-3,
-                Measurement { q: &q, qd: &qd },
+                Measurement { q: &q, dq: &qd },
                 ReferenceSample {
                     q: &rq,
-                    qd: &rqd,
-                    qdd: &rqdd,
+                    dq: &rqd,
+                    ddq: &rqdd,
                 },
                 &mut tau,
             )

@@ -27,13 +27,13 @@ const RQD: [f64; 2] = [0.2, 0.25];
 const RQDD: [f64; 2] = [-0.3, 0.6];
 
 fn meas() -> Measurement<'static> {
-    Measurement { q: &Q, qd: &QD }
+    Measurement { q: &Q, dq: &QD }
 }
 fn refs() -> ReferenceSample<'static> {
     ReferenceSample {
         q: &RQ,
-        qd: &RQD,
-        qdd: &RQDD,
+        dq: &RQD,
+        ddq: &RQDD,
     }
 }
 
@@ -194,7 +194,7 @@ fn assert_computed_torque_bitwise<R: RigidBody + Clone, F: Friction + Clone>(
     ];
     for (q, qd) in states {
         let mut tau = [0.0; 2];
-        ct.update(0.0, 1e-3, Measurement { q: &q, qd: &qd }, refs(), &mut tau)
+        ct.update(0.0, 1e-3, Measurement { q: &q, dq: &qd }, refs(), &mut tau)
             .unwrap();
         let want = f_star_as_written_out(&model, &friction, &gains.lambda, &q, &qd);
         assert_eq!(
@@ -609,7 +609,7 @@ fn options_saturation_boundary_layer_projection_leakage() {
     );
 
     // σ-modification at α = 0 (on the reference): θ̇ = −η₁ σ θ on consequents only.
-    let on_ref = Measurement { q: &RQ, qd: &RQD };
+    let on_ref = Measurement { q: &RQ, dq: &RQD };
     let (eta, sigma, ts) = (2.0, 0.5, 1e-3);
     let opts = AdaptOptions {
         leakage: Leakage::Sigma { sigma },
@@ -865,7 +865,7 @@ fn bad_update_input_is_a_typed_error_and_leaves_tau() {
         let r = c.update(
             0.0,
             1e-3,
-            Measurement { q: &nan, qd: &QD },
+            Measurement { q: &nan, dq: &QD },
             refs(),
             &mut tau,
         );
@@ -880,12 +880,12 @@ fn bad_update_input_is_a_typed_error_and_leaves_tau() {
             ),
             "{r:?}"
         );
-        let r = c.update(0.0, 1e-3, Measurement { q: &Q, qd: &inf }, refs(), &mut tau);
+        let r = c.update(0.0, 1e-3, Measurement { q: &Q, dq: &inf }, refs(), &mut tau);
         assert!(
             matches!(
                 r,
                 Err(ControlError::NonFinite {
-                    what: "qd",
+                    what: "dq",
                     index: 1,
                     ..
                 })
@@ -893,7 +893,7 @@ fn bad_update_input_is_a_typed_error_and_leaves_tau() {
             "{r:?}"
         );
         let bad_ref = ReferenceSample {
-            qdd: &nan,
+            ddq: &nan,
             ..refs()
         };
         let r = c.update(0.0, 1e-3, meas(), bad_ref, &mut tau);
@@ -901,7 +901,7 @@ fn bad_update_input_is_a_typed_error_and_leaves_tau() {
             matches!(
                 r,
                 Err(ControlError::NonFinite {
-                    what: "reference.qdd",
+                    what: "reference.ddq",
                     ..
                 })
             ),
@@ -910,7 +910,7 @@ fn bad_update_input_is_a_typed_error_and_leaves_tau() {
         let r = c.update(
             0.0,
             1e-3,
-            Measurement { q: &[0.0], qd: &QD },
+            Measurement { q: &[0.0], dq: &QD },
             refs(),
             &mut tau,
         );
@@ -970,12 +970,12 @@ fn overflowing_approximator_is_an_error_not_a_non_finite_torque() {
         1e-3,
         Measurement {
             q: &[-5.0, -5.0],
-            qd: &[-5.0, -5.0],
+            dq: &[-5.0, -5.0],
         },
         ReferenceSample {
             q: &big,
-            qd: &big,
-            qdd: &big,
+            dq: &big,
+            ddq: &big,
         },
         &mut tau,
     );
@@ -1064,7 +1064,7 @@ proptest::proptest! {
         for c in controllers {
             for _ in 0..steps {
                 let mut tau = [7.0; 2];
-                match c.update(0.0, 1e-3, Measurement { q: &q, qd: &qd }, refs(), &mut tau) {
+                match c.update(0.0, 1e-3, Measurement { q: &q, dq: &qd }, refs(), &mut tau) {
                     Ok(()) => proptest::prop_assert!(tau.iter().all(|t| t.is_finite()), "{tau:?}"),
                     Err(_) => proptest::prop_assert_eq!(tau, [7.0; 2]),
                 }

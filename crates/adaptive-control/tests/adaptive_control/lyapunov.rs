@@ -140,11 +140,11 @@ fn computed_torque_run(
             ctl.update(
                 t,
                 0.0,
-                Measurement { q: &q, qd: &qd },
+                Measurement { q: &q, dq: &qd },
                 ReferenceSample {
                     q: &rq,
-                    qd: &rqd,
-                    qdd: &rqdd,
+                    dq: &rqd,
+                    ddq: &rqdd,
                 },
                 &mut tau,
             )
@@ -263,11 +263,11 @@ fn ratfc_run(
         ctl.update(
             t,
             0.0,
-            Measurement { q: &q, qd: &qd },
+            Measurement { q: &q, dq: &qd },
             ReferenceSample {
                 q: &rq,
-                qd: &rqd,
-                qdd: &rqdd,
+                dq: &rqd,
+                ddq: &rqdd,
             },
             &mut tau,
         )
@@ -372,11 +372,11 @@ fn identity_27_pointwise() {
     ctl.update(
         0.0,
         0.0,
-        Measurement { q: &q, qd: &qd },
+        Measurement { q: &q, dq: &qd },
         ReferenceSample {
             q: &rq,
-            qd: &rqd,
-            qdd: &rqdd,
+            dq: &rqd,
+            ddq: &rqdd,
         },
         &mut tau,
     )
@@ -481,12 +481,12 @@ fn final_params(star: &Tfcmac, ts: Option<f64>, t_end: f64, h: f64) -> Vec<f64> 
             period,
             Measurement {
                 q: &y[..2],
-                qd: &y[2..4],
+                dq: &y[2..4],
             },
             ReferenceSample {
                 q: &rq,
-                qd: &rqd,
-                qdd: &rqdd,
+                dq: &rqd,
+                ddq: &rqdd,
             },
             &mut tau,
         )

@@ -336,8 +336,8 @@ impl<B: BodySource> Experiment<'_, B> {
     ///     .update(
     ///         0.0,
     ///         scenario.sample_time,
-    ///         Measurement { q: &[0.09, -0.09], qd: &[0.0, 0.0] },
-    ///         ReferenceSample { q: &[0.0, 0.0], qd: &[0.1, 0.1], qdd: &[0.0, 0.0] },
+    ///         Measurement { q: &[0.09, -0.09], dq: &[0.0, 0.0] },
+    ///         ReferenceSample { q: &[0.0, 0.0], dq: &[0.1, 0.1], ddq: &[0.0, 0.0] },
     ///         &mut tau,
     ///     )
     ///     .expect("finite inputs give a finite torque");
@@ -451,7 +451,7 @@ impl BodiesVisitor for RunOne<'_, '_> {
             sample_time: scn.sample_time,
             integrator: scn.integrator,
             q0: scn.initial_state.q.clone(),
-            qd0: scn.initial_state.qd.clone(),
+            dq0: scn.initial_state.dq.clone(),
             lambda: spec.gains.lambda.clone(),
         };
         let plant = Plant {

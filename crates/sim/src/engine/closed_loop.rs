@@ -54,7 +54,7 @@ pub struct LoopConfig {
     /// Initial joint positions `q(0)`.
     pub q0: Vec<f64>,
     /// Initial joint velocities `q̇(0)`.
-    pub qd0: Vec<f64>,
+    pub dq0: Vec<f64>,
     /// Diagonal of `Λ` in `α = ė + Λ e` for the recorded `α`, `f*`, `L₁`.
     pub lambda: Vec<f64>,
 }
@@ -134,7 +134,7 @@ where
     assert_eq!(controller.dof(), n, "controller dof");
     assert_eq!(reference.dof(), n, "reference dof");
     assert_eq!(cfg.q0.len(), n, "q0 length");
-    assert_eq!(cfg.qd0.len(), n, "qd0 length");
+    assert_eq!(cfg.dq0.len(), n, "dq0 length");
     assert_eq!(cfg.lambda.len(), n, "lambda length");
     let (trace, halt) = run_loop(plant, controller, reference, cfg, &mut Nominal, progress);
     match halt {
@@ -291,7 +291,7 @@ where
 
     let mut x = vec![0.0; 2 * n];
     x[..n].copy_from_slice(&cfg.q0);
-    x[n..].copy_from_slice(&cfg.qd0);
+    x[n..].copy_from_slice(&cfg.dq0);
     let mut q_des = vec![0.0; n];
     let mut qd_des = vec![0.0; n];
     let mut qdd_des = vec![0.0; n];
@@ -313,11 +313,11 @@ where
         if let Err(err) = controller.update(
             t,
             ts,
-            Measurement { q: mq, qd: mqd },
+            Measurement { q: mq, dq: mqd },
             ReferenceSample {
                 q: &q_des,
-                qd: &qd_des,
-                qdd: &qdd_des,
+                dq: &qd_des,
+                ddq: &qdd_des,
             },
             &mut tau,
         ) {
@@ -347,9 +347,9 @@ where
         let tel = controller.telemetry();
         trace.t.push(t);
         trace.q.extend_from_slice(q);
-        trace.qd.extend_from_slice(qd);
+        trace.dq.extend_from_slice(qd);
         trace.q_des.extend_from_slice(&q_des);
-        trace.qd_des.extend_from_slice(&qd_des);
+        trace.dq_des.extend_from_slice(&qd_des);
         trace.e.extend_from_slice(&e);
         trace.alpha.extend_from_slice(&alpha);
         trace.tau.extend_from_slice(&tau);

@@ -45,7 +45,8 @@ pub struct Metrics {
     /// `sqrt( (1/K) Σ_{k=0}^{N} e_j(t_k)² )` over all controller samples (rad).
     pub rmse_q: Vec<f64>,
     /// RMSE of the speed error `ė_j = q̇_d,j − q̇_j`, same definition (rad/s).
-    pub rmse_qd: Vec<f64>,
+    #[serde(alias = "rmse_qd")]
+    pub rmse_dq: Vec<f64>,
     /// `max |e_j(t_k)|` over the samples with `t_k ≥ settling_time` (rad).
     pub max_error_after_settling: Vec<f64>,
     /// Integral of absolute error `Σ_{k=0}^{N−1} |e_j(t_k)| T_s`, the
@@ -74,7 +75,7 @@ impl Metrics {
         let ts = trace.t[1] - trace.t[0];
         let kf = k_total as f64;
         let mut rmse_q = vec![0.0; n];
-        let mut rmse_qd = vec![0.0; n];
+        let mut rmse_dq = vec![0.0; n];
         let mut max_err = vec![0.0f64; n];
         let mut iae = vec![0.0; n];
         let mut rms_tau = vec![0.0; n];
@@ -85,9 +86,9 @@ impl Metrics {
             for j in 0..n {
                 let i = k * n + j;
                 let e = trace.e[i];
-                let ed = trace.qd_des[i] - trace.qd[i];
+                let ed = trace.dq_des[i] - trace.dq[i];
                 rmse_q[j] += e * e;
-                rmse_qd[j] += ed * ed;
+                rmse_dq[j] += ed * ed;
                 rms_tau[j] += trace.tau[i] * trace.tau[i];
                 if trace.t[k] >= spec.settling_time {
                     max_err[j] = max_err[j].max(e.abs());
@@ -107,7 +108,7 @@ impl Metrics {
         }
         for j in 0..n {
             rmse_q[j] = (rmse_q[j] / kf).sqrt();
-            rmse_qd[j] = (rmse_qd[j] / kf).sqrt();
+            rmse_dq[j] = (rmse_dq[j] / kf).sqrt();
             rms_tau[j] = (rms_tau[j] / kf).sqrt();
         }
         let convergence_time = match last_outside {
@@ -118,7 +119,7 @@ impl Metrics {
         Self {
             samples: k_total,
             rmse_q,
-            rmse_qd,
+            rmse_dq,
             max_error_after_settling: max_err,
             iae,
             rms_tau,
@@ -147,8 +148,8 @@ mod tests {
             tr.e.push(e);
             tr.q.push(-e);
             tr.q_des.push(0.0);
-            tr.qd_des.push(0.0);
-            tr.qd.push(2.0);
+            tr.dq_des.push(0.0);
+            tr.dq.push(2.0);
             tr.alpha.push(0.0);
             tr.tau.push(if k % 2 == 0 { 1.0 } else { -1.0 });
             tr.l1.push(0.0);
@@ -170,7 +171,7 @@ mod tests {
         // Mean of e² over the grid ≈ (1/5)∫₀⁵ 0.01 e^{−2t} dt.
         let mean_sq = 0.01 * (1.0 - (-10.0f64).exp()) / 2.0 / 5.0;
         approx::assert_relative_eq!(m.rmse_q[0], mean_sq.sqrt(), max_relative = 1e-3);
-        approx::assert_relative_eq!(m.rmse_qd[0], 2.0, max_relative = 1e-14);
+        approx::assert_relative_eq!(m.rmse_dq[0], 2.0, max_relative = 1e-14);
         approx::assert_relative_eq!(
             m.max_error_after_settling[0],
             0.1 * (-1.0f64).exp(),

@@ -32,7 +32,7 @@ impl Halt<Failure> {
                     let src = match what {
                         "tau" => Some(&trace.tau),
                         "q" => Some(&trace.q),
-                        "qd" => Some(&trace.qd),
+                        "dq" => Some(&trace.dq),
                         _ => None,
                     };
                     Failure {
@@ -55,7 +55,7 @@ impl Halt<Failure> {
                 let (sig, src) = if i < n {
                     ("q", &trace.q)
                 } else {
-                    ("qd", &trace.qd)
+                    ("dq", &trace.dq)
                 };
                 Failure {
                     kind: FailureKind::NonFinite,

@@ -14,11 +14,13 @@ pub struct Trace {
     /// Joint positions `q` (rad).
     pub q: Vec<f64>,
     /// Joint velocities `q̇` (rad/s).
-    pub qd: Vec<f64>,
+    #[serde(alias = "qd")]
+    pub dq: Vec<f64>,
     /// Desired positions `q_d` (rad).
     pub q_des: Vec<f64>,
     /// Desired velocities `q̇_d` (rad/s).
-    pub qd_des: Vec<f64>,
+    #[serde(alias = "qd_des")]
+    pub dq_des: Vec<f64>,
     /// Tracking error `e = q_d − q` (rad).
     pub e: Vec<f64>,
     /// Sliding variable `α = ė + Λe` (rad/s).
@@ -51,9 +53,9 @@ impl Trace {
             dof,
             t: Vec::with_capacity(samples),
             q: v(),
-            qd: v(),
+            dq: v(),
             q_des: v(),
-            qd_des: v(),
+            dq_des: v(),
             e: v(),
             alpha: v(),
             tau: v(),
@@ -85,9 +87,9 @@ impl Trace {
     pub(crate) fn groups(&self) -> Vec<(&'static str, bool, &[f64])> {
         let mut g: Vec<(&'static str, bool, &[f64])> = vec![
             ("q", true, &self.q),
-            ("qd", true, &self.qd),
+            ("dq", true, &self.dq),
             ("q_des", true, &self.q_des),
-            ("qd_des", true, &self.qd_des),
+            ("dq_des", true, &self.dq_des),
             ("e", true, &self.e),
             ("alpha", true, &self.alpha),
             ("tau", true, &self.tau),
@@ -135,9 +137,9 @@ impl Trace {
     pub(crate) fn signal_mut(&mut self, name: &str) -> &mut Vec<f64> {
         match name {
             "q" => &mut self.q,
-            "qd" => &mut self.qd,
+            "dq" => &mut self.dq,
             "q_des" => &mut self.q_des,
-            "qd_des" => &mut self.qd_des,
+            "dq_des" => &mut self.dq_des,
             "e" => &mut self.e,
             "alpha" => &mut self.alpha,
             "tau" => &mut self.tau,

@@ -8,12 +8,14 @@
 //! (shown for `dof = 2`):
 //!
 //! ```text
-//! t, q1, q2, qd1, qd2, q_des1, q_des2, qd_des1, qd_des2, e1, e2,
+//! t, q1, q2, dq1, dq2, q_des1, q_des2, dq_des1, dq_des2, e1, e2,
 //! alpha1, alpha2, tau1, tau2, [f_hat1, f_hat2,] [f_star1, f_star2,] l1, [param_norm]
 //! ```
 //!
-//! `qd` is the joint velocity `q̇`, `q_des`/`qd_des` the desired position and
-//! velocity; bracketed groups are present only when recorded.
+//! `dq` is the joint velocity `q̇`, `q_des`/`dq_des` the desired position and
+//! velocity (the paper's `q_d`, `q̇_d`); bracketed groups are present only
+//! when recorded. Traces with the former velocity columns `qd1…` and
+//! `qd_des1…` are read as well.
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -75,7 +77,8 @@ impl Trace {
             Some(h) => h.map_err(input)?,
             None => return Err(bad(1, "empty file (no header)".to_owned())),
         };
-        let cols: Vec<&str> = header.trim_end().split(',').collect();
+        let header = renamed_columns(header.trim_end());
+        let cols: Vec<&str> = header.split(',').collect();
         if cols.first() != Some(&"t") {
             return Err(bad(1, "first column must be `t`".to_owned()));
         }
@@ -106,7 +109,7 @@ impl Trace {
             trace.param_norm.push(0.0);
         }
         let expected = trace.csv_header();
-        if header.trim_end() != expected {
+        if header != expected {
             return Err(bad(
                 1,
                 format!("header does not match the trace format; expected `{expected}`"),
@@ -152,6 +155,21 @@ impl Trace {
     }
 }
 
+/// `header` with the former velocity column names (`qd1`, `qd_des1`, …)
+/// replaced by the current ones (`dq1`, `dq_des1`, …).
+fn renamed_columns(header: &str) -> String {
+    let joint = |rest: &str| !rest.is_empty() && rest.bytes().all(|b| b.is_ascii_digit());
+    header
+        .split(',')
+        .map(|c| match (c.strip_prefix("qd_des"), c.strip_prefix("qd")) {
+            (Some(j), _) if joint(j) => format!("dq_des{j}"),
+            (_, Some(j)) if joint(j) => format!("dq{j}"),
+            _ => c.to_owned(),
+        })
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
 #[cfg(test)]
 #[allow(
     clippy::float_cmp,
@@ -168,9 +186,9 @@ mod tests {
             for j in 0..2 {
                 let y = x + j as f64;
                 tr.q.push(0.1 * y + 1e-17);
-                tr.qd.push(-y / 3.0);
+                tr.dq.push(-y / 3.0);
                 tr.q_des.push(y.sin());
-                tr.qd_des.push(y.cos());
+                tr.dq_des.push(y.cos());
                 tr.e.push(std::f64::consts::PI * y);
                 tr.alpha.push(1e-300 * y);
                 tr.tau.push(-1e10 * y);
@@ -209,13 +227,38 @@ mod tests {
         let tr = sample_trace(true);
         assert_eq!(
             tr.csv_header(),
-            "t,q1,q2,qd1,qd2,q_des1,q_des2,qd_des1,qd_des2,e1,e2,alpha1,alpha2,tau1,tau2,\
+            "t,q1,q2,dq1,dq2,q_des1,q_des2,dq_des1,dq_des2,e1,e2,alpha1,alpha2,tau1,tau2,\
              f_hat1,f_hat2,f_star1,f_star2,l1,param_norm"
         );
         assert_eq!(
             sample_trace(false).csv_header(),
-            "t,q1,q2,qd1,qd2,q_des1,q_des2,qd_des1,qd_des2,e1,e2,alpha1,alpha2,tau1,tau2,l1"
+            "t,q1,q2,dq1,dq2,q_des1,q_des2,dq_des1,dq_des2,e1,e2,alpha1,alpha2,tau1,tau2,l1"
         );
+    }
+
+    #[test]
+    fn traces_with_the_former_velocity_column_names_are_read() {
+        let tr = sample_trace(true);
+        let p = tmp("new-names.csv");
+        tr.write_csv(&p).unwrap();
+        let text = std::fs::read_to_string(&p).unwrap();
+        let (header, body) = text.split_once('\n').unwrap();
+        let old_header = header.replace("dq_des", "qd_des").replace(",dq", ",qd");
+        assert!(old_header.contains(",qd1,qd2,") && old_header.contains(",qd_des1,"));
+        let old = tmp("old-names.csv");
+        std::fs::write(&old, format!("{old_header}\n{body}")).unwrap();
+        assert_eq!(Trace::read_csv(&old).unwrap(), tr);
+        // A column that is neither name is still refused.
+        let wrong = tmp("wrong-names.csv");
+        std::fs::write(
+            &wrong,
+            format!("{}\n{body}", header.replace(",dq1,", ",vel1,")),
+        )
+        .unwrap();
+        assert!(matches!(
+            Trace::read_csv(&wrong),
+            Err(SimError::TraceFormat { line: 1, .. })
+        ));
     }
 
     /// Replaces field `field` of line index `line` (0 = header) by `zz`.

@@ -163,8 +163,8 @@ fn tracking<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, trace: &Trace, ti
                 format!("Speed tracking for link {n}"),
                 format!("dq{}/dt (rad/s)", sub(n)),
                 vec![
-                    Curve::new("desired", t, j(&trace.qd_des, joint), DESIRED, 2),
-                    Curve::new("actual", t, j(&trace.qd, joint), ACTUAL, 2),
+                    Curve::new("desired", t, j(&trace.dq_des, joint), DESIRED, 2),
+                    Curve::new("actual", t, j(&trace.dq, joint), ACTUAL, 2),
                 ],
             ),
             (
@@ -477,9 +477,9 @@ pub(super) fn check_trace(trace: &Trace) -> Result<(), String> {
     let want = n * dof;
     let joint_signals: [(&str, &[f64], bool); 9] = [
         ("q", &trace.q, false),
-        ("qd", &trace.qd, false),
+        ("dq", &trace.dq, false),
         ("q_des", &trace.q_des, false),
-        ("qd_des", &trace.qd_des, false),
+        ("dq_des", &trace.dq_des, false),
         ("e", &trace.e, false),
         ("alpha", &trace.alpha, false),
         ("tau", &trace.tau, false),
@@ -503,9 +503,9 @@ pub(super) fn check_trace(trace: &Trace) -> Result<(), String> {
     let all: [(&str, &[f64]); 11] = [
         ("t", &trace.t),
         ("q", &trace.q),
-        ("qd", &trace.qd),
+        ("dq", &trace.dq),
         ("q_des", &trace.q_des),
-        ("qd_des", &trace.qd_des),
+        ("dq_des", &trace.dq_des),
         ("e", &trace.e),
         ("alpha", &trace.alpha),
         ("tau", &trace.tau),

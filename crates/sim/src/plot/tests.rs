@@ -18,9 +18,9 @@ fn synthetic(n: usize, with_approximator: bool) -> Trace {
             let qd = 0.1 * t.sin();
             let q = qd - 0.09 * (-5.0 * t).exp() * (1.0 - 2.0 * phase);
             tr.q_des.push(qd);
-            tr.qd_des.push(0.1 * t.cos());
+            tr.dq_des.push(0.1 * t.cos());
             tr.q.push(q);
-            tr.qd.push(0.1 * t.cos() + 0.45 * (-5.0 * t).exp());
+            tr.dq.push(0.1 * t.cos() + 0.45 * (-5.0 * t).exp());
             tr.e.push(qd - q);
             tr.alpha.push(40.0 * (qd - q));
             tr.tau.push(10.0 * (t + phase).sin());
@@ -155,11 +155,11 @@ fn empty_trace_is_an_error_not_a_panic() {
 fn mismatched_lengths_name_the_signal() {
     let dir = scratch("mismatch");
     let mut tr = synthetic(50, true);
-    tr.qd.pop();
+    tr.dq.pop();
     let err = tracking_figure(&tr, "x", &dir.join("t.png")).unwrap_err();
     let msg = plot_message(err);
     assert!(
-        msg.contains("`qd`") && msg.contains("99") && msg.contains("100"),
+        msg.contains("`dq`") && msg.contains("99") && msg.contains("100"),
         "{msg}"
     );
 
@@ -204,9 +204,9 @@ fn a_one_joint_trace_cannot_make_the_two_link_tracking_figure() {
         dof: 1,
         t: vec![0.0, 1.0],
         q: vec![0.0, 1.0],
-        qd: vec![0.0, 1.0],
+        dq: vec![0.0, 1.0],
         q_des: vec![0.0, 1.0],
-        qd_des: vec![0.0, 1.0],
+        dq_des: vec![0.0, 1.0],
         e: vec![0.0, 0.0],
         alpha: vec![0.0, 0.0],
         tau: vec![0.0, 0.0],

@@ -5,8 +5,8 @@
 //!
 //! | key | meaning | default |
 //! |---|---|---|
-//! | `faults.payload` | `{ at = t, m1 = s1, m2 = s2 }`: from the first sample `t_k ≥ at` the plant's point masses are `m1·s1`, `m2·s2` (a payload change; `two_link` plants only) | none |
-//! | `faults.controller_model` | `{ l1, l2, m1, m2 }` scale factors of the rigid-body model the `computed-torque` controller uses (plant/model mismatch; `two_link` only; each defaults to `1.0`) | exact model |
+//! | `faults.payload` | `{ at = t, m1_factor = s1, m2_factor = s2 }`: from the first sample `t_k ≥ at` the plant's point masses are `m1·s1`, `m2·s2` (a payload change; `two_link` plants only) | none |
+//! | `faults.controller_model` | `{ l1_factor, l2_factor, m1_factor, m2_factor }` scale factors of the rigid-body model the `computed-torque` controller uses (plant/model mismatch; `two_link` only; each defaults to `1.0`) | exact model |
 //! | `faults.controller_friction` | friction model (`robot_dynamics::FrictionModel`) the `computed-torque` controller uses instead of the plant's | the plant's |
 //! | `faults.disturbances` | list of `{ start, duration?, torque = [...], frequency? }`: `τ_d += torque·cos(frequency·(t − start))` on `start ≤ t < start + duration` (a step when `frequency = 0`, a burst when `duration` is finite) | none |
 //! | `faults.noise` | `{ q_std = [...], qd_std = [...], seed = 0 }`: zero-mean Gaussian noise on the measured `q`, `q̇` (seeded, reproducible) | none |
@@ -74,11 +74,13 @@ impl FaultSpec {
 pub struct PayloadChange {
     /// Time of the change (s); applies from the first sample `t_k ≥ at`.
     pub at: f64,
-    /// Factor on `m1`. Default `1.0`.
-    #[serde(default = "one")]
+    /// Factor on `m1` (key `m1_factor`; `m1` is read as its former
+    /// name). Default `1.0`.
+    #[serde(default = "one", rename = "m1_factor", alias = "m1")]
     pub m1: f64,
-    /// Factor on `m2`. Default `1.0`.
-    #[serde(default = "one")]
+    /// Factor on `m2` (key `m2_factor`; `m2` is read as its former
+    /// name). Default `1.0`.
+    #[serde(default = "one", rename = "m2_factor", alias = "m2")]
     pub m2: f64,
 }
 
@@ -86,17 +88,21 @@ pub struct PayloadChange {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelScale {
-    /// Factor on `l1`. Default `1.0`.
-    #[serde(default = "one")]
+    /// Factor on `l1` (key `l1_factor`; `l1` is read as its former
+    /// name). Default `1.0`.
+    #[serde(default = "one", rename = "l1_factor", alias = "l1")]
     pub l1: f64,
-    /// Factor on `l2`. Default `1.0`.
-    #[serde(default = "one")]
+    /// Factor on `l2` (key `l2_factor`; `l2` is read as its former
+    /// name). Default `1.0`.
+    #[serde(default = "one", rename = "l2_factor", alias = "l2")]
     pub l2: f64,
-    /// Factor on `m1`. Default `1.0`.
-    #[serde(default = "one")]
+    /// Factor on `m1` (key `m1_factor`; `m1` is read as its former
+    /// name). Default `1.0`.
+    #[serde(default = "one", rename = "m1_factor", alias = "m1")]
     pub m1: f64,
-    /// Factor on `m2`. Default `1.0`.
-    #[serde(default = "one")]
+    /// Factor on `m2` (key `m2_factor`; `m2` is read as its former
+    /// name). Default `1.0`.
+    #[serde(default = "one", rename = "m2_factor", alias = "m2")]
     pub m2: f64,
 }
 
@@ -167,8 +173,8 @@ pub(crate) fn validate(f: &FaultSpec, model: &ModelSpec, intervals: usize) -> Re
                 format!("must be finite and non-negative, got {}", p.at),
             ));
         }
-        pos("faults.payload.m1", p.m1)?;
-        pos("faults.payload.m2", p.m2)?;
+        pos("faults.payload.m1_factor", p.m1)?;
+        pos("faults.payload.m2_factor", p.m2)?;
     }
     if let Some(m) = &f.controller_model {
         if !two_link {
@@ -177,10 +183,10 @@ pub(crate) fn validate(f: &FaultSpec, model: &ModelSpec, intervals: usize) -> Re
                 "needs a plant.model.two_link plant",
             ));
         }
-        pos("faults.controller_model.l1", m.l1)?;
-        pos("faults.controller_model.l2", m.l2)?;
-        pos("faults.controller_model.m1", m.m1)?;
-        pos("faults.controller_model.m2", m.m2)?;
+        pos("faults.controller_model.l1_factor", m.l1)?;
+        pos("faults.controller_model.l2_factor", m.l2)?;
+        pos("faults.controller_model.m1_factor", m.m1)?;
+        pos("faults.controller_model.m2_factor", m.m2)?;
     }
     if let Some(fr) = &f.controller_friction {
         let z = vec![0.0; n];

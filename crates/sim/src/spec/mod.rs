@@ -25,7 +25,7 @@
 //! | `plant.friction` | `robot_dynamics::FrictionModel`: `"none"`, `{ coulomb = { c = [...] } }`, `{ viscous = { b = [...] } }`, `{ smooth_coulomb = {...} }`, `{ sum = [...] }` | `"none"` |
 //! | `plant.disturbance` | `"none"` or `{ sine = { amplitude, frequency, phase?, offset? } }` | `"none"` |
 //! | `reference` | `{ sine = { amplitude, frequency, phase, offset } }` (`adaptive_control::SineReference`) | required |
-//! | `initial_state.q`, `.qd` | plant's `q(0)`, `q̇(0)` | required |
+//! | `initial_state.q`, `.dq` | plant's `q(0)`, `q̇(0)` | required |
 //! | `metrics.settling_time` | start of the max-error window (s) | `1.0` |
 //! | `metrics.band` | convergence band on `max_j |e_j|` (rad) | `0.005` |
 //! | `controllers[i].name` | unique name, `[a-z0-9_-]+` | required |
@@ -246,8 +246,9 @@ impl ReferenceSpec {
 pub struct InitialState {
     /// `q(0)` (rad).
     pub q: Vec<f64>,
-    /// `q̇(0)` (rad/s).
-    pub qd: Vec<f64>,
+    /// `q̇(0)` (rad/s); `qd` is read as a former name of this key.
+    #[serde(alias = "qd")]
+    pub dq: Vec<f64>,
 }
 
 /// A checked scenario: what runs, sweeps and the `sim` command take.
@@ -458,7 +459,7 @@ impl ScenarioSpec {
         self.reference.check(n)?;
         for (name, v) in [
             ("initial_state.q", &self.initial_state.q),
-            ("initial_state.qd", &self.initial_state.qd),
+            ("initial_state.dq", &self.initial_state.dq),
         ] {
             if v.len() != n {
                 return Err(SimError::invalid(

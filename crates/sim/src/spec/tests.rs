@@ -215,9 +215,9 @@ fn bad_values_name_key_and_reason() {
             "2 entries",
         ),
         (
-            "qd = [0.0, 0.0]",
-            "qd = [0.0, inf]",
-            "initial_state.qd[1]",
+            "dq = [0.0, 0.0]",
+            "dq = [0.0, inf]",
+            "initial_state.dq[1]",
             "finite",
         ),
         ("band = 0.005", "band = 0.0", "metrics.band", "positive"),
@@ -691,4 +691,22 @@ fn errors_of_a_loaded_scenario_name_its_file() {
     let e = Scenario::from_toml_str("duration = [\n").unwrap_err();
     assert!(e.to_string().starts_with("scenario: "), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn former_key_names_are_still_read() {
+    // `initial_state.qd` (now `dq`) and the payload / model factors without
+    // their `_factor` suffix.
+    let old = PAPER.replacen("dq = [0.0, 0.0]", "qd = [0.0, 0.0]", 1);
+    assert_ne!(old, PAPER);
+    assert_eq!(Scenario::from_toml_str(&old).unwrap(), Scenario::paper());
+    let with = |faults: &str| Scenario::from_toml_str(&format!("{PAPER}\n[faults]\n{faults}\n"));
+    let a = with("controller_model = { m1 = 0.8, l2 = 1.1 }").unwrap();
+    let b = with("controller_model = { m1_factor = 0.8, l2_factor = 1.1 }").unwrap();
+    assert_eq!(a, b);
+    let scale = b.faults.as_ref().unwrap().controller_model.unwrap();
+    assert_eq!((scale.m1, scale.l2, scale.m2), (0.8, 1.1, 1.0));
+    // Written back, the scenario uses the current names.
+    let text = b.to_toml_string().unwrap();
+    assert!(text.contains("m1_factor") && text.contains("dq = "), "{text}");
 }

@@ -22,7 +22,7 @@ fn allocations<C: Controller>(controller: &mut C, duration: f64, integrator: Int
         sample_time: 1e-3,
         integrator,
         q0: vec![0.09, -0.09],
-        qd0: vec![0.0, 0.0],
+        dq0: vec![0.0, 0.0],
         lambda: vec![40.0, 40.0],
     };
     let reference = SineReference::paper();

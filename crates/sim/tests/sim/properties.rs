@@ -47,9 +47,9 @@ fn trace(dof: usize, k: usize, optional: bool) -> impl Strategy<Value = Trace> {
                 ..Trace::default()
             };
             tr.q = chunks.next().unwrap();
-            tr.qd = chunks.next().unwrap();
+            tr.dq = chunks.next().unwrap();
             tr.q_des = chunks.next().unwrap();
-            tr.qd_des = chunks.next().unwrap();
+            tr.dq_des = chunks.next().unwrap();
             tr.e = chunks.next().unwrap();
             tr.alpha = chunks.next().unwrap();
             tr.tau = chunks.next().unwrap();
@@ -97,9 +97,9 @@ proptest! {
             dof: 1,
             t: (0..k).map(|i| i as f64 * 1e-3).collect(),
             q: vec![0.0; k],
-            qd: vec![0.0; k],
+            dq: vec![0.0; k],
             q_des: e.clone(),
-            qd_des: vec![0.0; k],
+            dq_des: vec![0.0; k],
             e: e.clone(),
             alpha: vec![0.0; k],
             tau: tau[..k].to_vec(),

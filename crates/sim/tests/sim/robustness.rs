@@ -154,7 +154,7 @@ fn payload_step_changes_the_plant_at_the_stated_time() {
             disturbance: NoDisturbance,
         };
         let mut ws = p.workspace();
-        let (q, qd) = (&tr.q[2 * k..2 * k + 2], &tr.qd[2 * k..2 * k + 2]);
+        let (q, qd) = (&tr.q[2 * k..2 * k + 2], &tr.dq[2 * k..2 * k + 2]);
         let mut qd_r = [0.0; 2];
         let mut qdd_r = [0.0; 2];
         let reference = match &s.reference {
@@ -211,7 +211,7 @@ fn a_delay_of_d_samples_shifts_the_measurement_by_d_samples() {
         // PD: τ_k = K_v (q̇_d(t_k) − q̇_m + Λ (q_d(t_k) − q_m)), q_m = state at k − d.
         let tau_from = |k: usize, src: usize, j: usize| {
             g.kv[j]
-                * ((tr.qd_des[2 * k + j] - tr.qd[2 * src + j])
+                * ((tr.dq_des[2 * k + j] - tr.dq[2 * src + j])
                     + g.lambda[j] * (tr.q_des[2 * k + j] - tr.q[2 * src + j]))
         };
         for k in 0..tr.len() {
@@ -351,12 +351,12 @@ fn model_mismatch_reaches_the_computed_torque_controller_only() {
         s.sample_time,
         Measurement {
             q: &tr.q[..2],
-            qd: &tr.qd[..2],
+            dq: &tr.dq[..2],
         },
         ReferenceSample {
             q: &tr.q_des[..2],
-            qd: &tr.qd_des[..2],
-            qdd: &[0.0, 0.0], // q̈_d(0) = −0.1 sin 0 = 0
+            dq: &tr.dq_des[..2],
+            ddq: &[0.0, 0.0], // q̈_d(0) = −0.1 sin 0 = 0
         },
         &mut tau,
     )
@@ -469,7 +469,7 @@ fn a_non_finite_run_stops_with_time_signal_and_last_finite_values() {
     assert!(!tr.t.is_empty());
     assert_eq!(f.samples_kept, tr.len());
     // Everything kept is finite.
-    for v in [&tr.q, &tr.qd, &tr.tau, &tr.e, &tr.f_star] {
+    for v in [&tr.q, &tr.dq, &tr.tau, &tr.e, &tr.f_star] {
         assert!(v.iter().all(|x| x.is_finite()));
     }
     let last = tr.len() - 1;
@@ -478,7 +478,7 @@ fn a_non_finite_run_stops_with_time_signal_and_last_finite_values() {
             assert!(!f.value.is_finite(), "{f}");
             let src = match f.signal.as_str() {
                 "q" => &tr.q,
-                "qd" => &tr.qd,
+                "dq" => &tr.dq,
                 "tau" => &tr.tau,
                 other => panic!("signal {other}"),
             };

@@ -67,13 +67,13 @@ fn bad_fault_tables_name_their_key() {
         "non-negative",
     );
     rejected(
-        "[faults]\npayload = { at = 1.0, m2 = 0.0 }",
-        "faults.payload.m2",
+        "[faults]\npayload = { at = 1.0, m2_factor = 0.0 }",
+        "faults.payload.m2_factor",
         "positive",
     );
     rejected(
         "[faults]\ncontroller_model = { l1 = -1.0 }",
-        "faults.controller_model.l1",
+        "faults.controller_model.l1_factor",
         "positive",
     );
     rejected(

@@ -35,7 +35,7 @@ fn allocations(duration: f64, faults: &FaultSpec) -> (u64, usize) {
         sample_time: 1e-3,
         integrator: Integrator::Rk4 { substeps: 1 },
         q0: vec![0.09, -0.09],
-        qd0: vec![0.0, 0.0],
+        dq0: vec![0.0, 0.0],
         lambda: vec![40.0, 40.0],
     };
     let reference = SineReference::paper();
