@@ -1,6 +1,14 @@
 //! A tiny document model rendered both as Markdown and as one
 //! self-contained HTML page (figures inline as SVG).
+//!
+//! The page has a table of contents ([`Block::Contents`]) whose links are
+//! the headings' anchors, the same as GitHub gives the Markdown headings
+//! ([`slug`]); sections marked [`Block::Collapsed`] are closed `<details>`
+//! in HTML and ordinary headings in Markdown. Table columns whose cells are
+//! all numbers are right-aligned, others left-aligned, and every table
+//! scrolls inside its own box rather than widening the page.
 
+use std::collections::HashMap;
 use std::fmt::Write as _;
 
 /// One block of the report.
@@ -33,16 +41,127 @@ pub(crate) enum Block {
     },
     /// A preformatted block (for example the scenario TOML).
     Code(String),
+    /// A section shown closed: in HTML a `<details>` whose summary is the
+    /// heading, in Markdown the heading followed by the blocks.
+    Collapsed {
+        /// Heading level, 2–4.
+        level: u8,
+        /// Heading text.
+        title: String,
+        /// The section's content.
+        blocks: Vec<Block>,
+    },
+    /// The table of contents: a link to every heading of level 2 and 3 in
+    /// the document (collapsed sections included), level 3 nested under
+    /// its level 2.
+    Contents,
+}
+
+/// A heading of the document: level, text and anchor.
+#[derive(Debug, Clone, PartialEq)]
+struct Anchor {
+    level: u8,
+    title: String,
+    id: String,
+}
+
+/// The anchor GitHub gives a Markdown heading `title`: lower case, every
+/// character other than a letter, digit, `_`, `-` or space dropped, spaces
+/// turned into `-`.
+pub(crate) fn slug(title: &str) -> String {
+    title
+        .chars()
+        .flat_map(char::to_lowercase)
+        .filter_map(|c| match c {
+            ' ' => Some('-'),
+            '-' | '_' => Some(c),
+            c if c.is_alphanumeric() => Some(c),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Every heading of `blocks` in document order with its anchor: the
+/// [`slug`], with `-1`, `-2`, … appended to a repeat, as GitHub does.
+fn outline(blocks: &[Block]) -> Vec<Anchor> {
+    fn walk(blocks: &[Block], seen: &mut HashMap<String, usize>, out: &mut Vec<Anchor>) {
+        for block in blocks {
+            let (level, title) = match block {
+                Block::Heading(level, title) | Block::Collapsed { level, title, .. } => {
+                    (*level, title)
+                }
+                _ => continue,
+            };
+            let base = slug(title);
+            let mut id = base.clone();
+            while seen.contains_key(&id) {
+                let n = seen.entry(base.clone()).or_insert(0);
+                *n += 1;
+                id = format!("{base}-{n}");
+            }
+            seen.insert(id.clone(), 0);
+            out.push(Anchor {
+                level,
+                title: title.clone(),
+                id,
+            });
+            if let Block::Collapsed { blocks, .. } = block {
+                walk(blocks, seen, out);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(blocks, &mut HashMap::new(), &mut out);
+    out
+}
+
+/// The anchors of `outline` in the table of contents: levels 2 and 3,
+/// each level 3 under the level 2 before it (one before any level 2 is
+/// listed on its own).
+fn contents(outline: &[Anchor]) -> Vec<(&Anchor, Vec<&Anchor>)> {
+    let mut out: Vec<(&Anchor, Vec<&Anchor>)> = Vec::new();
+    for a in outline {
+        match (a.level, out.last_mut()) {
+            (2, _) | (3, None) => out.push((a, Vec::new())),
+            (3, Some((_, children))) => children.push(a),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The anchors of the headings, handed out in document order while
+/// rendering.
+struct Anchors<'a> {
+    all: &'a [Anchor],
+    next: usize,
+}
+
+impl Anchors<'_> {
+    /// The anchor of the next heading.
+    fn take(&mut self) -> &str {
+        let id = self.all.get(self.next).map_or("", |a| a.id.as_str());
+        self.next += 1;
+        id
+    }
 }
 
 /// Renders `blocks` as GitHub-flavoured Markdown.
 pub(crate) fn markdown(blocks: &[Block]) -> String {
+    let all = outline(blocks);
     let mut out = String::new();
+    markdown_blocks(&mut out, blocks, &all);
+    out
+}
+
+fn markdown_heading(out: &mut String, level: u8, text: &str) {
+    let _ = writeln!(out, "{} {text}\n", "#".repeat(usize::from(level)));
+}
+
+fn markdown_blocks(out: &mut String, blocks: &[Block], outline: &[Anchor]) {
     for block in blocks {
         match block {
-            Block::Heading(level, text) => {
-                let _ = writeln!(out, "{} {text}\n", "#".repeat(usize::from(*level)));
-            }
+            Block::Heading(level, text) => markdown_heading(out, *level, text),
             Block::Para(text) => {
                 let _ = writeln!(out, "{text}\n");
             }
@@ -81,30 +200,102 @@ pub(crate) fn markdown(blocks: &[Block]) -> String {
             Block::Code(text) => {
                 let _ = writeln!(out, "```text\n{}\n```\n", text.trim_end());
             }
+            Block::Collapsed {
+                level,
+                title,
+                blocks,
+            } => {
+                markdown_heading(out, *level, title);
+                markdown_blocks(out, blocks, outline);
+            }
+            Block::Contents => {
+                out.push_str("**Contents**\n\n");
+                let link = |a: &Anchor| format!("[{}](#{})", markdown_link_text(&a.title), a.id);
+                for (top, children) in contents(outline) {
+                    let _ = writeln!(out, "- {}", link(top));
+                    for c in children {
+                        let _ = writeln!(out, "  - {}", link(c));
+                    }
+                }
+                out.push('\n');
+            }
         }
     }
-    out
 }
+
+/// `title` as the text of a Markdown link (brackets escaped).
+fn markdown_link_text(title: &str) -> String {
+    title.replace('[', "\\[").replace(']', "\\]")
+}
+
+/// The page's style sheet.
+const STYLE: &str = "\
+body{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;line-height:1.45}
+.table{max-width:100%;overflow-x:auto;margin:1em 0}
+table{border-collapse:collapse}
+td,th{border:1px solid #999;padding:0.25em 0.6em;text-align:left;vertical-align:top;overflow-wrap:break-word}
+th{background:#eee;vertical-align:bottom}
+td.r,th.r{text-align:right}td.n{white-space:nowrap;font-variant-numeric:tabular-nums}
+tr:nth-child(even) td{background:#f8f8f8}
+figure{margin:1.5em 0}figure svg{max-width:100%;height:auto;border:1px solid #ddd}
+figcaption{font-style:italic}pre{background:#f6f6f6;padding:0.8em;overflow-x:auto}
+code{background:#f2f2f2;padding:0 0.2em}
+details{border:1px solid #ccc;border-radius:4px;margin:1em 0;padding:0 1em}
+details[open]{padding-bottom:0.5em}
+summary{cursor:pointer;padding:0.5em 0}
+summary>h2,summary>h3,summary>h4{display:inline;margin:0}
+nav.contents{background:#f6f6f6;border:1px solid #ddd;border-radius:4px;padding:0.5em 1em;margin:1em 0}
+nav.contents ul{margin:0.3em 0;padding-left:1.5em}
+nav.contents li ul{display:inline;padding:0}
+nav.contents li li{display:inline}
+nav.contents li li+li:before{content:\" · \"}
+nav.contents li>ul:before{content:\": \"}
+nav.contents button{margin-left:1em}
+";
+
+/// Opens the closed sections around a linked heading, and the buttons of
+/// the table of contents.
+const SCRIPT: &str = "\
+function openTo(id){var e=document.getElementById(id);if(!e)return;\
+for(var p=e;p;p=p.parentElement){if(p.tagName==='DETAILS')p.open=true;}e.scrollIntoView();}
+function onHash(){if(location.hash.length>1)openTo(decodeURIComponent(location.hash.slice(1)));}
+function setAll(o){document.querySelectorAll('details').forEach(function(d){d.open=o;});}
+document.querySelectorAll('a[href^=\"#\"]').forEach(function(a){a.addEventListener('click',\
+function(){openTo(decodeURIComponent(a.getAttribute('href').slice(1)));});});
+window.addEventListener('hashchange',onHash);onHash();
+";
 
 /// Renders `blocks` as one self-contained HTML page titled `title`.
 pub(crate) fn html(title: &str, blocks: &[Block]) -> String {
+    let all = outline(blocks);
     let mut out = String::new();
     let _ = write!(
         out,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n\
-         <style>\nbody{{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;line-height:1.45}}\n\
-         table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #999;padding:0.25em 0.6em;text-align:right}}\n\
-         th{{background:#eee}}td:first-child,th:first-child{{text-align:left}}\n\
-         figure{{margin:1.5em 0}}figure svg{{max-width:100%;height:auto;border:1px solid #ddd}}\n\
-         figcaption{{font-style:italic}}pre{{background:#f6f6f6;padding:0.8em;overflow-x:auto}}\n\
-         code{{background:#f2f2f2;padding:0 0.2em}}\n</style>\n</head>\n<body>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
+         <title>{}</title>\n<style>\n{STYLE}</style>\n</head>\n<body>\n",
         escape(title)
     );
+    let mut anchors = Anchors {
+        all: &all,
+        next: 0,
+    };
+    html_blocks(&mut out, blocks, &mut anchors);
+    let _ = write!(out, "<script>\n{SCRIPT}</script>\n</body>\n</html>\n");
+    out
+}
+
+fn html_blocks(out: &mut String, blocks: &[Block], anchors: &mut Anchors<'_>) {
     for block in blocks {
         match block {
             Block::Heading(level, text) => {
                 let l = (*level).clamp(1, 6);
-                let _ = writeln!(out, "<h{l}>{}</h{l}>", inline(text));
+                let _ = writeln!(
+                    out,
+                    "<h{l} id=\"{}\">{}</h{l}>",
+                    escape(anchors.take()),
+                    inline(text)
+                );
             }
             Block::Para(text) => {
                 let _ = writeln!(out, "<p>{}</p>", inline(text));
@@ -116,21 +307,7 @@ pub(crate) fn html(title: &str, blocks: &[Block]) -> String {
                 }
                 out.push_str("</ul>\n");
             }
-            Block::Table { header, rows } => {
-                out.push_str("<table>\n<tr>");
-                for h in header {
-                    let _ = write!(out, "<th>{}</th>", inline(h));
-                }
-                out.push_str("</tr>\n");
-                for row in rows {
-                    out.push_str("<tr>");
-                    for c in row {
-                        let _ = write!(out, "<td>{}</td>", inline(c));
-                    }
-                    out.push_str("</tr>\n");
-                }
-                out.push_str("</table>\n");
-            }
+            Block::Table { header, rows } => html_table(out, header, rows),
             Block::Figure {
                 caption, svg_text, ..
             } => {
@@ -144,9 +321,108 @@ pub(crate) fn html(title: &str, blocks: &[Block]) -> String {
             Block::Code(text) => {
                 let _ = writeln!(out, "<pre>{}</pre>", escape(text.trim_end()));
             }
+            Block::Collapsed {
+                level,
+                title,
+                blocks,
+            } => {
+                let l = (*level).clamp(1, 6);
+                let _ = writeln!(
+                    out,
+                    "<details id=\"{}\">\n<summary><h{l}>{}</h{l}></summary>",
+                    escape(anchors.take()),
+                    inline(title)
+                );
+                html_blocks(out, blocks, anchors);
+                out.push_str("</details>\n");
+            }
+            Block::Contents => {
+                out.push_str(
+                    "<nav class=\"contents\">\n<strong>Contents</strong>\
+                     <button type=\"button\" onclick=\"setAll(true)\">Expand all</button>\
+                     <button type=\"button\" onclick=\"setAll(false)\">Collapse all</button>\n<ul>\n",
+                );
+                let link = |a: &Anchor| {
+                    format!("<a href=\"#{}\">{}</a>", escape(&a.id), inline(&a.title))
+                };
+                for (top, children) in contents(anchors.all) {
+                    let _ = write!(out, "<li>{}", link(top));
+                    if !children.is_empty() {
+                        out.push_str("<ul>");
+                        for c in children {
+                            let _ = write!(out, "<li>{}</li>", link(c));
+                        }
+                        out.push_str("</ul>");
+                    }
+                    out.push_str("</li>\n");
+                }
+                out.push_str("</ul>\n</nav>\n");
+            }
         }
     }
-    out.push_str("</body>\n</html>\n");
+}
+
+/// A table inside its own scrolling box; numeric columns right-aligned.
+fn html_table(out: &mut String, header: &[String], rows: &[Vec<String>]) {
+    let numeric: Vec<bool> = (0..header.len())
+        .map(|j| numeric_column(rows.iter().filter_map(|r| r.get(j)).map(String::as_str)))
+        .collect();
+    out.push_str("<div class=\"table\"><table>\n<tr>");
+    for (j, h) in header.iter().enumerate() {
+        let class = if numeric[j] { " class=\"r\"" } else { "" };
+        let _ = write!(out, "<th{class}>{}</th>", breakable(&inline(h)));
+    }
+    out.push_str("</tr>\n");
+    for row in rows {
+        out.push_str("<tr>");
+        for (j, c) in row.iter().enumerate() {
+            let class = match (numeric.get(j).copied().unwrap_or(false), numeric_cell(c)) {
+                (true, true) => " class=\"r n\"",
+                (true, false) => " class=\"r\"",
+                (false, _) => "",
+            };
+            let _ = write!(out, "<td{class}>{}</td>", inline(c));
+        }
+        out.push_str("</tr>\n");
+    }
+    out.push_str("</table></div>\n");
+}
+
+/// Whether `cell` is a number or numbers: digits, decimal points, signs,
+/// exponents and `/` between them (`0.00482`, `0.01149 / 0.00598`,
+/// `1.2e-5`), bold or not.
+pub(crate) fn numeric_cell(cell: &str) -> bool {
+    let t = cell.trim().trim_matches('*').trim();
+    t.chars().any(|c| c.is_ascii_digit())
+        && t.chars()
+            .all(|c| c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | '/' | ' ' | '−'))
+}
+
+/// Whether a column of `cells` is numeric: at least one number, and every
+/// other cell empty or a placeholder (`—`, `∞`, `failed…`).
+fn numeric_column<'a>(cells: impl Iterator<Item = &'a str>) -> bool {
+    let mut any = false;
+    for c in cells {
+        if numeric_cell(c) {
+            any = true;
+        } else if !matches!(c.trim(), "" | "—" | "∞") && !c.trim().starts_with("failed") {
+            return false;
+        }
+    }
+    any
+}
+
+/// Rendered header text `s` with a line-break opportunity after each `.`
+/// or `_` that joins two words (`approximator.<wbr>width_<wbr>scale`).
+fn breakable(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut chars = s.chars().peekable();
+    while let Some(c) = chars.next() {
+        out.push(c);
+        if matches!(c, '.' | '_') && chars.peek().is_some_and(char::is_ascii_alphabetic) {
+            out.push_str("<wbr>");
+        }
+    }
     out
 }
 

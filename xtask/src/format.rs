@@ -106,3 +106,251 @@ pub(crate) fn bound_cell(table: &RmseTable) -> String {
         v(2)
     )
 }
+
+/// `v` to `digits` significant digits, trailing zeros dropped: plain
+/// decimals from 10⁻⁴ to below 10⁶ (`1346.3`, `0.00098175`, `20000`),
+/// scientific notation outside (`1.2346e-5`); `0` for zero, `∞`, `−∞` and
+/// `NaN` spelled out.
+pub(crate) fn significant(v: f64, digits: usize) -> String {
+    if v.is_nan() {
+        return "NaN".to_owned();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "∞" } else { "−∞" }.to_owned();
+    }
+    if v == 0.0 {
+        return "0".to_owned();
+    }
+    let digits = digits.max(1);
+    // The exponent after rounding to `digits` (9.99996 → 1.0000e1).
+    let sci = format!("{:.*e}", digits - 1, v);
+    let (mantissa, exponent) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exponent: i32 = exponent.parse().unwrap_or(0);
+    if (-4..6).contains(&exponent) {
+        let decimals = usize::try_from(digits as i32 - 1 - exponent).unwrap_or(0);
+        trim_zeros(&format!("{v:.decimals$}")).to_owned()
+    } else {
+        format!("{}e{exponent}", trim_zeros(mantissa))
+    }
+}
+
+/// `s` without trailing zeros after a decimal point (and without the point
+/// when nothing follows it).
+fn trim_zeros(s: &str) -> &str {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        s
+    }
+}
+
+/// Significant digits of a parameter value in the report's parameter table
+/// (the scenario file printed below it has every digit).
+pub(crate) const PARAMETER_DIGITS: usize = 6;
+
+/// A parameter value made readable: every JSON value in `s` (an object,
+/// array or string, whole or inside the text) becomes a `key = value` list
+/// ([`json_text`]), and every number with more than [`PARAMETER_DIGITS`]
+/// significant digits is shortened to that many ([`significant`]).
+pub(crate) fn readable_value(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut rest = s;
+    while let Some(start) = rest.find(['{', '[', '"']) {
+        let mut values = serde_json::Deserializer::from_str(&rest[start..]).into_iter::<Json>();
+        match values.next() {
+            Some(Ok(value)) => {
+                let end = start + values.byte_offset();
+                out.push_str(&shorten_numbers(&rest[..start]));
+                out.push_str(&json_text(&value, start > 0));
+                rest = &rest[end..];
+            }
+            _ => {
+                let next = start + rest[start..].chars().next().map_or(1, char::len_utf8);
+                out.push_str(&shorten_numbers(&rest[..next]));
+                rest = &rest[next..];
+            }
+        }
+    }
+    out.push_str(&shorten_numbers(rest));
+    out
+}
+
+/// A JSON value with its object keys in the order written (the report
+/// lists them as the scenario schema orders them).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Json {
+    /// `null`.
+    Null,
+    /// `true` or `false`.
+    Bool(bool),
+    /// A number, as Rust writes it (`1.0`, `9`, `-0.5`).
+    Number(String),
+    /// A string.
+    String(String),
+    /// An array.
+    Array(Vec<Json>),
+    /// An object, keys in order.
+    Object(Vec<(String, Json)>),
+}
+
+impl<'de> serde::Deserialize<'de> for Json {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(JsonVisitor)
+    }
+}
+
+/// Builds a [`Json`] from any self-describing input.
+struct JsonVisitor;
+
+impl<'de> serde::de::Visitor<'de> for JsonVisitor {
+    type Value = Json;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+    fn visit_unit<E>(self) -> Result<Json, E> {
+        Ok(Json::Null)
+    }
+    fn visit_none<E>(self) -> Result<Json, E> {
+        Ok(Json::Null)
+    }
+    fn visit_bool<E>(self, v: bool) -> Result<Json, E> {
+        Ok(Json::Bool(v))
+    }
+    fn visit_i64<E>(self, v: i64) -> Result<Json, E> {
+        Ok(Json::Number(v.to_string()))
+    }
+    fn visit_u64<E>(self, v: u64) -> Result<Json, E> {
+        Ok(Json::Number(v.to_string()))
+    }
+    fn visit_f64<E>(self, v: f64) -> Result<Json, E> {
+        Ok(Json::Number(format!("{v:?}")))
+    }
+    fn visit_str<E>(self, v: &str) -> Result<Json, E> {
+        Ok(Json::String(v.to_owned()))
+    }
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Json, A::Error> {
+        let mut items = Vec::new();
+        while let Some(x) = seq.next_element()? {
+            items.push(x);
+        }
+        Ok(Json::Array(items))
+    }
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Json, A::Error> {
+        let mut entries = Vec::new();
+        while let Some(entry) = map.next_entry::<String, Json>()? {
+            entries.push(entry);
+        }
+        Ok(Json::Object(entries))
+    }
+}
+
+/// A JSON value as text: strings unquoted, `null` as `none`, numbers
+/// through [`shorten_numbers`], arrays as `[a, b]`, objects as
+/// `key = value, …` in their order. An object tagged by one key
+/// (`{"sine": {…}}`) or by a `kind` string (`{"kind": "diagonal", "count":
+/// 9}`) reads `sine (…)`, `diagonal (count = 9)`; `nested` puts an untagged
+/// object in parentheses too (it sits inside other text).
+pub(crate) fn json_text(v: &Json, nested: bool) -> String {
+    match v {
+        Json::Null => "none".to_owned(),
+        Json::Bool(b) => b.to_string(),
+        Json::Number(n) => shorten_numbers(n),
+        Json::String(s) => s.clone(),
+        Json::Array(items) => format!(
+            "[{}]",
+            items
+                .iter()
+                .map(|x| json_text(x, true))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        Json::Object(entries) => {
+            let pairs = |skip: Option<&str>| {
+                entries
+                    .iter()
+                    .filter(|(k, _)| Some(k.as_str()) != skip)
+                    .map(|(k, x)| format!("{k} = {}", json_text(x, true)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let tagged = |tag: &str, inner: String| {
+                if inner.is_empty() {
+                    tag.to_owned()
+                } else {
+                    format!("{tag} ({inner})")
+                }
+            };
+            if let Some((_, Json::String(kind))) = entries.iter().find(|(k, _)| k == "kind") {
+                return tagged(kind, pairs(Some("kind")));
+            }
+            if let [(tag, inner @ Json::Object(_))] = entries.as_slice() {
+                return tagged(tag, json_text(inner, false));
+            }
+            if nested {
+                format!("({})", pairs(None))
+            } else {
+                pairs(None)
+            }
+        }
+    }
+}
+
+/// `s` with every decimal number of more than [`PARAMETER_DIGITS`]
+/// significant digits written to that many (integers stay as they are). A number starts at a digit (or a `-`
+/// before one) not preceded by a letter, digit, `_` or `.`, so names such
+/// as `l1`, `q₁` or `Eq. 29` are left alone.
+pub(crate) fn shorten_numbers(s: &str) -> String {
+    let chars: Vec<char> = s.chars().collect();
+    let mut out = String::with_capacity(s.len());
+    let mut i = 0;
+    while i < chars.len() {
+        let prev_ok = i == 0 || !(chars[i - 1].is_alphanumeric() || matches!(chars[i - 1], '_' | '.'));
+        let starts = chars[i].is_ascii_digit()
+            || (chars[i] == '-' && chars.get(i + 1).is_some_and(char::is_ascii_digit));
+        if !(prev_ok && starts) {
+            out.push(chars[i]);
+            i += 1;
+            continue;
+        }
+        let mut end = i + 1;
+        let digits_from = |mut k: usize| {
+            while chars.get(k).is_some_and(char::is_ascii_digit) {
+                k += 1;
+            }
+            k
+        };
+        end = digits_from(end);
+        if chars.get(end) == Some(&'.') && chars.get(end + 1).is_some_and(char::is_ascii_digit) {
+            end = digits_from(end + 1);
+        }
+        if matches!(chars.get(end), Some('e' | 'E')) {
+            let sign = usize::from(matches!(chars.get(end + 1), Some('-' | '+')));
+            if chars.get(end + 1 + sign).is_some_and(char::is_ascii_digit) {
+                end = digits_from(end + 1 + sign);
+            }
+        }
+        let token: String = chars[i..end].iter().collect();
+        out.push_str(&shortened(&token));
+        i = end;
+    }
+    out
+}
+
+/// `token` (a number literal) to [`PARAMETER_DIGITS`] significant digits
+/// when it has more; otherwise, and for integers, unchanged.
+fn shortened(token: &str) -> String {
+    if !token.contains(['.', 'e', 'E']) {
+        return token.to_owned();
+    }
+    let mantissa = token.split(['e', 'E']).next().unwrap_or(token);
+    let count = mantissa
+        .chars()
+        .filter(char::is_ascii_digit)
+        .skip_while(|c| *c == '0')
+        .count();
+    match token.parse::<f64>() {
+        Ok(v) if count > PARAMETER_DIGITS && v.is_finite() => significant(v, PARAMETER_DIGITS),
+        _ => token.to_owned(),
+    }
+}

@@ -11,6 +11,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::format::significant;
+
+/// Significant digits of a continuous parameter value in the tuning tables.
+const VALUE_DIGITS: usize = 5;
+
 /// One free parameter and the range searched.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Axis {
@@ -57,6 +62,23 @@ impl Axis {
         self.choices
             .get(v.round().max(0.0) as usize)
             .map(String::as_str)
+    }
+
+    /// The value `v` as the tables show it: a categorical axis's choice
+    /// name, an integer axis's integer, otherwise [`VALUE_DIGITS`]
+    /// significant digits. A value that is not what the axis holds (an
+    /// index beyond the choices, a fraction on an integer axis) is shown as
+    /// the number it is.
+    pub(crate) fn display(&self, v: f64) -> String {
+        if !self.choices.is_empty()
+            && let Some(c) = self.choice(v).filter(|_| v.fract() == 0.0 && v >= 0.0)
+        {
+            return c.to_owned();
+        }
+        if self.integer && v.fract() == 0.0 && v.abs() < 1e15 {
+            return format!("{}", v as i64);
+        }
+        significant(v, VALUE_DIGITS)
     }
 
     /// An integer axis on `[lo, hi]`.

@@ -50,10 +50,7 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
                 .axes
                 .iter()
                 .zip(&c.values)
-                .map(|(a, v)| match a.choice(*v) {
-                    Some(c) => format!("{} = {c}", a.name),
-                    None => format!("{} = {v:.4e}", a.name),
-                })
+                .map(|(a, v)| format!("{} = {}", a.name, a.display(*v)))
                 .collect::<Vec<_>>()
                 .join(", "),
             c.objective()

@@ -7,7 +7,10 @@ use crate::check::{self, RmseTable};
 use crate::doc::{self, Block};
 use crate::error::Error;
 use crate::files;
-use crate::format::{TABLE1_HEADER, fmt_rmse, ranking_cell, ranking_sentence, table1_rows};
+use crate::format::{
+    PARAMETER_DIGITS, TABLE1_HEADER, fmt_rmse, ranking_cell, ranking_sentence, readable_value,
+    table1_rows,
+};
 use crate::paper;
 use crate::setup::{Outcome, Setup};
 use crate::tune::{Search, TuningRecord};
@@ -46,22 +49,53 @@ fn blocks(r: &Input<'_>) -> Result<Vec<Block>, Error> {
     let mut b = Vec::new();
     let table = &r.checks.table;
     intro(&mut b);
+    b.push(Block::Contents);
     table1(&mut b, table, &r.runs.outcomes);
     effort(&mut b, &r.runs.outcomes);
     verdicts(&mut b, r.checks);
     figures(&mut b, r.figures)?;
-    parameters(&mut b, r.setup)?;
-    sensitivity(
-        &mut b,
-        &r.runs.sensitivity,
-        r.setup.duration(),
-        &r.runs.prefix_check,
-    );
-    affine(&mut b, r.runs.affine, table);
-    errata_report::section(&mut b, table, &r.runs.errata);
-    tuning(&mut b, r.tuning);
+    b.extend(collapsed(|s| parameters(s, r.setup))?);
+    b.extend(collapsed(|s| {
+        sensitivity(
+            s,
+            &r.runs.sensitivity,
+            r.setup.duration(),
+            &r.runs.prefix_check,
+        );
+        Ok(())
+    })?);
+    b.extend(collapsed(|s| {
+        affine(s, r.runs.affine, table);
+        Ok(())
+    })?);
+    b.extend(collapsed(|s| {
+        errata_report::section(s, table, &r.runs.errata);
+        Ok(())
+    })?);
+    b.extend(collapsed(|s| {
+        tuning(s, r.tuning);
+        Ok(())
+    })?);
     how_to_reproduce(&mut b);
     Ok(b)
+}
+
+/// The blocks `section` writes, headed by their heading, as one closed
+/// section ([`Block::Collapsed`]); without a leading heading, as written.
+fn collapsed(
+    section: impl FnOnce(&mut Vec<Block>) -> Result<(), Error>,
+) -> Result<Vec<Block>, Error> {
+    let mut blocks = Vec::new();
+    section(&mut blocks)?;
+    let mut it = blocks.into_iter();
+    Ok(match it.next() {
+        Some(Block::Heading(level, title)) => vec![Block::Collapsed {
+            level,
+            title,
+            blocks: it.collect(),
+        }],
+        first => first.into_iter().chain(it).collect(),
+    })
 }
 
 fn heading(level: u8, s: &str) -> Block {
@@ -232,15 +266,37 @@ fn why_not(table: &RmseTable) -> String {
     s
 }
 
+/// Title of the closed section that holds the figures beyond Figs. 4–8.
+const FURTHER_FIGURES: &str = "Further figures (not in the paper)";
+
+/// Whether `fig` is one of the paper's figures (`fig4-rbf`, …, `fig8-errors`).
+fn is_paper_figure(fig: &Figure) -> bool {
+    fig.stem
+        .strip_prefix("fig")
+        .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+}
+
+/// Figs. 4–8 shown, every other figure in a closed section after them.
 fn figures(b: &mut Vec<Block>, figures: &[Figure]) -> Result<(), Error> {
     b.push(heading(2, "Figures"));
-    for fig in figures {
-        let svg_text = files::read(&fig.svg)?;
-        b.push(Block::Figure {
+    let figure = |fig: &Figure| -> Result<Block, Error> {
+        Ok(Block::Figure {
             caption: fig.caption.clone(),
             png: format!("figures/{}.png", fig.stem),
             svg: format!("figures/{}.svg", fig.stem),
-            svg_text,
+            svg_text: files::read(&fig.svg)?,
+        })
+    };
+    let (paper, further): (Vec<&Figure>, Vec<&Figure>) =
+        figures.iter().partition(|f| is_paper_figure(f));
+    for fig in paper {
+        b.push(figure(fig)?);
+    }
+    if !further.is_empty() {
+        b.push(Block::Collapsed {
+            level: 3,
+            title: FURTHER_FIGURES.to_owned(),
+            blocks: further.into_iter().map(figure).collect::<Result<_, _>>()?,
         });
     }
     Ok(())
@@ -248,20 +304,31 @@ fn figures(b: &mut Vec<Block>, figures: &[Figure]) -> Result<(), Error> {
 
 fn parameters(b: &mut Vec<Block>, setup: &Setup) -> Result<(), Error> {
     b.push(heading(2, "Parameters"));
-    b.push(para(
+    b.push(para(&format!(
         "Every parameter of the run. `paper` marks values Section V states; `chosen` marks \
-         values the paper leaves unstated, with the reason for the choice.",
-    ));
+         values the paper leaves unstated, with the reason for the choice. Values are shown \
+         to {PARAMETER_DIGITS} significant digits; the scenario file below has every digit.",
+    )));
     b.push(Block::Table {
         header: header(&["Parameter", "Value", "Source", "Why this value"]),
         rows: setup
             .parameter_rows()
             .into_iter()
-            .map(|row| vec![row.name, row.value, row.source.to_owned(), row.reason])
+            .map(|row| {
+                vec![
+                    row.name,
+                    readable_value(&row.value),
+                    row.source.to_owned(),
+                    row.reason,
+                ]
+            })
             .collect(),
     });
-    b.push(heading(3, "The scenario file as run"));
-    b.push(Block::Code(setup.to_toml()?));
+    b.push(Block::Collapsed {
+        level: 3,
+        title: "The scenario file as run".to_owned(),
+        blocks: vec![Block::Code(setup.to_toml()?)],
+    });
     Ok(())
 }
 
@@ -352,8 +419,11 @@ fn tuning(b: &mut Vec<Block>, tuning: Option<&TuningRecord>) {
         t.budget, t.objective, t.design
     )));
     for s in &t.searches {
-        b.push(heading(3, paper::label(&s.controller)));
-        b.push(search_table(s));
+        b.push(Block::Collapsed {
+            level: 3,
+            title: paper::label(&s.controller).to_owned(),
+            blocks: vec![search_table(s)],
+        });
     }
 }
 
@@ -375,7 +445,7 @@ fn search_table(s: &Search) -> Block {
             } else {
                 i.to_string()
             }];
-            row.extend(c.values.iter().map(|v| format!("{v:.4e}")));
+            row.extend(s.axes.iter().zip(&c.values).map(|(a, v)| a.display(*v)));
             match (c.rmse_q, &c.failure) {
                 (Some(x), _) => {
                     row.push(format!("{} / {}", fmt_rmse(x[0]), fmt_rmse(x[1])));
