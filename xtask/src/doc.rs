@@ -290,12 +290,14 @@ fn html_blocks(out: &mut String, blocks: &[Block], anchors: &mut Anchors<'_>) {
         match block {
             Block::Heading(level, text) => {
                 let l = (*level).clamp(1, 6);
-                let _ = writeln!(
-                    out,
-                    "<h{l} id=\"{}\">{}</h{l}>",
-                    escape(anchors.take()),
-                    inline(text)
-                );
+                // The title (level 1) is not in the contents and has no anchor.
+                let id = anchors.take();
+                let id = if l == 1 {
+                    String::new()
+                } else {
+                    format!(" id=\"{}\"", escape(id))
+                };
+                let _ = writeln!(out, "<h{l}{id}>{}</h{l}>", inline(text));
             }
             Block::Para(text) => {
                 let _ = writeln!(out, "<p>{}</p>", inline(text));
@@ -515,5 +517,182 @@ mod tests {
             "the page needs no external file"
         );
         assert!(h.trim_end().ends_with("</html>"));
+    }
+
+    /// A report-like document: contents, open and closed sections, nested
+    /// closed sections and a repeated heading.
+    fn sectioned() -> Vec<Block> {
+        let table = Block::Table {
+            header: vec!["Name".into(), "RMSE".into(), "Note".into()],
+            rows: vec![
+                vec!["RBF".into(), "0.01149 / 0.00598".into(), "long text".into()],
+                vec!["**CMAC**".into(), "—".into(), "failed".into()],
+                vec!["PD".into(), "1.2e-5".into(), "3".into()],
+            ],
+        };
+        vec![
+            Block::Heading(1, "Report".into()),
+            Block::Contents,
+            Block::Heading(2, "Table 1, side by side".into()),
+            table.clone(),
+            Block::Heading(2, "Figures".into()),
+            Block::Collapsed {
+                level: 3,
+                title: "Further figures (not in the paper)".into(),
+                blocks: vec![Block::Para("more".into())],
+            },
+            Block::Collapsed {
+                level: 2,
+                title: "Tuning record".into(),
+                blocks: vec![
+                    Block::Para("intro".into()),
+                    Block::Collapsed {
+                        level: 3,
+                        title: "RBF".into(),
+                        blocks: vec![table],
+                    },
+                    Block::Collapsed {
+                        level: 3,
+                        title: "RBF".into(),
+                        blocks: vec![Block::Code("x".into())],
+                    },
+                ],
+            },
+        ]
+    }
+
+    /// The values of `attr="…"` in `html`, in order.
+    fn attributes(html: &str, attr: &str) -> Vec<String> {
+        let key = format!("{attr}=\"");
+        html.match_indices(&key)
+            .filter_map(|(i, _)| {
+                let rest = &html[i + key.len()..];
+                rest.find('"').map(|end| rest[..end].to_owned())
+            })
+            .collect()
+    }
+
+    /// The links of `html` that point at no `id` of the page.
+    fn dangling_links(html: &str) -> Vec<String> {
+        let ids = attributes(html, "id");
+        attributes(html, "href")
+            .into_iter()
+            .filter_map(|h| h.strip_prefix('#').map(str::to_owned))
+            .filter(|h| !ids.contains(h))
+            .collect()
+    }
+
+    #[test]
+    fn anchors_are_githubs_heading_slugs_and_repeats_are_numbered() {
+        assert_eq!(slug("Table 1, side by side"), "table-1-side-by-side");
+        assert_eq!(
+            slug("Diagnostic: TFCMAC with an affine consequent (not the paper's)"),
+            "diagnostic-tfcmac-with-an-affine-consequent-not-the-papers"
+        );
+        assert_eq!(
+            slug("Plant: all three printed (M22, V21, G1)"),
+            "plant-all-three-printed-m22-v21-g1"
+        );
+        assert_eq!(slug("Figs. 4–8"), "figs-48");
+        let ids: Vec<String> = outline(&sectioned()).into_iter().map(|a| a.id).collect();
+        assert_eq!(
+            ids,
+            [
+                "report",
+                "table-1-side-by-side",
+                "figures",
+                "further-figures-not-in-the-paper",
+                "tuning-record",
+                "rbf",
+                "rbf-1"
+            ]
+        );
+        // GitHub's numbering skips a suffix that a heading already took.
+        let taken = outline(&[
+            Block::Heading(2, "a 1".into()),
+            Block::Heading(2, "a".into()),
+            Block::Heading(2, "a".into()),
+        ]);
+        let ids: Vec<&str> = taken.iter().map(|a| a.id.as_str()).collect();
+        assert_eq!(ids, ["a-1", "a", "a-2"]);
+    }
+
+    #[test]
+    fn every_contents_link_points_at_an_id_of_the_page() {
+        let h = html("T", &sectioned());
+        let links = attributes(&h, "href");
+        assert_eq!(
+            links,
+            [
+                "#table-1-side-by-side",
+                "#figures",
+                "#further-figures-not-in-the-paper",
+                "#tuning-record",
+                "#rbf",
+                "#rbf-1"
+            ],
+            "levels 2 and 3, in order, the h1 left out"
+        );
+        assert_eq!(dangling_links(&h), Vec::<String>::new());
+        let ids = attributes(&h, "id");
+        let mut unique = ids.clone();
+        unique.sort();
+        unique.dedup();
+        assert_eq!(unique.len(), ids.len(), "ids are unique: {ids:?}");
+        // The checker itself: a link to a missing id is caught.
+        let broken = h.replace("id=\"rbf-1\"", "id=\"elsewhere\"");
+        assert_eq!(dangling_links(&broken), ["rbf-1"]);
+    }
+
+    #[test]
+    fn every_details_is_closed_and_the_open_sections_are_not_in_one() {
+        let h = html("T", &sectioned());
+        assert_eq!(h.matches("<details").count(), 4, "{h}");
+        assert_eq!(h.matches("</details>").count(), 4);
+        let open = |h: &str| {
+            h.match_indices("<details")
+                .filter(|(i, _)| h[*i..].split('>').next().is_some_and(|t| t.contains("open")))
+                .count()
+        };
+        assert_eq!(open(&h), 0, "a <details> is open: {h}");
+        assert_eq!(open(&h.replace("<details id", "<details open id")), 4);
+        let table1 = h.find("<h2 id=\"table-1-side-by-side\">").expect("Table 1 heading");
+        let first_details = h.find("<details").expect("a details");
+        assert!(
+            table1 < first_details && h[..table1].matches("<details").count() == 0,
+            "Table 1 is outside every <details>"
+        );
+        assert!(h.contains(
+            "<details id=\"tuning-record\">\n<summary><h2>Tuning record</h2></summary>\n<p>intro</p>"
+        ));
+    }
+
+    #[test]
+    fn markdown_sections_are_headings_and_the_contents_links_github_anchors() {
+        let md = markdown(&sectioned());
+        assert!(md.contains("## Tuning record\n\nintro\n\n### RBF\n\n| Name |"), "{md}");
+        assert!(md.contains(
+            "**Contents**\n\n- [Table 1, side by side](#table-1-side-by-side)\n- [Figures](#figures)\n  - [Further figures (not in the paper)](#further-figures-not-in-the-paper)\n- [Tuning record](#tuning-record)\n  - [RBF](#rbf)\n  - [RBF](#rbf-1)\n\n"
+        ), "{md}");
+        assert!(!md.contains("<details"), "Markdown has no HTML");
+    }
+
+    #[test]
+    fn number_columns_are_right_aligned_and_text_columns_left_aligned() {
+        let h = html("T", &sectioned());
+        assert!(h.contains("<div class=\"table\"><table>"), "tables scroll in their box");
+        assert!(h.contains(
+            "<tr><th>Name</th><th class=\"r\">RMSE</th><th>Note</th></tr>\n\
+             <tr><td>RBF</td><td class=\"r n\">0.01149 / 0.00598</td><td>long text</td></tr>\n\
+             <tr><td><strong>CMAC</strong></td><td class=\"r\">—</td><td>failed</td></tr>\n\
+             <tr><td>PD</td><td class=\"r n\">1.2e-5</td><td>3</td></tr>"
+        ), "{h}");
+        assert!(numeric_cell("0.00482") && numeric_cell("**12**") && numeric_cell("-1.5e-3"));
+        assert!(!numeric_cell("lewis") && !numeric_cell("j1 no") && !numeric_cell("—"));
+        assert!(!numeric_cell("0 (before tuning)") && !numeric_cell(""));
+        assert_eq!(
+            breakable("approximator.width_scale (0.5)"),
+            "approximator.<wbr>width_<wbr>scale (0.5)"
+        );
     }
 }

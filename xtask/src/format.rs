@@ -354,3 +354,77 @@ fn shortened(token: &str) -> String {
         _ => token.to_owned(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn significant_digits_without_fixed_exponents() {
+        assert_eq!(significant(1346.340764828995, 5), "1346.3");
+        assert_eq!(significant(0.0009817479430199853, 5), "0.00098175");
+        assert_eq!(significant(4.0, 5), "4");
+        assert_eq!(significant(20000.0, 5), "20000");
+        assert_eq!(significant(-0.5, 3), "-0.5");
+        assert_eq!(significant(9.99996, 5), "10", "rounding carries into the exponent");
+        assert_eq!(significant(99999.7, 5), "100000");
+        assert_eq!(significant(999999.7, 5), "1e6");
+        assert_eq!(significant(1.23456e-5, 3), "1.23e-5");
+        assert_eq!(significant(3.9790022517862833, 6), "3.979");
+        assert_eq!(significant(0.0, 5), "0");
+        assert_eq!(significant(f64::INFINITY, 5), "∞");
+        assert_eq!(significant(f64::NAN, 5), "NaN");
+        assert_ne!(significant(1346.34, 5), "1.3463e3");
+    }
+
+    #[test]
+    fn long_decimals_are_shortened_and_integers_and_names_kept() {
+        assert_eq!(
+            shorten_numbers("η₁ = 11658.830694272143, η₂ = 0, n_j = 4 layers, l1 = 1.0"),
+            "η₁ = 11658.8, η₂ = 0, n_j = 4 layers, l1 = 1.0"
+        );
+        assert_eq!(
+            shorten_numbers("q = [0.09, -0.09], -3.9790022517862833"),
+            "q = [0.09, -0.09], -3.979"
+        );
+        assert_eq!(shorten_numbers("seed 12345678901234567"), "seed 12345678901234567");
+        assert_eq!(shorten_numbers("x1.23456789 Eq. 29"), "x1.23456789 Eq. 29");
+        assert_eq!(shorten_numbers("1.2345678e-7 s"), "1.23457e-7 s");
+    }
+
+    #[test]
+    fn json_becomes_key_value_lists_in_the_written_order() {
+        assert_eq!(
+            readable_value(r#"{"two_link":{"l1":1.0,"m1":0.8,"g":9.8}}"#),
+            "two_link (l1 = 1.0, m1 = 0.8, g = 9.8)"
+        );
+        assert_eq!(
+            readable_value(
+                r#"{"robust":"sign","width_floor":null,"param_bound":null,"torque_limit":12.345678901}"#
+            ),
+            "robust = sign, width_floor = none, param_bound = none, torque_limit = 12.3457"
+        );
+        assert_eq!(readable_value(r#""state""#), "state");
+        assert_eq!(
+            readable_value(r#"centres {"kind":"diagonal","count":9}, adaptive false, init {"kind":"zeros"}"#),
+            "centres diagonal (count = 9), adaptive false, init zeros"
+        );
+        assert_eq!(
+            readable_value(r#"init {"scale":0.5,"seed":7}"#),
+            "init (scale = 0.5, seed = 7)"
+        );
+        assert_eq!(
+            readable_value("[[-0.22, 0.22], [-0.62, 0.62]]"),
+            "[[-0.22, 0.22], [-0.62, 0.62]]"
+        );
+        assert_eq!(readable_value("diag [1.5, 2.0]"), "diag [1.5, 2.0]");
+        // Not JSON: left as it is.
+        assert_eq!(
+            readable_value("[q₁d, q̇₁d] and {a, b} \"open"),
+            "[q₁d, q̇₁d] and {a, b} \"open"
+        );
+        let raw = r#"{"robust":"sign","leakage":"none"}"#;
+        let read = readable_value(raw);
+        assert!(!read.contains(['{', '"', ':']), "{read}");
+    }
+}

@@ -279,6 +279,25 @@ mod tests {
     use super::*;
 
     #[test]
+    fn values_show_as_choices_integers_and_significant_digits() {
+        let input = Axis::categorical("input", &["lewis", "state"]);
+        let layers = Axis::int("approximator.layers", 2, 8);
+        let rate = Axis::log("rates.means", 1e-4, 1.0);
+        assert_eq!(input.display(0.0), "lewis");
+        assert_eq!(input.display(1.0), "state");
+        assert_eq!(input.display(2.0), "2", "an index past the choices is a number");
+        assert_eq!(input.display(0.5), "0.5");
+        assert_eq!(layers.display(4.0), "4");
+        assert_eq!(layers.display(4.5), "4.5");
+        assert_eq!(rate.display(0.10288348789230456), "0.10288");
+        assert_eq!(rate.display(11658.830694272143), "11659");
+        assert_eq!(rate.display(0.00014454), "0.00014454");
+        for v in [layers.display(4.0), rate.display(4.0)] {
+            assert!(!v.contains('e'), "{v}");
+        }
+    }
+
+    #[test]
     fn radical_inverse_matches_hand_values() {
         assert!((radical_inverse(1, 2) - 0.5).abs() < 1e-15);
         assert!((radical_inverse(3, 2) - 0.75).abs() < 1e-15);

@@ -469,3 +469,167 @@ fn how_to_reproduce(b: &mut Vec<Block>) {
             .to_owned(),
     ));
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root() -> std::path::PathBuf {
+        crate::project_root()
+    }
+
+    fn record() -> TuningRecord {
+        files::read_json_if_present(&files::tuning_record_path(&root()))
+            .expect("the committed tuning record parses")
+            .expect("a tuning record is committed")
+    }
+
+    /// The tables of `blocks`, collapsed sections included.
+    fn tables(blocks: &[Block]) -> Vec<(&[String], &[Vec<String>])> {
+        let mut out = Vec::new();
+        for b in blocks {
+            match b {
+                Block::Table { header, rows } => out.push((header.as_slice(), rows.as_slice())),
+                Block::Collapsed { blocks, .. } => out.extend(tables(blocks)),
+                _ => {}
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_parameter_table_shows_no_json_and_short_numbers() {
+        let setup = Setup::load(&root()).expect("the shipped scenario loads");
+        let mut b = Vec::new();
+        parameters(&mut b, &setup).expect("the parameter section");
+        let all = tables(&b);
+        let (header, rows) = all[0];
+        assert_eq!(header[1], "Value");
+        assert_eq!(rows.len(), setup.parameter_rows().len());
+        for row in rows {
+            let value = &row[1];
+            assert!(
+                !value.contains(['{', '}', '"']) && !value.contains("null"),
+                "JSON left in {value:?}"
+            );
+            for token in value.split([' ', ',', '[', ']', '(', ')']) {
+                let mantissa = token.split('e').next().unwrap_or(token);
+                let digits = mantissa
+                    .chars()
+                    .filter(char::is_ascii_digit)
+                    .skip_while(|c| *c == '0')
+                    .count();
+                assert!(
+                    !token.contains('.') || token.parse::<f64>().is_err() || digits <= PARAMETER_DIGITS,
+                    "{token:?} in {value:?} has more than {PARAMETER_DIGITS} significant digits"
+                );
+            }
+        }
+        let options = rows
+            .iter()
+            .find(|r| r[0].starts_with("TFCMAC: robust term"))
+            .expect("TFCMAC's options row");
+        assert!(options[1].starts_with("robust = sign, width_floor = "), "{options:?}");
+        // The scenario file keeps every digit, in a closed section.
+        assert!(matches!(b.last(), Some(Block::Collapsed { blocks, .. })
+            if matches!(blocks.as_slice(), [Block::Code(toml)] if setup.same_as_toml(toml))));
+    }
+
+    #[test]
+    fn the_tuning_tables_show_choices_integers_and_plain_decimals() {
+        let t = record();
+        let mut b = Vec::new();
+        tuning(&mut b, Some(&t));
+        let all = tables(&b);
+        assert_eq!(all.len(), t.searches.len());
+        for ((header, rows), s) in all.iter().zip(&t.searches) {
+            assert_eq!(rows.len(), s.candidates.len());
+            for (k, axis) in s.axes.iter().enumerate() {
+                assert_eq!(header[k + 1], axis.name);
+                for (row, c) in rows.iter().zip(&s.candidates) {
+                    let cell = &row[k + 1];
+                    if !axis.choices.is_empty() {
+                        assert!(axis.choices.contains(cell), "{cell:?} is no choice of {axis:?}");
+                    } else if axis.integer {
+                        assert_eq!(cell.parse::<i64>().ok(), Some(c.values[k] as i64), "{cell}");
+                    } else {
+                        let v: f64 = cell.parse().expect("a number");
+                        assert!(!cell.contains('e'), "{cell} in e notation");
+                        assert!((v - c.values[k]).abs() <= 1e-4 * c.values[k].abs(), "{cell}");
+                    }
+                }
+            }
+        }
+        // Every search table sits in its own closed section.
+        let Some(Block::Collapsed { blocks, .. }) = b.iter().find(|x| matches!(x, Block::Collapsed { .. }))
+        else {
+            panic!("no closed section: {b:?}");
+        };
+        assert!(matches!(blocks.as_slice(), [Block::Table { .. }]));
+    }
+
+    #[test]
+    fn headline_results_are_open_and_every_other_section_closed_with_working_links() {
+        let dir = std::env::temp_dir().join(format!("xtask-report-test-{}", std::process::id()));
+        let svg = |stem: &str| {
+            let path = dir.join(format!("{stem}.svg"));
+            files::write(&path, "<svg viewBox=\"0 0 1 1\"></svg>").expect("a test figure");
+            Figure {
+                caption: format!("caption of {stem}"),
+                stem: stem.to_owned(),
+                svg: path,
+            }
+        };
+        let figs = [svg("fig4-rbf"), svg("torques"), svg("fig8-errors")];
+        let setup = Setup::load(&root()).expect("the shipped scenario loads");
+        let table: RmseTable = [("tfcmac".to_owned(), [0.005, 0.004])].into_iter().collect();
+        let mut b = vec![Block::Heading(1, "Report".to_owned()), Block::Contents];
+        table1(&mut b, &table, &[]);
+        figures(&mut b, &figs).expect("figures");
+        b.extend(collapsed(|s| parameters(s, &setup)).expect("parameters"));
+        b.extend(
+            collapsed(|s| {
+                tuning(s, Some(&record()));
+                Ok(())
+            })
+            .expect("tuning"),
+        );
+        how_to_reproduce(&mut b);
+        let _ = std::fs::remove_dir_all(&dir);
+
+        let h = doc::html("T", &b);
+        let ids: Vec<&str> = h
+            .split("id=\"")
+            .skip(1)
+            .filter_map(|s| s.split('"').next())
+            .collect();
+        let links: Vec<&str> = h
+            .split("href=\"#")
+            .skip(1)
+            .filter_map(|s| s.split('"').next())
+            .collect();
+        assert!(links.len() >= 9, "{links:?}");
+        for l in &links {
+            assert!(ids.contains(l), "the link #{l} points at no id");
+        }
+        let first_details = h.find("<details").expect("closed sections");
+        assert!(!h[first_details..].split("<details").skip(1).any(|t| t
+            .split('>')
+            .next()
+            .is_some_and(|tag| tag.contains("open"))));
+        // Table 1 and Figs. 4 and 8 come before any closed section; the
+        // torque figure is inside one.
+        for shown in ["table-1-side-by-side", "caption of fig4-rbf", "caption of fig8-errors"] {
+            assert!(h.find(shown).is_some_and(|i| i < first_details), "{shown}");
+        }
+        assert!(h.find("caption of torques").is_some_and(|i| i > first_details));
+        assert!(h.contains("<details id=\"parameters\">"));
+        assert!(h.contains("<details id=\"tuning-record\">"));
+        assert!(h.contains("<h2 id=\"how-to-reproduce\">"));
+        // The Markdown holds the same sections as headings.
+        let md = doc::markdown(&b);
+        for heading in ["## Parameters", "### The scenario file as run", "## Tuning record", "### TFCMAC"] {
+            assert!(md.contains(&format!("\n{heading}\n")), "{heading}");
+        }
+    }
+}
