@@ -276,10 +276,7 @@ pub(crate) fn html(title: &str, blocks: &[Block]) -> String {
          <title>{}</title>\n<style>\n{STYLE}</style>\n</head>\n<body>\n",
         escape(title)
     );
-    let mut anchors = Anchors {
-        all: &all,
-        next: 0,
-    };
+    let mut anchors = Anchors { all: &all, next: 0 };
     html_blocks(&mut out, blocks, &mut anchors);
     let _ = write!(out, "<script>\n{SCRIPT}</script>\n</body>\n</html>\n");
     out
@@ -344,9 +341,8 @@ fn html_blocks(out: &mut String, blocks: &[Block], anchors: &mut Anchors<'_>) {
                      <button type=\"button\" onclick=\"setAll(true)\">Expand all</button>\
                      <button type=\"button\" onclick=\"setAll(false)\">Collapse all</button>\n<ul>\n",
                 );
-                let link = |a: &Anchor| {
-                    format!("<a href=\"#{}\">{}</a>", escape(&a.id), inline(&a.title))
-                };
+                let link =
+                    |a: &Anchor| format!("<a href=\"#{}\">{}</a>", escape(&a.id), inline(&a.title));
                 for (top, children) in contents(anchors.all) {
                     let _ = write!(out, "<li>{}", link(top));
                     if !children.is_empty() {
@@ -651,12 +647,19 @@ mod tests {
         assert_eq!(h.matches("</details>").count(), 4);
         let open = |h: &str| {
             h.match_indices("<details")
-                .filter(|(i, _)| h[*i..].split('>').next().is_some_and(|t| t.contains("open")))
+                .filter(|(i, _)| {
+                    h[*i..]
+                        .split('>')
+                        .next()
+                        .is_some_and(|t| t.contains("open"))
+                })
                 .count()
         };
         assert_eq!(open(&h), 0, "a <details> is open: {h}");
         assert_eq!(open(&h.replace("<details id", "<details open id")), 4);
-        let table1 = h.find("<h2 id=\"table-1-side-by-side\">").expect("Table 1 heading");
+        let table1 = h
+            .find("<h2 id=\"table-1-side-by-side\">")
+            .expect("Table 1 heading");
         let first_details = h.find("<details").expect("a details");
         assert!(
             table1 < first_details && h[..table1].matches("<details").count() == 0,
@@ -670,7 +673,10 @@ mod tests {
     #[test]
     fn markdown_sections_are_headings_and_the_contents_links_github_anchors() {
         let md = markdown(&sectioned());
-        assert!(md.contains("## Tuning record\n\nintro\n\n### RBF\n\n| Name |"), "{md}");
+        assert!(
+            md.contains("## Tuning record\n\nintro\n\n### RBF\n\n| Name |"),
+            "{md}"
+        );
         assert!(md.contains(
             "**Contents**\n\n- [Table 1, side by side](#table-1-side-by-side)\n- [Figures](#figures)\n  - [Further figures (not in the paper)](#further-figures-not-in-the-paper)\n- [Tuning record](#tuning-record)\n  - [RBF](#rbf)\n  - [RBF](#rbf-1)\n\n"
         ), "{md}");
@@ -680,13 +686,19 @@ mod tests {
     #[test]
     fn number_columns_are_right_aligned_and_text_columns_left_aligned() {
         let h = html("T", &sectioned());
-        assert!(h.contains("<div class=\"table\"><table>"), "tables scroll in their box");
-        assert!(h.contains(
-            "<tr><th>Name</th><th class=\"r\">RMSE</th><th>Note</th></tr>\n\
+        assert!(
+            h.contains("<div class=\"table\"><table>"),
+            "tables scroll in their box"
+        );
+        assert!(
+            h.contains(
+                "<tr><th>Name</th><th class=\"r\">RMSE</th><th>Note</th></tr>\n\
              <tr><td>RBF</td><td class=\"r n\">0.01149 / 0.00598</td><td>long text</td></tr>\n\
              <tr><td><strong>CMAC</strong></td><td class=\"r\">—</td><td>failed</td></tr>\n\
              <tr><td>PD</td><td class=\"r n\">1.2e-5</td><td>3</td></tr>"
-        ), "{h}");
+            ),
+            "{h}"
+        );
         assert!(numeric_cell("0.00482") && numeric_cell("**12**") && numeric_cell("-1.5e-3"));
         assert!(!numeric_cell("lewis") && !numeric_cell("j1 no") && !numeric_cell("—"));
         assert!(!numeric_cell("0 (before tuning)") && !numeric_cell(""));

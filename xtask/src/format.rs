@@ -305,7 +305,8 @@ pub(crate) fn shorten_numbers(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     let mut i = 0;
     while i < chars.len() {
-        let prev_ok = i == 0 || !(chars[i - 1].is_alphanumeric() || matches!(chars[i - 1], '_' | '.'));
+        let prev_ok =
+            i == 0 || !(chars[i - 1].is_alphanumeric() || matches!(chars[i - 1], '_' | '.'));
         let starts = chars[i].is_ascii_digit()
             || (chars[i] == '-' && chars.get(i + 1).is_some_and(char::is_ascii_digit));
         if !(prev_ok && starts) {
@@ -366,7 +367,11 @@ mod tests {
         assert_eq!(significant(4.0, 5), "4");
         assert_eq!(significant(20000.0, 5), "20000");
         assert_eq!(significant(-0.5, 3), "-0.5");
-        assert_eq!(significant(9.99996, 5), "10", "rounding carries into the exponent");
+        assert_eq!(
+            significant(9.99996, 5),
+            "10",
+            "rounding carries into the exponent"
+        );
         assert_eq!(significant(99999.7, 5), "100000");
         assert_eq!(significant(999999.7, 5), "1e6");
         assert_eq!(significant(1.23456e-5, 3), "1.23e-5");
@@ -387,7 +392,10 @@ mod tests {
             shorten_numbers("q = [0.09, -0.09], -3.9790022517862833"),
             "q = [0.09, -0.09], -3.979"
         );
-        assert_eq!(shorten_numbers("seed 12345678901234567"), "seed 12345678901234567");
+        assert_eq!(
+            shorten_numbers("seed 12345678901234567"),
+            "seed 12345678901234567"
+        );
         assert_eq!(shorten_numbers("x1.23456789 Eq. 29"), "x1.23456789 Eq. 29");
         assert_eq!(shorten_numbers("1.2345678e-7 s"), "1.23457e-7 s");
     }
@@ -406,7 +414,9 @@ mod tests {
         );
         assert_eq!(readable_value(r#""state""#), "state");
         assert_eq!(
-            readable_value(r#"centres {"kind":"diagonal","count":9}, adaptive false, init {"kind":"zeros"}"#),
+            readable_value(
+                r#"centres {"kind":"diagonal","count":9}, adaptive false, init {"kind":"zeros"}"#
+            ),
             "centres diagonal (count = 9), adaptive false, init zeros"
         );
         assert_eq!(

@@ -285,7 +285,11 @@ mod tests {
         let rate = Axis::log("rates.means", 1e-4, 1.0);
         assert_eq!(input.display(0.0), "lewis");
         assert_eq!(input.display(1.0), "state");
-        assert_eq!(input.display(2.0), "2", "an index past the choices is a number");
+        assert_eq!(
+            input.display(2.0),
+            "2",
+            "an index past the choices is a number"
+        );
         assert_eq!(input.display(0.5), "0.5");
         assert_eq!(layers.display(4.0), "4");
         assert_eq!(layers.display(4.5), "4.5");

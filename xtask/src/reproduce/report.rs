@@ -520,7 +520,9 @@ mod tests {
                     .skip_while(|c| *c == '0')
                     .count();
                 assert!(
-                    !token.contains('.') || token.parse::<f64>().is_err() || digits <= PARAMETER_DIGITS,
+                    !token.contains('.')
+                        || token.parse::<f64>().is_err()
+                        || digits <= PARAMETER_DIGITS,
                     "{token:?} in {value:?} has more than {PARAMETER_DIGITS} significant digits"
                 );
             }
@@ -529,7 +531,10 @@ mod tests {
             .iter()
             .find(|r| r[0].starts_with("TFCMAC: robust term"))
             .expect("TFCMAC's options row");
-        assert!(options[1].starts_with("robust = sign, width_floor = "), "{options:?}");
+        assert!(
+            options[1].starts_with("robust = sign, width_floor = "),
+            "{options:?}"
+        );
         // The scenario file keeps every digit, in a closed section.
         assert!(matches!(b.last(), Some(Block::Collapsed { blocks, .. })
             if matches!(blocks.as_slice(), [Block::Code(toml)] if setup.same_as_toml(toml))));
@@ -549,19 +554,26 @@ mod tests {
                 for (row, c) in rows.iter().zip(&s.candidates) {
                     let cell = &row[k + 1];
                     if !axis.choices.is_empty() {
-                        assert!(axis.choices.contains(cell), "{cell:?} is no choice of {axis:?}");
+                        assert!(
+                            axis.choices.contains(cell),
+                            "{cell:?} is no choice of {axis:?}"
+                        );
                     } else if axis.integer {
                         assert_eq!(cell.parse::<i64>().ok(), Some(c.values[k] as i64), "{cell}");
                     } else {
                         let v: f64 = cell.parse().expect("a number");
                         assert!(!cell.contains('e'), "{cell} in e notation");
-                        assert!((v - c.values[k]).abs() <= 1e-4 * c.values[k].abs(), "{cell}");
+                        assert!(
+                            (v - c.values[k]).abs() <= 1e-4 * c.values[k].abs(),
+                            "{cell}"
+                        );
                     }
                 }
             }
         }
         // Every search table sits in its own closed section.
-        let Some(Block::Collapsed { blocks, .. }) = b.iter().find(|x| matches!(x, Block::Collapsed { .. }))
+        let Some(Block::Collapsed { blocks, .. }) =
+            b.iter().find(|x| matches!(x, Block::Collapsed { .. }))
         else {
             panic!("no closed section: {b:?}");
         };
@@ -582,7 +594,9 @@ mod tests {
         };
         let figs = [svg("fig4-rbf"), svg("torques"), svg("fig8-errors")];
         let setup = Setup::load(&root()).expect("the shipped scenario loads");
-        let table: RmseTable = [("tfcmac".to_owned(), [0.005, 0.004])].into_iter().collect();
+        let table: RmseTable = [("tfcmac".to_owned(), [0.005, 0.004])]
+            .into_iter()
+            .collect();
         let mut b = vec![Block::Heading(1, "Report".to_owned()), Block::Contents];
         table1(&mut b, &table, &[]);
         figures(&mut b, &figs).expect("figures");
@@ -613,22 +627,36 @@ mod tests {
             assert!(ids.contains(l), "the link #{l} points at no id");
         }
         let first_details = h.find("<details").expect("closed sections");
-        assert!(!h[first_details..].split("<details").skip(1).any(|t| t
-            .split('>')
-            .next()
-            .is_some_and(|tag| tag.contains("open"))));
+        assert!(
+            !h[first_details..]
+                .split("<details")
+                .skip(1)
+                .any(|t| t.split('>').next().is_some_and(|tag| tag.contains("open")))
+        );
         // Table 1 and Figs. 4 and 8 come before any closed section; the
         // torque figure is inside one.
-        for shown in ["table-1-side-by-side", "caption of fig4-rbf", "caption of fig8-errors"] {
+        for shown in [
+            "table-1-side-by-side",
+            "caption of fig4-rbf",
+            "caption of fig8-errors",
+        ] {
             assert!(h.find(shown).is_some_and(|i| i < first_details), "{shown}");
         }
-        assert!(h.find("caption of torques").is_some_and(|i| i > first_details));
+        assert!(
+            h.find("caption of torques")
+                .is_some_and(|i| i > first_details)
+        );
         assert!(h.contains("<details id=\"parameters\">"));
         assert!(h.contains("<details id=\"tuning-record\">"));
         assert!(h.contains("<h2 id=\"how-to-reproduce\">"));
         // The Markdown holds the same sections as headings.
         let md = doc::markdown(&b);
-        for heading in ["## Parameters", "### The scenario file as run", "## Tuning record", "### TFCMAC"] {
+        for heading in [
+            "## Parameters",
+            "### The scenario file as run",
+            "## Tuning record",
+            "### TFCMAC",
+        ] {
             assert!(md.contains(&format!("\n{heading}\n")), "{heading}");
         }
     }
