@@ -11,6 +11,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::format::significant;
+
+/// Significant digits of a continuous parameter value in the tuning tables.
+const VALUE_DIGITS: usize = 5;
+
 /// One free parameter and the range searched.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Axis {
@@ -57,6 +62,23 @@ impl Axis {
         self.choices
             .get(v.round().max(0.0) as usize)
             .map(String::as_str)
+    }
+
+    /// The value `v` as the tables show it: a categorical axis's choice
+    /// name, an integer axis's integer, otherwise [`VALUE_DIGITS`]
+    /// significant digits. A value that is not what the axis holds (an
+    /// index beyond the choices, a fraction on an integer axis) is shown as
+    /// the number it is.
+    pub(crate) fn display(&self, v: f64) -> String {
+        if !self.choices.is_empty()
+            && let Some(c) = self.choice(v).filter(|_| v.fract() == 0.0 && v >= 0.0)
+        {
+            return c.to_owned();
+        }
+        if self.integer && v.fract() == 0.0 && v.abs() < 1e15 {
+            return format!("{}", v as i64);
+        }
+        significant(v, VALUE_DIGITS)
     }
 
     /// An integer axis on `[lo, hi]`.
@@ -255,6 +277,29 @@ pub(crate) fn search(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn values_show_as_choices_integers_and_significant_digits() {
+        let input = Axis::categorical("input", &["lewis", "state"]);
+        let layers = Axis::int("approximator.layers", 2, 8);
+        let rate = Axis::log("rates.means", 1e-4, 1.0);
+        assert_eq!(input.display(0.0), "lewis");
+        assert_eq!(input.display(1.0), "state");
+        assert_eq!(
+            input.display(2.0),
+            "2",
+            "an index past the choices is a number"
+        );
+        assert_eq!(input.display(0.5), "0.5");
+        assert_eq!(layers.display(4.0), "4");
+        assert_eq!(layers.display(4.5), "4.5");
+        assert_eq!(rate.display(0.10288348789230456), "0.10288");
+        assert_eq!(rate.display(11658.830694272143), "11659");
+        assert_eq!(rate.display(0.00014454), "0.00014454");
+        for v in [layers.display(4.0), rate.display(4.0)] {
+            assert!(!v.contains('e'), "{v}");
+        }
+    }
 
     #[test]
     fn radical_inverse_matches_hand_values() {

@@ -7,7 +7,10 @@ use crate::check::{self, RmseTable};
 use crate::doc::{self, Block};
 use crate::error::Error;
 use crate::files;
-use crate::format::{TABLE1_HEADER, fmt_rmse, ranking_cell, ranking_sentence, table1_rows};
+use crate::format::{
+    PARAMETER_DIGITS, TABLE1_HEADER, fmt_rmse, ranking_cell, ranking_sentence, readable_value,
+    table1_rows,
+};
 use crate::paper;
 use crate::setup::{Outcome, Setup};
 use crate::tune::{Search, TuningRecord};
@@ -46,22 +49,53 @@ fn blocks(r: &Input<'_>) -> Result<Vec<Block>, Error> {
     let mut b = Vec::new();
     let table = &r.checks.table;
     intro(&mut b);
+    b.push(Block::Contents);
     table1(&mut b, table, &r.runs.outcomes);
     effort(&mut b, &r.runs.outcomes);
     verdicts(&mut b, r.checks);
     figures(&mut b, r.figures)?;
-    parameters(&mut b, r.setup)?;
-    sensitivity(
-        &mut b,
-        &r.runs.sensitivity,
-        r.setup.duration(),
-        &r.runs.prefix_check,
-    );
-    affine(&mut b, r.runs.affine, table);
-    errata_report::section(&mut b, table, &r.runs.errata);
-    tuning(&mut b, r.tuning);
+    b.extend(collapsed(|s| parameters(s, r.setup))?);
+    b.extend(collapsed(|s| {
+        sensitivity(
+            s,
+            &r.runs.sensitivity,
+            r.setup.duration(),
+            &r.runs.prefix_check,
+        );
+        Ok(())
+    })?);
+    b.extend(collapsed(|s| {
+        affine(s, r.runs.affine, table);
+        Ok(())
+    })?);
+    b.extend(collapsed(|s| {
+        errata_report::section(s, table, &r.runs.errata);
+        Ok(())
+    })?);
+    b.extend(collapsed(|s| {
+        tuning(s, r.tuning);
+        Ok(())
+    })?);
     how_to_reproduce(&mut b);
     Ok(b)
+}
+
+/// The blocks `section` writes, headed by their heading, as one closed
+/// section ([`Block::Collapsed`]); without a leading heading, as written.
+fn collapsed(
+    section: impl FnOnce(&mut Vec<Block>) -> Result<(), Error>,
+) -> Result<Vec<Block>, Error> {
+    let mut blocks = Vec::new();
+    section(&mut blocks)?;
+    let mut it = blocks.into_iter();
+    Ok(match it.next() {
+        Some(Block::Heading(level, title)) => vec![Block::Collapsed {
+            level,
+            title,
+            blocks: it.collect(),
+        }],
+        first => first.into_iter().chain(it).collect(),
+    })
 }
 
 fn heading(level: u8, s: &str) -> Block {
@@ -232,15 +266,37 @@ fn why_not(table: &RmseTable) -> String {
     s
 }
 
+/// Title of the closed section that holds the figures beyond Figs. 4–8.
+const FURTHER_FIGURES: &str = "Further figures (not in the paper)";
+
+/// Whether `fig` is one of the paper's figures (`fig4-rbf`, …, `fig8-errors`).
+fn is_paper_figure(fig: &Figure) -> bool {
+    fig.stem
+        .strip_prefix("fig")
+        .is_some_and(|rest| rest.starts_with(|c: char| c.is_ascii_digit()))
+}
+
+/// Figs. 4–8 shown, every other figure in a closed section after them.
 fn figures(b: &mut Vec<Block>, figures: &[Figure]) -> Result<(), Error> {
     b.push(heading(2, "Figures"));
-    for fig in figures {
-        let svg_text = files::read(&fig.svg)?;
-        b.push(Block::Figure {
+    let figure = |fig: &Figure| -> Result<Block, Error> {
+        Ok(Block::Figure {
             caption: fig.caption.clone(),
             png: format!("figures/{}.png", fig.stem),
             svg: format!("figures/{}.svg", fig.stem),
-            svg_text,
+            svg_text: files::read(&fig.svg)?,
+        })
+    };
+    let (paper, further): (Vec<&Figure>, Vec<&Figure>) =
+        figures.iter().partition(|f| is_paper_figure(f));
+    for fig in paper {
+        b.push(figure(fig)?);
+    }
+    if !further.is_empty() {
+        b.push(Block::Collapsed {
+            level: 3,
+            title: FURTHER_FIGURES.to_owned(),
+            blocks: further.into_iter().map(figure).collect::<Result<_, _>>()?,
         });
     }
     Ok(())
@@ -248,20 +304,31 @@ fn figures(b: &mut Vec<Block>, figures: &[Figure]) -> Result<(), Error> {
 
 fn parameters(b: &mut Vec<Block>, setup: &Setup) -> Result<(), Error> {
     b.push(heading(2, "Parameters"));
-    b.push(para(
+    b.push(para(&format!(
         "Every parameter of the run. `paper` marks values Section V states; `chosen` marks \
-         values the paper leaves unstated, with the reason for the choice.",
-    ));
+         values the paper leaves unstated, with the reason for the choice. Values are shown \
+         to {PARAMETER_DIGITS} significant digits; the scenario file below has every digit.",
+    )));
     b.push(Block::Table {
         header: header(&["Parameter", "Value", "Source", "Why this value"]),
         rows: setup
             .parameter_rows()
             .into_iter()
-            .map(|row| vec![row.name, row.value, row.source.to_owned(), row.reason])
+            .map(|row| {
+                vec![
+                    row.name,
+                    readable_value(&row.value),
+                    row.source.to_owned(),
+                    row.reason,
+                ]
+            })
             .collect(),
     });
-    b.push(heading(3, "The scenario file as run"));
-    b.push(Block::Code(setup.to_toml()?));
+    b.push(Block::Collapsed {
+        level: 3,
+        title: "The scenario file as run".to_owned(),
+        blocks: vec![Block::Code(setup.to_toml()?)],
+    });
     Ok(())
 }
 
@@ -352,8 +419,11 @@ fn tuning(b: &mut Vec<Block>, tuning: Option<&TuningRecord>) {
         t.budget, t.objective, t.design
     )));
     for s in &t.searches {
-        b.push(heading(3, paper::label(&s.controller)));
-        b.push(search_table(s));
+        b.push(Block::Collapsed {
+            level: 3,
+            title: paper::label(&s.controller).to_owned(),
+            blocks: vec![search_table(s)],
+        });
     }
 }
 
@@ -375,7 +445,7 @@ fn search_table(s: &Search) -> Block {
             } else {
                 i.to_string()
             }];
-            row.extend(c.values.iter().map(|v| format!("{v:.4e}")));
+            row.extend(s.axes.iter().zip(&c.values).map(|(a, v)| a.display(*v)));
             match (c.rmse_q, &c.failure) {
                 (Some(x), _) => {
                     row.push(format!("{} / {}", fmt_rmse(x[0]), fmt_rmse(x[1])));
@@ -398,4 +468,196 @@ fn how_to_reproduce(b: &mut Vec<Block>) {
         "cargo xtask reproduce-paper            # this report\ncargo xtask reproduce-paper --check    # exits non-zero on a regression or above the paper's bound\ncargo xtask reproduce-paper --check-regression  # CI: exits non-zero on a regression, a departure from the stated settings or a changed verdict\ncargo xtask tune                       # equal-effort search; rewrites the scenario and the record"
             .to_owned(),
     ));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn root() -> std::path::PathBuf {
+        crate::project_root()
+    }
+
+    fn record() -> TuningRecord {
+        files::read_json_if_present(&files::tuning_record_path(&root()))
+            .expect("the committed tuning record parses")
+            .expect("a tuning record is committed")
+    }
+
+    /// The tables of `blocks`, collapsed sections included.
+    fn tables(blocks: &[Block]) -> Vec<(&[String], &[Vec<String>])> {
+        let mut out = Vec::new();
+        for b in blocks {
+            match b {
+                Block::Table { header, rows } => out.push((header.as_slice(), rows.as_slice())),
+                Block::Collapsed { blocks, .. } => out.extend(tables(blocks)),
+                _ => {}
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_parameter_table_shows_no_json_and_short_numbers() {
+        let setup = Setup::load(&root()).expect("the shipped scenario loads");
+        let mut b = Vec::new();
+        parameters(&mut b, &setup).expect("the parameter section");
+        let all = tables(&b);
+        let (header, rows) = all[0];
+        assert_eq!(header[1], "Value");
+        assert_eq!(rows.len(), setup.parameter_rows().len());
+        for row in rows {
+            let value = &row[1];
+            assert!(
+                !value.contains(['{', '}', '"']) && !value.contains("null"),
+                "JSON left in {value:?}"
+            );
+            for token in value.split([' ', ',', '[', ']', '(', ')']) {
+                let mantissa = token.split('e').next().unwrap_or(token);
+                let digits = mantissa
+                    .chars()
+                    .filter(char::is_ascii_digit)
+                    .skip_while(|c| *c == '0')
+                    .count();
+                assert!(
+                    !token.contains('.')
+                        || token.parse::<f64>().is_err()
+                        || digits <= PARAMETER_DIGITS,
+                    "{token:?} in {value:?} has more than {PARAMETER_DIGITS} significant digits"
+                );
+            }
+        }
+        let options = rows
+            .iter()
+            .find(|r| r[0].starts_with("TFCMAC: robust term"))
+            .expect("TFCMAC's options row");
+        assert!(
+            options[1].starts_with("robust = sign, width_floor = "),
+            "{options:?}"
+        );
+        // The scenario file keeps every digit, in a closed section.
+        assert!(matches!(b.last(), Some(Block::Collapsed { blocks, .. })
+            if matches!(blocks.as_slice(), [Block::Code(toml)] if setup.same_as_toml(toml))));
+    }
+
+    #[test]
+    fn the_tuning_tables_show_choices_integers_and_plain_decimals() {
+        let t = record();
+        let mut b = Vec::new();
+        tuning(&mut b, Some(&t));
+        let all = tables(&b);
+        assert_eq!(all.len(), t.searches.len());
+        for ((header, rows), s) in all.iter().zip(&t.searches) {
+            assert_eq!(rows.len(), s.candidates.len());
+            for (k, axis) in s.axes.iter().enumerate() {
+                assert_eq!(header[k + 1], axis.name);
+                for (row, c) in rows.iter().zip(&s.candidates) {
+                    let cell = &row[k + 1];
+                    if !axis.choices.is_empty() {
+                        assert!(
+                            axis.choices.contains(cell),
+                            "{cell:?} is no choice of {axis:?}"
+                        );
+                    } else if axis.integer {
+                        assert_eq!(cell.parse::<i64>().ok(), Some(c.values[k] as i64), "{cell}");
+                    } else {
+                        let v: f64 = cell.parse().expect("a number");
+                        assert!(!cell.contains('e'), "{cell} in e notation");
+                        assert!(
+                            (v - c.values[k]).abs() <= 1e-4 * c.values[k].abs(),
+                            "{cell}"
+                        );
+                    }
+                }
+            }
+        }
+        // Every search table sits in its own closed section.
+        let Some(Block::Collapsed { blocks, .. }) =
+            b.iter().find(|x| matches!(x, Block::Collapsed { .. }))
+        else {
+            panic!("no closed section: {b:?}");
+        };
+        assert!(matches!(blocks.as_slice(), [Block::Table { .. }]));
+    }
+
+    #[test]
+    fn headline_results_are_open_and_every_other_section_closed_with_working_links() {
+        let dir = std::env::temp_dir().join(format!("xtask-report-test-{}", std::process::id()));
+        let svg = |stem: &str| {
+            let path = dir.join(format!("{stem}.svg"));
+            files::write(&path, "<svg viewBox=\"0 0 1 1\"></svg>").expect("a test figure");
+            Figure {
+                caption: format!("caption of {stem}"),
+                stem: stem.to_owned(),
+                svg: path,
+            }
+        };
+        let figs = [svg("fig4-rbf"), svg("torques"), svg("fig8-errors")];
+        let setup = Setup::load(&root()).expect("the shipped scenario loads");
+        let table: RmseTable = [("tfcmac".to_owned(), [0.005, 0.004])]
+            .into_iter()
+            .collect();
+        let mut b = vec![Block::Heading(1, "Report".to_owned()), Block::Contents];
+        table1(&mut b, &table, &[]);
+        figures(&mut b, &figs).expect("figures");
+        b.extend(collapsed(|s| parameters(s, &setup)).expect("parameters"));
+        b.extend(
+            collapsed(|s| {
+                tuning(s, Some(&record()));
+                Ok(())
+            })
+            .expect("tuning"),
+        );
+        how_to_reproduce(&mut b);
+        let _ = std::fs::remove_dir_all(&dir);
+
+        let h = doc::html("T", &b);
+        let ids: Vec<&str> = h
+            .split("id=\"")
+            .skip(1)
+            .filter_map(|s| s.split('"').next())
+            .collect();
+        let links: Vec<&str> = h
+            .split("href=\"#")
+            .skip(1)
+            .filter_map(|s| s.split('"').next())
+            .collect();
+        assert!(links.len() >= 9, "{links:?}");
+        for l in &links {
+            assert!(ids.contains(l), "the link #{l} points at no id");
+        }
+        let first_details = h.find("<details").expect("closed sections");
+        assert!(
+            !h[first_details..]
+                .split("<details")
+                .skip(1)
+                .any(|t| t.split('>').next().is_some_and(|tag| tag.contains("open")))
+        );
+        // Table 1 and Figs. 4 and 8 come before any closed section; the
+        // torque figure is inside one.
+        for shown in [
+            "table-1-side-by-side",
+            "caption of fig4-rbf",
+            "caption of fig8-errors",
+        ] {
+            assert!(h.find(shown).is_some_and(|i| i < first_details), "{shown}");
+        }
+        assert!(
+            h.find("caption of torques")
+                .is_some_and(|i| i > first_details)
+        );
+        assert!(h.contains("<details id=\"parameters\">"));
+        assert!(h.contains("<details id=\"tuning-record\">"));
+        assert!(h.contains("<h2 id=\"how-to-reproduce\">"));
+        // The Markdown holds the same sections as headings.
+        let md = doc::markdown(&b);
+        for heading in [
+            "## Parameters",
+            "### The scenario file as run",
+            "## Tuning record",
+            "### TFCMAC",
+        ] {
+            assert!(md.contains(&format!("\n{heading}\n")), "{heading}");
+        }
+    }
 }
