@@ -136,10 +136,17 @@ enum Command {
         #[arg(long, short)]
         out: Option<PathBuf>,
     },
-    /// Draw the figures of a trace CSV written by `sim run`.
+    /// Draw the figures of trace CSVs written by `sim run`. One trace gets its
+    /// own figures (`STEM-tracking`, `-torque`, `-lyapunov`,
+    /// `-approximation`); several are overlaid on common axes
+    /// (`compare-errors`, `compare-torque`, `compare-lyapunov`), with legends
+    /// from the file stems. A failed run's `NAME.partial.csv` is drawn up to
+    /// its last finite sample, with a warning on stderr (also with
+    /// `--quiet`); a non-finite value in any other trace is bad input (exit 2).
     Plot {
-        /// Trace file (CSV) written by `sim run`.
-        trace: PathBuf,
+        /// Trace files (CSV) written by `sim run`.
+        #[arg(required = true, value_name = "TRACE")]
+        traces: Vec<PathBuf>,
         /// Output directory for the figures (created if missing; the same
         /// default as every command's).
         #[arg(long, short, default_value = DEFAULT_OUT)]
@@ -496,19 +503,67 @@ fn execute(cli: &Cli) -> Result<(), CliError> {
             sweep::cli_sweep(scenario, &opts, *threads, out, cli.quiet, mode)
         }
         Command::Merge { files, out } => sweep::cli_merge(files, out.as_deref()),
-        Command::Plot { trace, out } => {
-            // Read the input first: a missing trace is bad input and
-            // creates no output directory.
-            let tr = sim::Trace::read_csv(trace)?;
-            let stem = trace
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("trace")
-                .to_owned();
+        Command::Plot { traces, out } => {
+            // Read every input first: a missing or bad trace is bad input
+            // and creates no output directory.
+            let files = traces
+                .iter()
+                .map(|p| sim::plot::read_trace_file(p))
+                .collect::<Result<Vec<_>, _>>()?;
+            for f in &files {
+                if let Some((bad, total)) = &f.truncated {
+                    eprintln!(
+                        "sim: warning: {}: drawn up to its last finite sample, t = {} s \
+                         ({} of {total} samples; column `{}` is not finite at line {})",
+                        f.path.display(),
+                        f.trace.t[f.trace.len() - 1],
+                        f.trace.len(),
+                        bad.column,
+                        bad.line()
+                    );
+                }
+            }
+            if let Some(f) = files.iter().find(|f| f.trace.dof != files[0].trace.dof) {
+                return Err(SimError::TraceFormat {
+                    path: f.path.clone(),
+                    line: 1,
+                    reason: format!(
+                        "{} joints, but `{}` has {}: overlaid traces need the same joints",
+                        f.trace.dof,
+                        files[0].path.display(),
+                        files[0].trace.dof
+                    ),
+                }
+                .into());
+            }
             create_dir(out)?;
-            let files = sim::plot::run_figures(&tr, &stem, &stem, out)?;
+            let written = if let [f] = files.as_slice() {
+                sim::plot::run_figures(&f.trace, &f.label, &f.label, out)?
+            } else {
+                // Legends from the file stems; the paths as given where
+                // two stems are the same.
+                let unique = files
+                    .iter()
+                    .all(|f| files.iter().filter(|g| g.label == f.label).count() == 1);
+                let labels: Vec<String> = files
+                    .iter()
+                    .map(|f| {
+                        if unique {
+                            f.label.clone()
+                        } else {
+                            f.path.display().to_string()
+                        }
+                    })
+                    .collect();
+                let runs: Vec<sim::plot::Labelled<'_>> = files
+                    .iter()
+                    .zip(&labels)
+                    .map(|(f, l)| sim::plot::Labelled::new(l, &f.trace))
+                    .collect();
+                sim::plot::comparison_figures(&runs, "compare", out)?
+            };
             if !cli.quiet {
-                for f in files {
+                for f in written {
                     eprintln!("wrote {}", f.display());
                 }
             }

@@ -57,7 +57,9 @@ fn comparison_jobs<'a>(find: &impl Fn(&str) -> Option<&'a Outcome>, jobs: &mut V
         .collect();
     jobs.push((
         "fig8-errors".to_owned(),
-        "Fig. 8 — tracking error of the four schemes on common axes: (a) joint 1, (b) joint 2."
+        "Fig. 8 — tracking error of the four schemes on common axes: (a) e₁ and (c) e₂ over the \
+         first 0.5 s on a linear axis, (b) |e₁| and (d) |e₂| after it on a log axis, where the \
+         differences that decide the ranking show."
             .to_owned(),
         Box::new(move |p: &Path| {
             plot::error_comparison_figure(&schemes, "Fig. 8: tracking error of the four schemes", p)
@@ -67,14 +69,30 @@ fn comparison_jobs<'a>(find: &impl Fn(&str) -> Option<&'a Outcome>, jobs: &mut V
         let s = everything.clone();
         jobs.push((
             "torques".to_owned(),
-            "Control torques τ₁, τ₂ of every controller (not in the paper).".to_owned(),
+            "Control torques τ₁, τ₂ of every controller (not in the paper): per joint, the first \
+             0.5 s on a linear axis at full scale, the rest on a symmetric-log axis (linear near \
+             zero, logarithmic beyond), so the start-up spikes, later disturbance responses and \
+             the steady torques all show."
+                .to_owned(),
             Box::new(move |p: &Path| plot::torque_figure(&s, "Control torques", p)),
         ));
     }
     jobs.push((
         "lyapunov".to_owned(),
-        "Lyapunov function L₁(t) = ½ αᵀ M α on a log axis (not in the paper).".to_owned(),
-        Box::new(move |p: &Path| plot::lyapunov_figure(&everything, "Lyapunov function L₁(t)", p)),
+        "(a) Lyapunov function L₁(t) = ½ αᵀ M α (Eq. (8)) on a log axis, (b) the norm ‖θ(t)‖ of \
+         the adaptive parameters (not in the paper). The proof's Lyapunov function L₂ (Eq. (26)) \
+         adds parameter-error terms in the unknown ideal parameters P*, m*, v* and cannot be \
+         computed from a trace, so it is not drawn. What the proof promises is that L₂ never \
+         increases (Eqs. (27)–(28)), hence L₁(t) ≤ L₂(0) and bounded parameters, not that L₁ \
+         itself decreases."
+            .to_owned(),
+        Box::new(move |p: &Path| {
+            plot::lyapunov_figure(
+                &everything,
+                "Lyapunov function L₁(t); L₂ of Eq. (26) is not computable from a trace",
+                p,
+            )
+        }),
     ));
 }
 
@@ -88,7 +106,7 @@ fn approximation_jobs<'a>(
         if o.trace.f_hat.is_empty() || o.trace.f_star.is_empty() {
             continue;
         }
-        let title = format!("{label}: approximator output fˆ against the true term f*");
+        let title = format!("{label}: approximator output f\u{302} against the true term f*");
         jobs.push((
             format!("approximation-{name}"),
             format!("{label}: approximator output f̂ against the true model term f* = M q̈_r + V q̇_r + G + F (not in the paper)."),

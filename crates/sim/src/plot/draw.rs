@@ -1,16 +1,23 @@
-//! Drawing routines, generic over the plotters backend.
+//! Drawing routines, generic over the plotters backend: the figure layouts,
+//! the panels, decimation and the trace check.
 
+use std::ops::Range;
 use std::path::Path;
 
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
+use super::axes::{SymLog, bounds, decades, format_tick, log_range};
+use super::style::{LineStyle, PixelRect, draw_stroke};
+use super::text::{Align, Entry, FONT, draw_legend, draw_text, legend_height, text_width};
 use super::{ImageFormat, Labelled, fonts};
 use crate::SimError;
 use crate::engine::Trace;
 
-/// The most points drawn per curve; longer signals are reduced by keeping
-/// each bucket's minimum and maximum.
+/// The most points drawn per curve and panel; longer signals are reduced by
+/// keeping each bucket's minimum and maximum.
 pub const MAX_POINTS: usize = 2000;
 
 /// Pixel size of the six-panel tracking figure.
@@ -19,29 +26,48 @@ pub(super) const TRACKING_SIZE: (u32, u32) = (1200, 1100);
 pub(super) const COMPARISON_SIZE: (u32, u32) = (1200, 800);
 /// Pixel size of a one-panel figure.
 pub(super) const SINGLE_SIZE: (u32, u32) = (1100, 600);
+/// Pixel size of the Lyapunov figure with its parameter-norm panel.
+pub(super) const LYAPUNOV_SIZE: (u32, u32) = (1100, 950);
 
 /// Floor of the logarithmic `L₁` axis.
 const LOG_FLOOR: f64 = 1e-14;
 
-const FONT: &str = "sans-serif";
+/// End of the transient drawn on its own panel (s after the first sample).
+pub const TRANSIENT: f64 = 0.5;
+/// Traces shorter than this many transients are drawn on one panel.
+const SPLIT_FACTOR: f64 = 4.0;
+/// Quantile of `|e|` at the bottom of the log-`|e|` axis: the deepest dips of
+/// an error through zero are drawn at the axis floor instead of stretching
+/// the axis over decades that carry no information.
+const ERROR_FLOOR_QUANTILE: f64 = 0.01;
+
 const TITLE_SIZE: u32 = 26;
-const CAPTION_SIZE: u32 = 20;
+const CAPTION_SIZE: u32 = 19;
 const DESC_SIZE: u32 = 16;
 const LABEL_SIZE: u32 = 14;
-const LEGEND_SIZE: u32 = 15;
+const LEGEND_SIZE: u32 = 16;
+const NOTE_SIZE: u32 = 15;
 
-/// Colours for several schemes (colour-blind friendly, Okabe–Ito).
-const PALETTE: [RGBColor; 7] = [
-    RGBColor(0, 114, 178),
-    RGBColor(213, 94, 0),
-    RGBColor(0, 158, 115),
-    RGBColor(204, 121, 167),
-    RGBColor(230, 159, 0),
-    RGBColor(86, 180, 233),
-    RGBColor(0, 0, 0),
-];
-const DESIRED: RGBColor = RGBColor(0, 0, 0);
-const ACTUAL: RGBColor = RGBColor(213, 40, 40);
+/// Desired signals: black, dashed (drawn over the actual one, so both show
+/// where they coincide).
+const DESIRED: LineStyle = LineStyle {
+    color: RGBColor(0, 0, 0),
+    width: 2.0,
+    dash: &[9.0, 5.0],
+};
+/// Actual signals: Okabe–Ito vermillion, solid.
+const ACTUAL: LineStyle = LineStyle {
+    color: RGBColor(213, 94, 0),
+    width: 2.0,
+    dash: &[],
+};
+
+/// What the Lyapunov figure says about `L₂` (Eq. (26)), under its panels.
+pub(super) const L2_NOTE: &str = "L₂ of Eq. (26) is L₁ plus parameter-error terms in P* − P, m* − m \
+     and v* − v. The ideal parameters P*, m*, v* are unknown, so L₂ cannot be computed from a \
+     trace and is not drawn. The proof (Eqs. (27)–(28), continuous time, μ ≥ |ε + τ_d|) promises \
+     dL₂/dt ≤ −αᵀKᵥα ≤ 0: L₂ never increases, hence L₁(t) ≤ L₂(0) and the parameters stay \
+     bounded; L₁ itself may rise and fall.";
 
 type Draw = Result<(), String>;
 
@@ -94,92 +120,226 @@ pub(super) fn render(path: &Path, size: (u32, u32), figure: &Figure<'_>) -> Resu
     match format {
         ImageFormat::Svg => {
             let root = SVGBackend::new(path, size).into_drawing_area();
-            figure.draw(&root).map_err(plot_err)?;
+            figure.draw(&root, false).map_err(plot_err)?;
             root.present().map_err(|e| plot_err(e.to_string()))
         }
         ImageFormat::Png => {
             let root = BitMapBackend::new(path, size).into_drawing_area();
-            figure.draw(&root).map_err(plot_err)?;
+            figure.draw(&root, true).map_err(plot_err)?;
             root.present().map_err(|e| plot_err(e.to_string()))
         }
     }
 }
 
 impl Figure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Draw {
+    /// Draws the figure; `raster` is true for the bitmap backend.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> Draw {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         match *self {
-            Figure::Tracking { trace, title } => tracking(root, trace, title),
+            Figure::Tracking { trace, title } => tracking(root, trace, title, raster),
             Figure::PerJoint {
                 runs,
                 title,
                 signal,
-            } => per_joint(root, runs, title, signal),
-            Figure::Approximation { trace, title } => approximation(root, trace, title),
-            Figure::Lyapunov { runs, title } => lyapunov(root, runs, title),
+            } => per_joint(root, runs, title, signal, raster),
+            Figure::Approximation { trace, title } => approximation(root, trace, title, raster),
+            Figure::Lyapunov { runs, title } => lyapunov(root, runs, title, raster),
         }
     }
 }
 
-/// One curve of a panel.
+/// One curve of a panel: points in data coordinates.
 struct Curve {
-    label: String,
     points: Vec<(f64, f64)>,
-    color: RGBColor,
-    width: u32,
+    line: LineStyle,
 }
 
-impl Curve {
-    fn new(label: impl Into<String>, t: &[f64], y: Vec<f64>, color: RGBColor, width: u32) -> Self {
-        Self {
-            label: label.into(),
-            points: decimate(t, &y),
-            color,
-            width,
+/// How a panel's y axis maps values.
+enum Scale {
+    Linear,
+    /// Logarithmic over `lo..hi` (values are drawn clamped to it).
+    Log(f64, f64),
+    SymLog(SymLog),
+}
+
+/// One panel: caption, y-axis description, x range, scale and curves.
+struct Panel {
+    caption: String,
+    y_desc: String,
+    x: (f64, f64),
+    scale: Scale,
+    curves: Vec<Curve>,
+}
+
+/// Draws the title at the top, the legend strip under it and, when given,
+/// the note at the bottom; returns the area left for the panels.
+fn frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    entries: &[Entry],
+    note: Option<&str>,
+    raster: bool,
+) -> Result<DrawingArea<DB, Shift>, String> {
+    let (w, _) = root.dim_in_pixel();
+    draw_text(
+        root,
+        title,
+        (w as i32 / 2, 14),
+        TITLE_SIZE,
+        BLACK,
+        Align::Center,
+        raster,
+    )?;
+    let (_, rest) = root.split_vertically(TITLE_SIZE + 22);
+    let legend_h = legend_height(&rest, entries, LEGEND_SIZE)?;
+    let (legend, mut body) = rest.split_vertically(legend_h);
+    if !entries.is_empty() {
+        draw_legend(&legend, entries, LEGEND_SIZE, raster)?;
+    }
+    if let Some(note) = note {
+        let lines = wrap(&body, note, NOTE_SIZE, w.saturating_sub(60))?;
+        let line_h = NOTE_SIZE as i32 + 6;
+        let h = body.dim_in_pixel().1 as i32 - lines.len() as i32 * line_h - 12;
+        let (upper, lower) = body.split_vertically(h.max(0));
+        for (k, line) in lines.iter().enumerate() {
+            draw_text(
+                &lower,
+                line,
+                (30, 4 + k as i32 * line_h),
+                NOTE_SIZE,
+                RGBColor(60, 60, 60),
+                Align::Left,
+                raster,
+            )?;
+        }
+        body = upper;
+    }
+    Ok(body)
+}
+
+/// `text` broken into lines of at most `width` pixels at `size`.
+fn wrap<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    size: u32,
+    width: u32,
+) -> Result<Vec<String>, String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        let candidate = if line.is_empty() {
+            word.to_owned()
+        } else {
+            format!("{line} {word}")
+        };
+        if !line.is_empty() && text_width(area, &candidate, size)? > width {
+            lines.push(std::mem::replace(&mut line, word.to_owned()));
+        } else {
+            line = candidate;
         }
     }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    Ok(lines)
 }
 
-fn tracking<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, trace: &Trace, title: &str) -> Draw {
-    let body = root
-        .titled(title, (FONT, TITLE_SIZE))
-        .map_err(|e| e.to_string())?;
+fn tracking<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    trace: &Trace,
+    title: &str,
+    raster: bool,
+) -> Draw {
+    let entries = [
+        Entry {
+            label: "desired".to_owned(),
+            line: DESIRED,
+        },
+        Entry {
+            label: "actual".to_owned(),
+            line: ACTUAL,
+        },
+    ];
+    let body = frame(root, title, &entries, None, raster)?;
     let panels = body.split_evenly((3, 2));
     let t = &trace.t;
+    let x = time_range(t);
     let j = |signal: &[f64], joint: usize| trace.joint(signal, joint).collect::<Vec<_>>();
     let letters = ["a", "b", "c", "d", "e", "f"];
     for joint in 0..2 {
         let n = joint + 1;
+        // The actual signal first, the dashed desired one over it.
+        let pair = |actual: &[f64], desired: &[f64]| {
+            vec![
+                Curve {
+                    points: decimate(t, &j(actual, joint)),
+                    line: ACTUAL,
+                },
+                Curve {
+                    points: decimate(t, &j(desired, joint)),
+                    line: DESIRED,
+                },
+            ]
+        };
         let rows: [(String, String, Vec<Curve>); 3] = [
             (
                 format!("Position tracking for link {n}"),
                 format!("q{} (rad)", sub(n)),
-                vec![
-                    Curve::new("desired", t, j(&trace.q_des, joint), DESIRED, 2),
-                    Curve::new("actual", t, j(&trace.q, joint), ACTUAL, 2),
-                ],
+                pair(&trace.q, &trace.q_des),
             ),
             (
                 format!("Speed tracking for link {n}"),
                 format!("dq{}/dt (rad/s)", sub(n)),
-                vec![
-                    Curve::new("desired", t, j(&trace.qd_des, joint), DESIRED, 2),
-                    Curve::new("actual", t, j(&trace.qd, joint), ACTUAL, 2),
-                ],
+                pair(&trace.qd, &trace.qd_des),
             ),
             (
                 format!("Tracking error for link {n}"),
                 format!("e{0} = q{0}d − q{0} (rad)", sub(n)),
-                vec![Curve::new("error", t, j(&trace.e, joint), ACTUAL, 2)],
+                vec![Curve {
+                    points: decimate(t, &j(&trace.e, joint)),
+                    line: ACTUAL,
+                }],
             ),
         ];
         for (row, (caption, y_desc, curves)) in rows.into_iter().enumerate() {
             let idx = row * 2 + joint;
-            let caption = format!("({}) {caption}", letters[idx]);
-            panel(&panels[idx], &caption, &y_desc, &curves)?;
+            let panel = Panel {
+                caption: format!("({}) {caption}", letters[idx]),
+                y_desc,
+                x,
+                scale: Scale::Linear,
+                curves,
+            };
+            draw_panel(&panels[idx], &panel, raster)?;
         }
     }
     Ok(())
+}
+
+/// The legend entries of several runs, in the series styles.
+fn run_entries(runs: &[Labelled<'_>]) -> Vec<Entry> {
+    runs.iter()
+        .enumerate()
+        .map(|(i, r)| Entry {
+            label: r.label.to_owned(),
+            line: LineStyle::series(i),
+        })
+        .collect()
+}
+
+/// Where the transient panel of `runs` ends, if the traces are long enough
+/// to split.
+fn split_time(runs: &[Labelled<'_>]) -> Option<f64> {
+    let (t0, t1) = bounds(
+        runs.iter()
+            .flat_map(|r| [r.trace.t[0], r.trace.t[r.trace.len() - 1]]),
+    );
+    (t1 - t0 >= SPLIT_FACTOR * TRANSIENT).then_some(t0 + TRANSIENT)
+}
+
+/// The samples of the sorted times `t` within `lo..=hi`.
+fn window(t: &[f64], lo: f64, hi: f64) -> Range<usize> {
+    t.partition_point(|&v| v < lo)..t.partition_point(|&v| v <= hi)
 }
 
 fn per_joint<DB: DrawingBackend>(
@@ -187,49 +347,131 @@ fn per_joint<DB: DrawingBackend>(
     runs: &[Labelled<'_>],
     title: &str,
     signal: Signal,
+    raster: bool,
 ) -> Draw {
-    let body = root
-        .titled(title, (FONT, TITLE_SIZE))
-        .map_err(|e| e.to_string())?;
+    let body = frame(root, title, &run_entries(runs), None, raster)?;
     let dof = runs[0].trace.dof;
-    let panels = body.split_evenly((dof, 1));
-    for (joint, area) in panels.iter().enumerate() {
+    let rows = body.split_evenly((dof, 1));
+    let split = split_time(runs);
+    let x_all = bounds(runs.iter().flat_map(|r| r.trace.t.iter().copied()));
+    for (joint, row) in rows.iter().enumerate() {
         let n = joint + 1;
-        let (caption, y_desc) = match signal {
-            Signal::Error => (
-                format!("({}) Tracking error for joint {n}", letter(joint)),
-                format!("e{} (rad)", sub(n)),
-            ),
-            Signal::Torque => (
-                format!("({}) Control torque for joint {n}", letter(joint)),
-                format!("τ{} (N·m)", sub(n)),
-            ),
-        };
-        let curves: Vec<Curve> = runs
+        let s = sub(n);
+        let data: Vec<(&[f64], Vec<f64>)> = runs
             .iter()
-            .enumerate()
-            .map(|(i, run)| {
-                let data = match signal {
-                    Signal::Error => &run.trace.e,
-                    Signal::Torque => &run.trace.tau,
+            .map(|r| {
+                let d = match signal {
+                    Signal::Error => &r.trace.e,
+                    Signal::Torque => &r.trace.tau,
                 };
-                let y = run.trace.joint(data, joint).collect();
-                // Torques chatter: thin lines keep the bitmap backend's
-                // wide-line miter joins from spiking past the axes.
-                let width = match signal {
-                    Signal::Error => 2,
-                    Signal::Torque => 1,
-                };
-                Curve::new(
-                    run.label,
-                    &run.trace.t,
-                    y,
-                    PALETTE[i % PALETTE.len()],
-                    width,
-                )
+                (r.trace.t.as_slice(), r.trace.joint(d, joint).collect())
             })
             .collect();
-        panel(area, &caption, &y_desc, &curves)?;
+        let (what, y_desc) = match signal {
+            Signal::Error => ("tracking error", format!("e{s} (rad)")),
+            Signal::Torque => ("control torque", format!("τ{s} (N·m)")),
+        };
+        let linear = |lo: f64, hi: f64| -> Vec<Curve> {
+            data.iter()
+                .enumerate()
+                .map(|(i, (t, y))| {
+                    let w = window(t, lo, hi);
+                    Curve {
+                        points: decimate(&t[w.clone()], &y[w]),
+                        line: LineStyle::series(i),
+                    }
+                })
+                .collect()
+        };
+        let Some(ts) = split else {
+            let panel = Panel {
+                caption: format!("({}) Joint {n}: {what}", letter(joint)),
+                y_desc,
+                x: x_all,
+                scale: Scale::Linear,
+                curves: linear(x_all.0, x_all.1),
+            };
+            draw_panel(row, &panel, raster)?;
+            continue;
+        };
+        let (w, _) = row.dim_in_pixel();
+        let (left, right) = row.split_horizontally(w / 3);
+        let t0 = x_all.0;
+        let transient = Panel {
+            caption: format!(
+                "({}) Joint {n}: {what}, {}–{} s",
+                letter(2 * joint),
+                format_tick(t0),
+                format_tick(ts)
+            ),
+            y_desc: y_desc.clone(),
+            x: (t0, ts),
+            scale: Scale::Linear,
+            curves: linear(t0, ts),
+        };
+        draw_panel(&left, &transient, raster)?;
+        let after = (ts, x_all.1);
+        let windows: Vec<(&[f64], &[f64])> = data
+            .iter()
+            .map(|(t, y)| {
+                let w = window(t, after.0, after.1);
+                (&t[w.clone()], &y[w])
+            })
+            .collect();
+        let pooled: Vec<f64> = windows
+            .iter()
+            .flat_map(|(_, y)| y.iter().copied())
+            .collect();
+        let rest = match signal {
+            Signal::Error => {
+                let mags: Vec<f64> = pooled.iter().map(|v| v.abs()).collect();
+                let (lo, hi) = log_range(&mags, ERROR_FLOOR_QUANTILE, LOG_FLOOR);
+                Panel {
+                    caption: format!(
+                        "({}) Joint {n}: |e{s}| after {} s, log axis",
+                        letter(2 * joint + 1),
+                        format_tick(ts)
+                    ),
+                    y_desc: format!("|e{s}| (rad)"),
+                    x: after,
+                    scale: Scale::Log(lo, hi),
+                    curves: windows
+                        .iter()
+                        .enumerate()
+                        .map(|(i, (t, y))| {
+                            let mag: Vec<f64> = y.iter().map(|v| v.abs()).collect();
+                            Curve {
+                                points: decimate(t, &mag),
+                                line: LineStyle::series(i),
+                            }
+                        })
+                        .collect(),
+                }
+            }
+            Signal::Torque => {
+                let axis = SymLog::fit(&pooled);
+                Panel {
+                    caption: format!(
+                        "({}) Joint {n}: τ{s} after {} s, symmetric log axis (linear within ±{} N·m)",
+                        letter(2 * joint + 1),
+                        format_tick(ts),
+                        format_tick(axis.scale())
+                    ),
+                    y_desc,
+                    x: after,
+                    scale: Scale::SymLog(axis),
+                    curves: windows
+                        .iter()
+                        .enumerate()
+                        .map(|(i, (t, y))| Curve {
+                            points: decimate(t, y),
+                            line: LineStyle::series(i),
+                        })
+                        .collect(),
+                }
+            }
+        };
+        draw_panel(&right, &rest, raster)?;
     }
     Ok(())
 }
@@ -238,161 +480,216 @@ fn approximation<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     trace: &Trace,
     title: &str,
+    raster: bool,
 ) -> Draw {
-    let body = root
-        .titled(title, (FONT, TITLE_SIZE))
-        .map_err(|e| e.to_string())?;
+    let entries = [
+        Entry {
+            label: "f* (true model term)".to_owned(),
+            line: DESIRED,
+        },
+        Entry {
+            label: "f\u{302} (approximator output)".to_owned(),
+            line: ACTUAL,
+        },
+    ];
+    let body = frame(root, title, &entries, None, raster)?;
     let panels = body.split_evenly((trace.dof, 1));
+    let t = &trace.t;
     for (joint, area) in panels.iter().enumerate() {
         let n = joint + 1;
-        let curves = [
-            Curve::new(
-                format!("f*{} (true model term)", sub(n)),
-                &trace.t,
-                trace.joint(&trace.f_star, joint).collect(),
-                DESIRED,
-                2,
-            ),
-            Curve::new(
-                format!("fˆ{} (approximator output)", sub(n)),
-                &trace.t,
-                trace.joint(&trace.f_hat, joint).collect(),
-                ACTUAL,
-                2,
-            ),
+        let curves = vec![
+            Curve {
+                points: decimate(t, &trace.joint(&trace.f_hat, joint).collect::<Vec<_>>()),
+                line: ACTUAL,
+            },
+            Curve {
+                points: decimate(t, &trace.joint(&trace.f_star, joint).collect::<Vec<_>>()),
+                line: DESIRED,
+            },
         ];
-        let caption = format!("({}) Approximation of f* for joint {n}", letter(joint));
-        panel(area, &caption, &format!("f{} (N·m)", sub(n)), &curves)?;
+        let panel = Panel {
+            caption: format!("({}) Approximation of f* for joint {n}", letter(joint)),
+            y_desc: format!("f{} (N·m)", sub(n)),
+            x: time_range(t),
+            scale: Scale::Linear,
+            curves,
+        };
+        draw_panel(area, &panel, raster)?;
     }
     Ok(())
+}
+
+/// Whether the Lyapunov figure of `runs` has the parameter-norm panel.
+pub(super) fn has_param_panel(runs: &[Labelled<'_>]) -> bool {
+    runs.iter()
+        .any(|r| r.trace.param_norm.len() == r.trace.len() && !r.trace.param_norm.is_empty())
 }
 
 fn lyapunov<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     runs: &[Labelled<'_>],
     title: &str,
+    raster: bool,
 ) -> Draw {
-    let curves: Vec<Curve> = runs
-        .iter()
-        .enumerate()
-        .map(|(i, run)| {
-            let y = run.trace.l1.iter().map(|&v| v.max(LOG_FLOOR)).collect();
-            // Width 1: on a log axis the dips are sharp V's, and the bitmap
-            // backend's wide-line miter joins would spike past the axis.
-            Curve::new(run.label, &run.trace.t, y, PALETTE[i % PALETTE.len()], 1)
-        })
-        .collect();
-    let (x0, x1) = x_bounds(&curves);
-    let (lo, hi) = y_bounds(&curves);
-    let lo = lo.max(LOG_FLOOR);
-    let hi = hi.max(lo * 10.0);
-    // Whole decades around the data.
-    let (lo, hi) = (
-        10f64.powf(lo.log10().floor()),
-        10f64.powf(hi.log10().ceil()),
-    );
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, (FONT, TITLE_SIZE))
-        .margin(12)
-        .margin_right(26)
-        .x_label_area_size(50)
-        .y_label_area_size(90)
-        .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("L₁ = ½ αᵀMα (J)")
-        .axis_desc_style((FONT, DESC_SIZE))
-        .label_style((FONT, LABEL_SIZE))
-        .y_label_formatter(&|v| format!("{v:.0e}"))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    for curve in &curves {
-        let color = curve.color;
-        chart
-            .draw_series(LineSeries::new(
-                curve.points.iter().copied(),
-                color.stroke_width(curve.width),
-            ))
-            .map_err(|e| e.to_string())?
-            .label(curve.label.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-            });
-    }
-    legend(&mut chart)
-}
-
-/// One linear panel with a caption, axis descriptions and a legend.
-fn panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    caption: &str,
-    y_desc: &str,
-    curves: &[Curve],
-) -> Draw {
-    let (x0, x1) = x_bounds(curves);
-    let (y0, y1) = y_bounds(curves);
-    let pad = 0.08 * (y1 - y0);
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, (FONT, CAPTION_SIZE))
-        .margin(10)
-        .margin_right(26)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc(y_desc)
-        .axis_desc_style((FONT, DESC_SIZE))
-        .label_style((FONT, LABEL_SIZE))
-        .y_label_formatter(&|v| format_tick(*v))
-        .draw()
-        .map_err(|e| e.to_string())?;
-    for curve in curves {
-        let color = curve.color;
-        chart
-            .draw_series(LineSeries::new(
-                curve.points.iter().copied(),
-                color.stroke_width(curve.width),
-            ))
-            .map_err(|e| e.to_string())?
-            .label(curve.label.as_str())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
-            });
-    }
-    legend(&mut chart)
-}
-
-fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
-    chart: &mut ChartContext<'a, DB, CT>,
-) -> Draw {
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.6))
-        .label_font((FONT, LEGEND_SIZE))
-        .draw()
-        .map_err(|e| e.to_string())
-}
-
-/// Tick labels: plain decimals in a sensible range, scientific otherwise.
-fn format_tick(v: f64) -> String {
-    let a = v.abs();
-    // Ticks near zero carry rounding noise (1.4e-17): they are zero.
-    if a < 1e-12 {
-        "0".to_owned()
-    } else if !(1e-3..1e4).contains(&a) {
-        format!("{v:.1e}")
+    let body = frame(root, title, &run_entries(runs), Some(L2_NOTE), raster)?;
+    let x = bounds(runs.iter().flat_map(|r| r.trace.t.iter().copied()));
+    let with_theta = has_param_panel(runs);
+    let areas = if with_theta {
+        body.split_evenly((2, 1))
     } else {
-        let s = format!("{v:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        s.to_owned()
+        vec![body]
+    };
+    let l1: Vec<f64> = runs
+        .iter()
+        .flat_map(|r| r.trace.l1.iter().copied())
+        .collect();
+    let (lo, hi) = bounds(l1.iter().map(|v| v.max(LOG_FLOOR)));
+    let (lo, hi) = decades(lo.max(LOG_FLOOR), hi.max(LOG_FLOOR));
+    let panel = Panel {
+        caption: "(a) L₁ = ½ αᵀMα (Eq. (8)), log axis".to_owned(),
+        y_desc: "L₁ (J)".to_owned(),
+        x,
+        scale: Scale::Log(lo, hi),
+        curves: runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| Curve {
+                points: decimate(&r.trace.t, &r.trace.l1),
+                line: LineStyle::series(i),
+            })
+            .collect(),
+    };
+    draw_panel(&areas[0], &panel, raster)?;
+    if with_theta {
+        let with: Vec<(usize, &Trace)> = runs
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.trace.param_norm.len() == r.trace.len())
+            .map(|(i, r)| (i, r.trace))
+            .collect();
+        let norms: Vec<f64> = with
+            .iter()
+            .flat_map(|(_, t)| t.param_norm.iter().copied())
+            .collect();
+        let (lo, hi) = log_range(&norms, 0.0, LOG_FLOOR);
+        let panel = Panel {
+            caption: "(b) ‖θ(t)‖, norm of the adaptive parameters (bounded if L₂ never increases), log axis"
+                .to_owned(),
+            y_desc: "‖θ‖".to_owned(),
+            x,
+            scale: Scale::Log(lo, hi),
+            curves: with
+                .iter()
+                .map(|&(i, t)| Curve {
+                    points: decimate(&t.t, &t.param_norm),
+                    line: LineStyle::series(i),
+                })
+                .collect(),
+        };
+        draw_panel(&areas[1], &panel, raster)?;
     }
+    Ok(())
+}
+
+/// Draws one panel: its caption above, then the chart.
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    raster: bool,
+) -> Draw {
+    let (w, _) = area.dim_in_pixel();
+    draw_text(
+        area,
+        &panel.caption,
+        (w as i32 / 2, 6),
+        CAPTION_SIZE,
+        BLACK,
+        Align::Center,
+        raster,
+    )?;
+    let (_, plot) = area.split_vertically(CAPTION_SIZE + 14);
+    let (x0, x1) = panel.x;
+    let mut builder = ChartBuilder::on(&plot);
+    builder
+        .margin(6)
+        .margin_right(22)
+        .x_label_area_size(42)
+        .y_label_area_size(82);
+    let err = |e: plotters::drawing::DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    match &panel.scale {
+        Scale::Linear => {
+            let (y0, y1) = bounds(
+                panel
+                    .curves
+                    .iter()
+                    .flat_map(|c| c.points.iter().map(|p| p.1)),
+            );
+            let pad = 0.06 * (y1 - y0);
+            let chart = builder
+                .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+                .map_err(err)?;
+            finish(chart, panel, &|v: &f64| format_tick(*v), |y| y, raster)
+        }
+        Scale::Log(lo, hi) => {
+            let (lo, hi) = (*lo, *hi);
+            let chart = builder
+                .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
+                .map_err(err)?;
+            finish(
+                chart,
+                panel,
+                &|v: &f64| format!("{v:.0e}"),
+                move |y| y.clamp(lo, hi),
+                raster,
+            )
+        }
+        Scale::SymLog(axis) => {
+            let chart = builder.build_cartesian_2d(x0..x1, *axis).map_err(err)?;
+            finish(chart, panel, &|v: &f64| format_tick(*v), |y| y, raster)
+        }
+    }
+}
+
+/// Draws the mesh and the curves of `panel` into `chart`; `clamp` maps a
+/// value into the drawable range of the y axis.
+fn finish<DB, Y>(
+    mut chart: ChartContext<'_, DB, Cartesian2d<RangedCoordf64, Y>>,
+    panel: &Panel,
+    y_format: &dyn Fn(&f64) -> String,
+    clamp: impl Fn(f64) -> f64,
+    raster: bool,
+) -> Draw
+where
+    DB: DrawingBackend,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc(panel.y_desc.as_str())
+        .axis_desc_style((FONT, DESC_SIZE))
+        .label_style((FONT, LABEL_SIZE))
+        .x_label_formatter(&|v| format_tick(*v))
+        .y_label_formatter(y_format)
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(200, 200, 200))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let area = chart.plotting_area().strip_coord_spec();
+    let (xr, yr) = area.get_pixel_range();
+    let clip: PixelRect = (xr, yr);
+    for curve in &panel.curves {
+        let pixels: Vec<(f64, f64)> = curve
+            .points
+            .iter()
+            .map(|&(t, y)| {
+                let (px, py) = chart.backend_coord(&(t, clamp(y)));
+                (f64::from(px), f64::from(py))
+            })
+            .collect();
+        draw_stroke(&area, &pixels, curve.line, raster, &clip)?;
+    }
+    Ok(())
 }
 
 fn sub(n: usize) -> char {
@@ -404,28 +701,8 @@ fn letter(i: usize) -> char {
     (b'a' + (i % 26) as u8) as char
 }
 
-fn x_bounds(curves: &[Curve]) -> (f64, f64) {
-    bounds(curves.iter().flat_map(|c| c.points.iter().map(|p| p.0)))
-}
-
-fn y_bounds(curves: &[Curve]) -> (f64, f64) {
-    bounds(curves.iter().flat_map(|c| c.points.iter().map(|p| p.1)))
-}
-
-/// Smallest and largest value, widened when they coincide so that a range is
-/// never empty.
-fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
-    if !lo.is_finite() || !hi.is_finite() {
-        return (0.0, 1.0);
-    }
-    if hi - lo <= 1e-12 * lo.abs().max(hi.abs()).max(1e-300) {
-        let w = if lo == 0.0 { 1.0 } else { 0.1 * lo.abs() };
-        return (lo - w, hi + w);
-    }
-    (lo, hi)
+fn time_range(t: &[f64]) -> (f64, f64) {
+    bounds(t.iter().copied())
 }
 
 /// At most [`MAX_POINTS`] points of `(t, y)`: each bucket of consecutive
@@ -494,13 +771,15 @@ pub(super) fn check_trace(trace: &Trace) -> Result<(), String> {
             ));
         }
     }
-    if trace.l1.len() != n && !trace.l1.is_empty() {
-        return Err(format!(
-            "signal `l1` has {} values, expected {n} (one per sample)",
-            trace.l1.len()
-        ));
+    for (name, data) in [("l1", &trace.l1), ("param_norm", &trace.param_norm)] {
+        if data.len() != n && !data.is_empty() {
+            return Err(format!(
+                "signal `{name}` has {} values, expected {n} (one per sample)",
+                data.len()
+            ));
+        }
     }
-    let all: [(&str, &[f64]); 11] = [
+    let all: [(&str, &[f64]); 12] = [
         ("t", &trace.t),
         ("q", &trace.q),
         ("qd", &trace.qd),
@@ -512,6 +791,7 @@ pub(super) fn check_trace(trace: &Trace) -> Result<(), String> {
         ("f_hat", &trace.f_hat),
         ("f_star", &trace.f_star),
         ("l1", &trace.l1),
+        ("param_norm", &trace.param_norm),
     ];
     for (name, data) in all {
         if let Some(i) = data.iter().position(|v| !v.is_finite()) {
