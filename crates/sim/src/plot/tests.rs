@@ -267,3 +267,362 @@ fn plot_trace_file_reads_a_csv_and_reports_a_missing_one() {
     let err = plot_trace_file(&dir.join("missing.csv"), &dir).unwrap_err();
     assert!(!matches!(err, SimError::Plot { .. }), "{err:?}");
 }
+
+// ------------------------------------------------------------ strokes
+
+/// The points of `runs` (sampled every quarter pixel) whose nearest pixel is
+/// not covered to at least 0.75: with a stroke 2 px wide, every point of the
+/// curve is within 0.71 px of its nearest pixel centre, which is then
+/// covered to at least 0.79, so a gap-free stroke has none.
+fn gaps(cov: &[((i32, i32), f32)], runs: &[Vec<(f64, f64)>]) -> Vec<(f64, f64)> {
+    let map: std::collections::HashMap<(i32, i32), f32> = cov.iter().copied().collect();
+    let mut out = Vec::new();
+    for run in runs {
+        for seg in run.windows(2) {
+            let (a, b) = (seg[0], seg[1]);
+            let steps = ((b.0 - a.0).hypot(b.1 - a.1) * 4.0).ceil().max(1.0) as usize;
+            for k in 0..=steps {
+                let s = k as f64 / steps as f64;
+                let p = (a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1));
+                let px = (p.0.round() as i32, p.1.round() as i32);
+                if map.get(&px).copied().unwrap_or(0.0) < 0.75 {
+                    out.push(p);
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn strokes_cover_every_point_of_the_curve() {
+    use super::style::{LINE_WIDTH, coverage};
+    // The shapes plotters' bitmap lines break on: long shallow slopes up
+    // and down, a zig-zag of a decimated chattering signal, a steep line,
+    // and a segment that starts between pixels.
+    let zigzag: Vec<(f64, f64)> = (0..60)
+        .map(|k| {
+            (
+                20.0 + f64::from(k) * 1.5,
+                if k % 2 == 0 { 40.0 } else { 140.0 },
+            )
+        })
+        .collect();
+    let shapes = vec![
+        vec![(10.0, 20.0), (190.0, 22.0), (300.0, 19.0)],
+        zigzag,
+        vec![(50.0, 10.0), (53.0, 190.0)],
+        vec![(10.5, 150.25), (200.75, 160.5)],
+    ];
+    let clip = (0..400, 0..200);
+    for shape in &shapes {
+        let runs = vec![shape.clone()];
+        let cov = coverage(&runs, LINE_WIDTH, &clip);
+        assert!(gaps(&cov, &runs).is_empty(), "{:?}", gaps(&cov, &runs));
+        assert!(cov.iter().all(|&(_, c)| c > 0.0 && c <= 1.0));
+        // The check finds a hole when one pixel on the curve is missing.
+        let (a, b) = (shape[0], shape[1]);
+        let hole = (
+            (a.0 + 0.25 * (b.0 - a.0)).round() as i32,
+            (a.1 + 0.25 * (b.1 - a.1)).round() as i32,
+        );
+        let holed: Vec<_> = cov.iter().copied().filter(|&(p, _)| p != hole).collect();
+        assert_eq!(holed.len() + 1, cov.len());
+        assert!(
+            !gaps(&holed, &runs).is_empty(),
+            "a missing pixel must be found"
+        );
+    }
+    // Nothing is painted outside the clip rectangle.
+    let runs = vec![vec![(-50.0, -50.0), (500.0, 300.0)]];
+    let cov = coverage(&runs, LINE_WIDTH, &(10..100, 20..80));
+    assert!(!cov.is_empty());
+    assert!(
+        cov.iter()
+            .all(|&((x, y), _)| (10..100).contains(&x) && (20..80).contains(&y))
+    );
+}
+
+#[test]
+fn dashes_alternate_and_every_series_has_its_own_look() {
+    use super::style::{DASHES, LineStyle, PALETTE, dash_runs};
+    let line = [(0.0, 0.0), (60.0, 0.0), (60.0, 40.0)];
+    let solid = dash_runs(&line, &[]);
+    assert_eq!(solid, vec![line.to_vec()]);
+    // 10 on, 5 off over 100 px: on at 0–10, 15–25, … , 90–100, the pattern
+    // running on across the corner at 60.
+    let runs = dash_runs(&line, &[10.0, 5.0]);
+    assert_eq!(runs.len(), 7, "{runs:?}");
+    let on: f64 = runs
+        .iter()
+        .flat_map(|r| {
+            r.windows(2)
+                .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+        })
+        .sum();
+    assert!((on - 70.0).abs() < 1e-9, "{on}");
+    // A dash that reaches the corner turns it.
+    let runs = dash_runs(&line, &[12.0, 5.0]);
+    assert_eq!(runs[3], vec![(51.0, 0.0), (60.0, 0.0), (60.0, 3.0)]);
+    // A single point is still drawn (as a dot); no point, nothing.
+    assert_eq!(dash_runs(&[(3.0, 4.0)], &[5.0, 5.0]).len(), 1);
+    assert!(dash_runs(&[], &[]).is_empty());
+    // Seven series: seven colours and seven dash patterns, all different.
+    let styles: Vec<LineStyle> = (0..7).map(LineStyle::series).collect();
+    for (i, a) in styles.iter().enumerate() {
+        for b in &styles[i + 1..] {
+            assert!(a.color != b.color && a.dash != b.dash, "{a:?} {b:?}");
+        }
+    }
+    assert_eq!(PALETTE.len(), DASHES.len());
+}
+
+// ------------------------------------------------------------ axes
+
+#[test]
+fn the_symmetric_log_axis_is_odd_monotone_and_ticked_at_decades() {
+    use super::axes::SymLog;
+    use plotters::coord::ranged1d::{BoldPoints, Ranged};
+    // Torques: steady near 50 N·m, one excursion to −900.
+    let mut y: Vec<f64> = (0..1000)
+        .map(|k| 50.0 + (f64::from(k) * 0.1).sin())
+        .collect();
+    y[500] = -900.0;
+    let axis = SymLog::fit(&y);
+    assert_eq!(
+        axis.scale().to_bits(),
+        1f64.to_bits(),
+        "a decade below the median"
+    );
+    let r = axis.range();
+    assert!(r.start < -900.0 && r.end > 51.0, "{r:?}");
+    let px: Vec<i32> = [-900.0, -10.0, -1.0, 0.0, 1.0, 10.0, 50.0]
+        .iter()
+        .map(|v| axis.map(v, (0, 1000)))
+        .collect();
+    assert!(px.windows(2).all(|w| w[0] < w[1]), "{px:?}");
+    // Odd: ±10 lie equally far from 0.
+    let z = axis.map(&0.0, (0, 1000));
+    assert!((axis.map(&10.0, (0, 1000)) - z + axis.map(&-10.0, (0, 1000)) - z).abs() <= 1);
+    let ticks = axis.key_points(BoldPoints(10));
+    for v in [-100.0, -10.0, 0.0, 10.0] {
+        assert!(ticks.contains(&v), "{v} not in {ticks:?}");
+    }
+    assert!(!ticks.contains(&1.0), "±c is not labelled: {ticks:?}");
+    // A narrow range still gets labelled ticks; no data, no panic.
+    let narrow = SymLog::fit(&[40.0, 60.0]);
+    assert!(narrow.key_points(BoldPoints(10)).len() >= 2);
+    assert_eq!(SymLog::fit(&[]).scale().to_bits(), 1f64.to_bits());
+    assert_eq!(SymLog::fit(&[0.0, 0.0]).scale().to_bits(), 1f64.to_bits());
+}
+
+#[test]
+fn the_log_range_floors_at_a_quantile_in_whole_decades() {
+    use super::axes::log_range;
+    // |e| around 1e-3 with a few dips to 1e-9 (zero crossings).
+    let mut e: Vec<f64> = (0..1000).map(|k| 1e-3 * (1.0 + f64::from(k % 7))).collect();
+    for k in [100, 400, 700] {
+        e[k] = 1e-9;
+    }
+    e.push(0.0);
+    let (lo, hi) = log_range(&e, 0.01, 1e-14);
+    assert!(
+        (lo / 1e-3 - 1.0).abs() < 1e-6 && (hi / 1e-2 - 1.0).abs() < 1e-6,
+        "{lo} {hi}"
+    );
+    // With the 0 quantile the dips set the floor, and `min` bounds it.
+    let (lo, _) = log_range(&e, 0.0, 1e-14);
+    assert!((lo / 1e-9 - 1.0).abs() < 1e-6, "{lo}");
+    let (lo, _) = log_range(&e, 0.0, 1e-6);
+    assert!((lo / 1e-6 - 1.0).abs() < 1e-6, "{lo}");
+    let (lo, hi) = log_range(&[0.0], 0.5, 1e-14);
+    assert!(lo > 0.0 && hi > lo);
+}
+
+// ------------------------------------------------------------ figures
+
+#[test]
+fn comparison_figures_split_the_transient_from_the_rest() {
+    let dir = scratch("split");
+    let a = synthetic(5000, true);
+    let mut b = synthetic(5000, true);
+    b.tau.iter_mut().for_each(|v| *v *= 3.0);
+    let runs = [Labelled::new("RBF", &a), Labelled::new("TFCMAC", &b)];
+    let files = comparison_figures(&runs, "cmp", &dir).unwrap();
+    assert_eq!(files.len(), 6);
+    let torque = std::fs::read_to_string(dir.join("cmp-torque.svg")).unwrap();
+    for text in [
+        "(a) Joint 1: control torque, 0–0.5 s",
+        "(b) Joint 1: τ₁ after 0.5 s, symmetric log axis",
+        "(d) Joint 2",
+        "RBF",
+        "TFCMAC",
+    ] {
+        assert!(torque.contains(text), "the torque SVG lacks `{text}`");
+    }
+    let errors = std::fs::read_to_string(dir.join("cmp-errors.svg")).unwrap();
+    assert!(errors.contains("|e₂| (rad)") && errors.contains("log axis"));
+    assert_eq!(png_size(&dir.join("cmp-torque.png")), draw::COMPARISON_SIZE);
+    // A trace shorter than four transients keeps one linear panel per joint.
+    let short = synthetic(1500, true);
+    let p = dir.join("short.svg");
+    torque_figure(&[Labelled::new("x", &short)], "short", &p).unwrap();
+    let svg = std::fs::read_to_string(&p).unwrap();
+    assert!(svg.contains("(b) Joint 2: control torque") && !svg.contains("symmetric"));
+}
+
+#[test]
+fn the_lyapunov_figure_says_why_l2_is_missing_and_shows_the_parameter_norm() {
+    let dir = scratch("lyap");
+    let mut a = synthetic(3000, true);
+    a.param_norm = (0..3000).map(|k| 10.0 + f64::from(k).sqrt()).collect();
+    let b = synthetic(3000, false);
+    let runs = [Labelled::new("TFCMAC", &a), Labelled::new("PD", &b)];
+    for ext in ["svg", "png"] {
+        lyapunov_figure(&runs, "L", &dir.join(format!("l.{ext}"))).unwrap();
+    }
+    assert_eq!(png_size(&dir.join("l.png")), draw::LYAPUNOV_SIZE);
+    let svg = std::fs::read_to_string(dir.join("l.svg")).unwrap();
+    for text in ["L₂ of Eq. (26)", "(a) L₁ = ½ αᵀMα", "(b) ‖θ(t)‖", "PD"] {
+        assert!(svg.contains(text), "the Lyapunov SVG lacks `{text}`");
+    }
+    // A parameter norm of the wrong length is named.
+    a.param_norm.pop();
+    let runs = [Labelled::new("TFCMAC", &a)];
+    let msg = plot_message(lyapunov_figure(&runs, "L", &dir.join("m.svg")).unwrap_err());
+    assert!(msg.contains("`param_norm`"), "{msg}");
+}
+
+/// The ink of `text` drawn at (20, 30) in 40 px on a 200 × 100 white
+/// bitmap: one flag per pixel.
+fn ink(text: &str, through_plotters: bool) -> Vec<bool> {
+    use plotters::prelude::*;
+    assert!(super::fonts::ensure_registered());
+    let (w, h) = (200u32, 100u32);
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        if through_plotters {
+            let style = ("sans-serif", 40).into_font();
+            root.draw(&Text::new(text, (20, 30), style)).unwrap();
+        } else {
+            super::text::draw_text(
+                &root,
+                text,
+                (20, 30),
+                40,
+                BLACK,
+                super::text::Align::Left,
+                true,
+            )
+            .unwrap();
+        }
+        root.present().unwrap();
+    }
+    buf.chunks(3).map(|p| p[0] < 160).collect()
+}
+
+/// Whether the ink `with` adds to `plain` lies over the letter: within its
+/// columns and above its top row.
+fn accent_over_letter(plain: &[bool], with: &[bool]) -> bool {
+    let w = 200;
+    let cols: Vec<usize> = (0..plain.len())
+        .filter(|&i| plain[i])
+        .map(|i| i % w)
+        .collect();
+    let top = (0..plain.len()).find(|&i| plain[i]).map(|i| i / w).unwrap();
+    let (c0, c1) = (*cols.iter().min().unwrap(), *cols.iter().max().unwrap());
+    let added: Vec<usize> = (0..plain.len()).filter(|&i| with[i] && !plain[i]).collect();
+    !added.is_empty()
+        && added
+            .iter()
+            .all(|&i| (c0..=c1).contains(&(i % w)) && i / w < top)
+}
+
+#[test]
+fn f_hat_has_its_accent_over_the_f_in_png_and_svg() {
+    let plain = ink("f", false);
+    assert!(accent_over_letter(&plain, &ink("f\u{302}", false)));
+    // plotters' own text path puts the combining mark after the letter:
+    // the check rejects it.
+    assert!(!accent_over_letter(&plain, &ink("f\u{302}", true)));
+    // In SVG the string keeps the combining mark for the viewer to place.
+    let dir = scratch("hat");
+    run_figures(&synthetic(200, true), "T", "t", &dir).unwrap();
+    let svg = std::fs::read_to_string(dir.join("t-approximation.svg")).unwrap();
+    assert!(svg.contains("f\u{302}") && !svg.contains("f\u{2c6}"));
+}
+
+// ------------------------------------------------------------ trace files
+
+#[test]
+fn a_partial_trace_is_cut_before_its_first_non_finite_sample() {
+    let dir = scratch("partial");
+    let mut tr = synthetic(100, true);
+    tr.tau[2 * 97 + 1] = f64::NAN;
+    tr.l1[98] = f64::INFINITY;
+    tr.q[2 * 99] = f64::NEG_INFINITY;
+    let p = dir.join("tfcmac.partial.csv");
+    tr.write_csv(&p).unwrap();
+    let f = read_trace_file(&p).unwrap();
+    assert_eq!(f.label, "tfcmac.partial");
+    assert_eq!(f.trace.len(), 97);
+    check_trace(&f.trace, &p).unwrap();
+    let (bad, total) = f.truncated.clone().unwrap();
+    assert_eq!(
+        (bad.column.as_str(), bad.sample, bad.line(), total),
+        ("tau2", 97, 99, 100)
+    );
+    assert!(bad.value.is_nan());
+    // Its figures are drawn.
+    let files = plot_trace_file(&p, &dir.join("figs")).unwrap();
+    assert!(
+        dir.join("figs")
+            .join("tfcmac.partial-tracking.png")
+            .exists()
+    );
+    assert_eq!(files.len(), 8);
+
+    // The same values in any other trace are bad input naming the file,
+    // the line and the column.
+    let q = dir.join("tfcmac.csv");
+    tr.write_csv(&q).unwrap();
+    let err = read_trace_file(&q).unwrap_err();
+    assert_eq!(err.kind(), crate::ErrorKind::BadInput);
+    let msg = err.to_string();
+    assert!(
+        msg.contains("tfcmac.csv") && msg.contains("line 99") && msg.contains("`tau2`"),
+        "{msg}"
+    );
+    assert!(plot_trace_file(&q, &dir.join("no")).is_err());
+    assert!(!dir.join("no").exists());
+
+    // A partial trace without a finite sample has nothing to draw.
+    let mut first = synthetic(10, false);
+    first.t[0] = f64::NAN;
+    let r = dir.join("x.partial.csv");
+    first.write_csv(&r).unwrap();
+    let msg = read_trace_file(&r).unwrap_err().to_string();
+    assert!(
+        msg.contains("`t`") && msg.contains("no finite sample"),
+        "{msg}"
+    );
+    // A finite trace is read as it is.
+    let ok = dir.join("ok.csv");
+    synthetic(10, false).write_csv(&ok).unwrap();
+    let f = read_trace_file(&ok).unwrap();
+    assert!(f.truncated.is_none() && f.trace.len() == 10 && f.label == "ok");
+}
+
+#[test]
+fn the_first_non_finite_value_is_the_earliest_in_csv_order() {
+    let mut tr = synthetic(20, true);
+    assert!(first_non_finite(&tr).is_none());
+    tr.l1[5] = f64::NAN;
+    tr.e[2 * 5 + 1] = f64::NAN;
+    tr.f_star[2 * 6] = f64::NAN;
+    let b = first_non_finite(&tr).unwrap();
+    assert_eq!((b.column.as_str(), b.sample), ("e2", 5));
+    tr.t[3] = f64::INFINITY;
+    assert_eq!(first_non_finite(&tr).unwrap().column, "t");
+}
