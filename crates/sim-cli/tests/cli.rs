@@ -493,3 +493,158 @@ fn the_shipped_sweep_runs_through_the_command_line() {
     let p = paper();
     assert_eq!(code(&["sweep", p.to_str().unwrap(), "-n", "1", "-o", o]), 2);
 }
+
+/// Traces of `pd` and `computed-torque` over 0.3 s, written by `sim run`.
+fn short_traces(dir: &Path) -> (PathBuf, PathBuf) {
+    let scn = short_scenario(dir, 0.3);
+    let runs = dir.join("runs");
+    for c in ["pd", "computed-torque"] {
+        let out = sim(&[
+            "run",
+            scn.to_str().unwrap(),
+            "-c",
+            c,
+            "-o",
+            runs.to_str().unwrap(),
+            "-q",
+        ]);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    }
+    (runs.join("pd.csv"), runs.join("computed-torque.csv"))
+}
+
+/// `csv` with the field of `column` replaced by `value` on the data lines
+/// `rows` (0-based sample numbers).
+fn with_value(csv: &Path, column: &str, rows: &[usize], value: &str) -> String {
+    let body = std::fs::read_to_string(csv).unwrap();
+    let mut lines: Vec<String> = body.lines().map(str::to_owned).collect();
+    let col = lines[0].split(',').position(|c| c == column).unwrap();
+    for &r in rows {
+        let mut fields: Vec<String> = lines[r + 1].split(',').map(str::to_owned).collect();
+        fields[col] = value.to_owned();
+        lines[r + 1] = fields.join(",");
+    }
+    lines.join("\n") + "\n"
+}
+
+#[test]
+fn plot_draws_a_partial_trace_up_to_its_last_finite_sample() {
+    let dir = scratch("plot-partial");
+    let (pd, _) = short_traces(&dir);
+    let samples = std::fs::read_to_string(&pd).unwrap().lines().count() - 1;
+    let partial = dir.join("pd.partial.csv");
+    let last = [samples - 2, samples - 1];
+    std::fs::write(&partial, with_value(&pd, "tau1", &last, "NaN")).unwrap();
+    let figs = dir.join("figs");
+    for quiet in [false, true] {
+        let mut args = vec![
+            "plot",
+            partial.to_str().unwrap(),
+            "-o",
+            figs.to_str().unwrap(),
+        ];
+        if quiet {
+            args.push("-q");
+        }
+        let out = sim(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        let err = text(&out.stderr);
+        // The cut is said, also with --quiet.
+        assert!(
+            err.contains("pd.partial.csv")
+                && err.contains("drawn up to its last finite sample")
+                && err.contains(&format!("{} of {samples} samples", samples - 2))
+                && err.contains("`tau1`"),
+            "{err}"
+        );
+        assert_eq!(err.contains("wrote"), !quiet, "{err}");
+    }
+    for kind in ["tracking", "torque", "lyapunov"] {
+        assert!(
+            figs.join(format!("pd.partial-{kind}.png")).is_file(),
+            "{kind}"
+        );
+        assert!(
+            figs.join(format!("pd.partial-{kind}.svg")).is_file(),
+            "{kind}"
+        );
+    }
+}
+
+#[test]
+fn plot_of_a_non_finite_trace_is_bad_input_naming_the_file_and_signal() {
+    let dir = scratch("plot-nan");
+    let (pd, _) = short_traces(&dir);
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, with_value(&pd, "e2", &[100], "inf")).unwrap();
+    let figs = dir.join("figs");
+    let out = sim(&["plot", bad.to_str().unwrap(), "-o", figs.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("bad.csv") && err.contains("`e2`") && err.contains("line 102"),
+        "{err}"
+    );
+    assert!(!figs.exists(), "no output for bad input");
+    // A partial trace that is not finite from its first sample has nothing
+    // to draw: bad input too.
+    let empty = dir.join("pd.partial.csv");
+    std::fs::write(&empty, with_value(&pd, "q1", &[0], "NaN")).unwrap();
+    let out = sim(&[
+        "plot",
+        empty.to_str().unwrap(),
+        "-o",
+        figs.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains("no finite sample"));
+}
+
+#[test]
+fn plot_of_several_traces_overlays_them_with_legends_from_the_stems() {
+    let dir = scratch("plot-many");
+    let (pd, ct) = short_traces(&dir);
+    let figs = dir.join("figs");
+    let out = sim(&[
+        "plot",
+        pd.to_str().unwrap(),
+        ct.to_str().unwrap(),
+        "-o",
+        figs.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    for kind in ["errors", "torque", "lyapunov"] {
+        for ext in ["svg", "png"] {
+            let f = figs.join(format!("compare-{kind}.{ext}"));
+            assert!(f.is_file(), "{}", f.display());
+            assert!(text(&out.stderr).contains(&f.display().to_string()));
+        }
+        let svg = std::fs::read_to_string(figs.join(format!("compare-{kind}.svg"))).unwrap();
+        assert!(
+            svg.contains(">\npd\n</text>") && svg.contains(">\ncomputed-torque\n</text>"),
+            "{kind}: legends from the stems"
+        );
+    }
+    // No per-run figures for an overlay.
+    assert!(!figs.join("pd-tracking.svg").exists());
+    // Traces with different joints cannot be overlaid: bad input.
+    let one = dir.join("one.csv");
+    std::fs::write(
+        &one,
+        "t,q1,qd1,q_des1,qd_des1,e1,alpha1,tau1,l1\n0,0,0,0,0,0,0,0,0\n0.001,0,0,0,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let out = sim(&[
+        "plot",
+        pd.to_str().unwrap(),
+        one.to_str().unwrap(),
+        "-o",
+        dir.join("f2").to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert!(err.contains("one.csv") && err.contains("1 joints"), "{err}");
+    assert!(!dir.join("f2").exists());
+    // `plot` needs at least one trace.
+    assert_eq!(sim(&["plot"]).status.code(), Some(2));
+}

@@ -546,7 +546,10 @@ fn lyapunov<DB: DrawingBackend>(
     let (lo, hi) = bounds(l1.iter().map(|v| v.max(LOG_FLOOR)));
     let (lo, hi) = decades(lo.max(LOG_FLOOR), hi.max(LOG_FLOOR));
     let panel = Panel {
-        caption: "(a) L₁ = ½ αᵀMα (Eq. (8)), log axis".to_owned(),
+        caption: format!(
+            "{}L₁ = ½ αᵀMα (Eq. (8)), log axis",
+            if with_theta { "(a) " } else { "" }
+        ),
         y_desc: "L₁ (J)".to_owned(),
         x,
         scale: Scale::Log(lo, hi),
