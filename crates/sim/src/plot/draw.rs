@@ -327,19 +327,154 @@ fn run_entries(runs: &[Labelled<'_>]) -> Vec<Entry> {
         .collect()
 }
 
-/// Where the transient panel of `runs` ends, if the traces are long enough
-/// to split.
-fn split_time(runs: &[Labelled<'_>]) -> Option<f64> {
-    let (t0, t1) = bounds(
-        runs.iter()
-            .flat_map(|r| [r.trace.t[0], r.trace.t[r.trace.len() - 1]]),
-    );
-    (t1 - t0 >= SPLIT_FACTOR * TRANSIENT).then_some(t0 + TRANSIENT)
+/// The time span `(t0, t_split, t1)` of traces with the times `ts`, with
+/// `t_split` the end of the transient panel when they are long enough to
+/// split.
+fn time_split<'a>(ts: impl Iterator<Item = &'a [f64]>) -> ((f64, f64), Option<f64>) {
+    let (t0, t1) = bounds(ts.flat_map(|t| [t[0], t[t.len() - 1]]));
+    (
+        (t0, t1),
+        (t1 - t0 >= SPLIT_FACTOR * TRANSIENT).then_some(t0 + TRANSIENT),
+    )
 }
 
 /// The samples of the sorted times `t` within `lo..=hi`.
 fn window(t: &[f64], lo: f64, hi: f64) -> Range<usize> {
     t.partition_point(|&v| v < lo)..t.partition_point(|&v| v <= hi)
+}
+
+/// How the panel after the transient draws a signal.
+#[derive(Debug, Clone, Copy)]
+enum After {
+    /// `|y|` on a logarithmic axis (tracking errors).
+    Magnitude,
+    /// `y` on a symmetric-logarithmic axis (torques, model terms).
+    SymLog,
+}
+
+/// One joint's row of a per-joint figure: its curves and how to label them.
+struct Row<'a> {
+    /// 1-based joint number.
+    joint: usize,
+    /// What the row shows, for captions (`control torque`).
+    what: &'a str,
+    /// The signal's symbol with its joint subscript (`τ₁`).
+    symbol: String,
+    /// Its unit (`rad`, `N·m`).
+    unit: &'a str,
+    after: After,
+    /// Style, sample times and values of each curve, in drawing order.
+    curves: Vec<(LineStyle, &'a [f64], Vec<f64>)>,
+}
+
+/// Draws `row` into `area`: one linear panel (caption letter `first`) when
+/// `split` is `None`, else the transient on a linear panel and the rest,
+/// twice as wide, per [`Row::after`] (letters `first` and the next).
+fn joint_row<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    row: &Row<'_>,
+    span: (f64, f64),
+    split: Option<f64>,
+    first: usize,
+    raster: bool,
+) -> Draw {
+    let (n, what, sym, unit) = (row.joint, row.what, &row.symbol, row.unit);
+    let linear = |lo: f64, hi: f64| -> Vec<Curve> {
+        row.curves
+            .iter()
+            .map(|(line, t, y)| {
+                let w = window(t, lo, hi);
+                Curve {
+                    points: decimate(&t[w.clone()], &y[w]),
+                    line: *line,
+                }
+            })
+            .collect()
+    };
+    let y_desc = format!("{sym} ({unit})");
+    let Some(ts) = split else {
+        let panel = Panel {
+            caption: format!("({}) Joint {n}: {what}", letter(first)),
+            y_desc,
+            x: span,
+            scale: Scale::Linear,
+            curves: linear(span.0, span.1),
+        };
+        return draw_panel(area, &panel, raster);
+    };
+    let (w, _) = area.dim_in_pixel();
+    let (left, right) = area.split_horizontally(w / 3);
+    let transient = Panel {
+        caption: format!(
+            "({}) Joint {n}: {what}, {}–{} s",
+            letter(first),
+            format_tick(span.0),
+            format_tick(ts)
+        ),
+        y_desc: y_desc.clone(),
+        x: (span.0, ts),
+        scale: Scale::Linear,
+        curves: linear(span.0, ts),
+    };
+    draw_panel(&left, &transient, raster)?;
+    let after = (ts, span.1);
+    let windows: Vec<(LineStyle, &[f64], &[f64])> = row
+        .curves
+        .iter()
+        .map(|(line, t, y)| {
+            let w = window(t, after.0, after.1);
+            (*line, &t[w.clone()], &y[w])
+        })
+        .collect();
+    let pooled: Vec<f64> = windows
+        .iter()
+        .flat_map(|(_, _, y)| y.iter().copied())
+        .collect();
+    let rest = match row.after {
+        After::Magnitude => {
+            let mags: Vec<f64> = pooled.iter().map(|v| v.abs()).collect();
+            let (lo, hi) = log_range(&mags, ERROR_FLOOR_QUANTILE, LOG_FLOOR);
+            Panel {
+                caption: format!(
+                    "({}) Joint {n}: |{sym}| after {} s, log axis",
+                    letter(first + 1),
+                    format_tick(ts)
+                ),
+                y_desc: format!("|{sym}| ({unit})"),
+                x: after,
+                scale: Scale::Log(lo, hi),
+                curves: windows
+                    .iter()
+                    .map(|(line, t, y)| Curve {
+                        points: decimate(t, &y.iter().map(|v| v.abs()).collect::<Vec<_>>()),
+                        line: *line,
+                    })
+                    .collect(),
+            }
+        }
+        After::SymLog => {
+            let axis = SymLog::fit(&pooled);
+            Panel {
+                caption: format!(
+                    "({}) Joint {n}: {sym} after {} s, symmetric log axis (linear within ±{} {unit})",
+                    letter(first + 1),
+                    format_tick(ts),
+                    format_tick(axis.scale())
+                ),
+                y_desc,
+                x: after,
+                scale: Scale::SymLog(axis),
+                curves: windows
+                    .iter()
+                    .map(|(line, t, y)| Curve {
+                        points: decimate(t, y),
+                        line: *line,
+                    })
+                    .collect(),
+            }
+        }
+    };
+    draw_panel(&right, &rest, raster)
 }
 
 fn per_joint<DB: DrawingBackend>(
@@ -351,127 +486,48 @@ fn per_joint<DB: DrawingBackend>(
 ) -> Draw {
     let body = frame(root, title, &run_entries(runs), None, raster)?;
     let dof = runs[0].trace.dof;
-    let rows = body.split_evenly((dof, 1));
-    let split = split_time(runs);
-    let x_all = bounds(runs.iter().flat_map(|r| r.trace.t.iter().copied()));
-    for (joint, row) in rows.iter().enumerate() {
+    let areas = body.split_evenly((dof, 1));
+    let (span, split) = time_split(runs.iter().map(|r| r.trace.t.as_slice()));
+    let per_row = if split.is_some() { 2 } else { 1 };
+    for (joint, area) in areas.iter().enumerate() {
         let n = joint + 1;
-        let s = sub(n);
-        let data: Vec<(&[f64], Vec<f64>)> = runs
-            .iter()
-            .map(|r| {
-                let d = match signal {
-                    Signal::Error => &r.trace.e,
-                    Signal::Torque => &r.trace.tau,
-                };
-                (r.trace.t.as_slice(), r.trace.joint(d, joint).collect())
-            })
-            .collect();
-        let (what, y_desc) = match signal {
-            Signal::Error => ("tracking error", format!("e{s} (rad)")),
-            Signal::Torque => ("control torque", format!("τ{s} (N·m)")),
-        };
-        let linear = |lo: f64, hi: f64| -> Vec<Curve> {
-            data.iter()
-                .enumerate()
-                .map(|(i, (t, y))| {
-                    let w = window(t, lo, hi);
-                    Curve {
-                        points: decimate(&t[w.clone()], &y[w]),
-                        line: LineStyle::series(i),
-                    }
-                })
-                .collect()
-        };
-        let Some(ts) = split else {
-            let panel = Panel {
-                caption: format!("({}) Joint {n}: {what}", letter(joint)),
-                y_desc,
-                x: x_all,
-                scale: Scale::Linear,
-                curves: linear(x_all.0, x_all.1),
-            };
-            draw_panel(row, &panel, raster)?;
-            continue;
-        };
-        let (w, _) = row.dim_in_pixel();
-        let (left, right) = row.split_horizontally(w / 3);
-        let t0 = x_all.0;
-        let transient = Panel {
-            caption: format!(
-                "({}) Joint {n}: {what}, {}–{} s",
-                letter(2 * joint),
-                format_tick(t0),
-                format_tick(ts)
+        let (what, symbol, unit, after) = match signal {
+            Signal::Error => (
+                "tracking error",
+                format!("e{}", sub(n)),
+                "rad",
+                After::Magnitude,
             ),
-            y_desc: y_desc.clone(),
-            x: (t0, ts),
-            scale: Scale::Linear,
-            curves: linear(t0, ts),
+            Signal::Torque => (
+                "control torque",
+                format!("τ{}", sub(n)),
+                "N·m",
+                After::SymLog,
+            ),
         };
-        draw_panel(&left, &transient, raster)?;
-        let after = (ts, x_all.1);
-        let windows: Vec<(&[f64], &[f64])> = data
-            .iter()
-            .map(|(t, y)| {
-                let w = window(t, after.0, after.1);
-                (&t[w.clone()], &y[w])
-            })
-            .collect();
-        let pooled: Vec<f64> = windows
-            .iter()
-            .flat_map(|(_, y)| y.iter().copied())
-            .collect();
-        let rest = match signal {
-            Signal::Error => {
-                let mags: Vec<f64> = pooled.iter().map(|v| v.abs()).collect();
-                let (lo, hi) = log_range(&mags, ERROR_FLOOR_QUANTILE, LOG_FLOOR);
-                Panel {
-                    caption: format!(
-                        "({}) Joint {n}: |e{s}| after {} s, log axis",
-                        letter(2 * joint + 1),
-                        format_tick(ts)
-                    ),
-                    y_desc: format!("|e{s}| (rad)"),
-                    x: after,
-                    scale: Scale::Log(lo, hi),
-                    curves: windows
-                        .iter()
-                        .enumerate()
-                        .map(|(i, (t, y))| {
-                            let mag: Vec<f64> = y.iter().map(|v| v.abs()).collect();
-                            Curve {
-                                points: decimate(t, &mag),
-                                line: LineStyle::series(i),
-                            }
-                        })
-                        .collect(),
-                }
-            }
-            Signal::Torque => {
-                let axis = SymLog::fit(&pooled);
-                Panel {
-                    caption: format!(
-                        "({}) Joint {n}: τ{s} after {} s, symmetric log axis (linear within ±{} N·m)",
-                        letter(2 * joint + 1),
-                        format_tick(ts),
-                        format_tick(axis.scale())
-                    ),
-                    y_desc,
-                    x: after,
-                    scale: Scale::SymLog(axis),
-                    curves: windows
-                        .iter()
-                        .enumerate()
-                        .map(|(i, (t, y))| Curve {
-                            points: decimate(t, y),
-                            line: LineStyle::series(i),
-                        })
-                        .collect(),
-                }
-            }
+        let row = Row {
+            joint: n,
+            what,
+            symbol,
+            unit,
+            after,
+            curves: runs
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    let d = match signal {
+                        Signal::Error => &r.trace.e,
+                        Signal::Torque => &r.trace.tau,
+                    };
+                    (
+                        LineStyle::series(i),
+                        r.trace.t.as_slice(),
+                        r.trace.joint(d, joint).collect(),
+                    )
+                })
+                .collect(),
         };
-        draw_panel(&right, &rest, raster)?;
+        joint_row(area, &row, span, split, per_row * joint, raster)?;
     }
     Ok(())
 }
@@ -493,28 +549,25 @@ fn approximation<DB: DrawingBackend>(
         },
     ];
     let body = frame(root, title, &entries, None, raster)?;
-    let panels = body.split_evenly((trace.dof, 1));
-    let t = &trace.t;
-    for (joint, area) in panels.iter().enumerate() {
+    let areas = body.split_evenly((trace.dof, 1));
+    let t = trace.t.as_slice();
+    let (span, split) = time_split(std::iter::once(t));
+    let per_row = if split.is_some() { 2 } else { 1 };
+    for (joint, area) in areas.iter().enumerate() {
         let n = joint + 1;
-        let curves = vec![
-            Curve {
-                points: decimate(t, &trace.joint(&trace.f_hat, joint).collect::<Vec<_>>()),
-                line: ACTUAL,
-            },
-            Curve {
-                points: decimate(t, &trace.joint(&trace.f_star, joint).collect::<Vec<_>>()),
-                line: DESIRED,
-            },
-        ];
-        let panel = Panel {
-            caption: format!("({}) Approximation of f* for joint {n}", letter(joint)),
-            y_desc: format!("f{} (N·m)", sub(n)),
-            x: time_range(t),
-            scale: Scale::Linear,
-            curves,
+        let row = Row {
+            joint: n,
+            what: "approximation of f*",
+            symbol: format!("f{}", sub(n)),
+            unit: "N·m",
+            after: After::SymLog,
+            // The approximator output first, the dashed true term over it.
+            curves: vec![
+                (ACTUAL, t, trace.joint(&trace.f_hat, joint).collect()),
+                (DESIRED, t, trace.joint(&trace.f_star, joint).collect()),
+            ],
         };
-        draw_panel(area, &panel, raster)?;
+        joint_row(area, &row, span, split, per_row * joint, raster)?;
     }
     Ok(())
 }

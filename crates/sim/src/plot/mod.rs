@@ -21,10 +21,10 @@
 //!
 //! # How the figures are made readable
 //!
-//! * **Transient and steady state.** The comparison figures split each
-//!   joint's row in time: the first [`TRANSIENT`] seconds on a linear axis at
+//! * **Transient and steady state.** The comparison figures and the
+//!   approximation figure split each joint's row in time: the first [`TRANSIENT`] seconds on a linear axis at
 //!   full scale (the peaks are read off in their units), the rest on its own
-//!   panel, twice as wide. The torque's second panel has a
+//!   panel, twice as wide. The torque's (and `f̂`/`f*`'s) second panel has a
 //!   *symmetric-logarithmic* axis (`sign(τ) · log₁₀(1 + |τ|/c)`, `c` a decade
 //!   below the median `|τ|`): after the start-up spikes, a disturbance can
 //!   still drive one controller to hundreds of N·m (CMAC at 4 s in the
@@ -194,7 +194,7 @@ pub fn torque_figure(runs: &[Labelled<'_>], title: &str, path: &Path) -> Result<
 }
 
 /// Draws the approximator output `f̂` against the true model term `f*` of one
-/// run, one panel per joint, into `path`. Fails with [`SimError::Plot`] when
+/// run into `path`, per joint split as [`torque_figure`] is. Fails with [`SimError::Plot`] when
 /// the trace records no `f̂` or no `f*`.
 pub fn approximation_figure(trace: &Trace, title: &str, path: &Path) -> Result<(), SimError> {
     check_trace(trace, path)?;
