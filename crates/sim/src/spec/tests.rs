@@ -708,5 +708,8 @@ fn former_key_names_are_still_read() {
     assert_eq!((scale.m1, scale.l2, scale.m2), (0.8, 1.1, 1.0));
     // Written back, the scenario uses the current names.
     let text = b.to_toml_string().unwrap();
-    assert!(text.contains("m1_factor") && text.contains("dq = "), "{text}");
+    assert!(
+        text.contains("m1_factor") && text.contains("dq = "),
+        "{text}"
+    );
 }
