@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::check::{self, RmseTable};
+use crate::doc::{self, Block};
 use crate::error::Error;
 use crate::files;
 use crate::format::{TABLE1_HEADER, fmt_rmse, ranking_sentence, table1_rows};
@@ -23,22 +24,6 @@ pub(crate) fn path(root: &Path) -> PathBuf {
 /// The generated block, markers included: Table 1 side by side with the
 /// paper, the ranking verdict and the bound verdict.
 pub(crate) fn block(table: &RmseTable) -> String {
-    let mut s = String::new();
-    s.push_str(BEGIN);
-    s.push_str("\n\n");
-    s.push_str(&format!("| {} |\n", TABLE1_HEADER.join(" | ")));
-    s.push_str(&format!(
-        "|---|{}\n",
-        "--:|".repeat(TABLE1_HEADER.len() - 1)
-    ));
-    for row in table1_rows(table) {
-        s.push_str(&format!("| {} |\n", row.join(" | ")));
-    }
-    s.push('\n');
-    s.push_str(&format!(
-        "- **Ranking.** The {}.\n",
-        ranking_sentence(&check::ranking(table))
-    ));
     let failing: Vec<String> = check::paper_bound(table)
         .iter()
         .map(|f| match f {
@@ -58,9 +43,20 @@ pub(crate) fn block(table: &RmseTable) -> String {
             failing.join(", ")
         )
     };
-    s.push_str(&format!("- **Paper bound.** {bound}\n\n"));
-    s.push_str(END);
-    s
+    let blocks = [
+        Block::Table {
+            header: TABLE1_HEADER.iter().map(|h| (*h).to_owned()).collect(),
+            rows: table1_rows(table),
+        },
+        Block::List(vec![
+            format!(
+                "**Ranking.** The {}.",
+                ranking_sentence(&check::ranking(table))
+            ),
+            format!("**Paper bound.** {bound}"),
+        ]),
+    ];
+    format!("{BEGIN}\n\n{}{END}", doc::markdown(&blocks))
 }
 
 /// Where the block sits in `readme`: the byte range from the start of
