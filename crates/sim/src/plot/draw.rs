@@ -124,11 +124,32 @@ pub(super) fn render(path: &Path, size: (u32, u32), figure: &Figure<'_>) -> Resu
             root.present().map_err(|e| plot_err(e.to_string()))
         }
         ImageFormat::Png => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            figure.draw(&root, true).map_err(plot_err)?;
-            root.present().map_err(|e| plot_err(e.to_string()))
+            let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+                figure.draw(&root, true).map_err(plot_err)?;
+                root.present().map_err(|e| plot_err(e.to_string()))?;
+            }
+            crate::atomic::write_atomic(path, |w| encode_png(w, size, &rgb))
         }
     }
+}
+
+/// Encodes an 8-bit RGB buffer as PNG: fast deflate with adaptive
+/// filtering, the settings of the `image` crate's encoder that plotters'
+/// file backend used, so that figures are the same bytes either way.
+fn encode_png(w: &mut dyn std::io::Write, size: (u32, u32), rgb: &[u8]) -> std::io::Result<()> {
+    let mut encoder = png::Encoder::new(w, size.0, size.1);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    encoder.set_filter(png::FilterType::Sub);
+    encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+    let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
+    writer
+        .write_image_data(rgb)
+        .map_err(std::io::Error::other)?;
+    writer.finish().map_err(std::io::Error::other)
 }
 
 impl Figure<'_> {
