@@ -41,6 +41,33 @@
 //! The `computed-torque` controller uses the exact plant model (rigid body
 //! and friction, not the disturbance): it is the upper bracket of the
 //! comparison.
+//!
+//! # Composition
+//!
+//! A file may start from another: `extends = "paper.toml"` (a path relative
+//! to the file; read it with [`Scenario::load`]) takes every table of that
+//! scenario and lays the file's own keys over it.
+//!
+//! * Tables merge key by key, recursively; any other value (a number, a
+//!   string, an array) replaces the inherited one whole.
+//! * `controllers` merge by `name`: a controller the base has is merged into
+//!   key by key (so `[[controllers]] name = "tfcmac"` with
+//!   `rates.consequents = 5e3` changes that one rate); a new name is
+//!   appended.
+//! * A table that selects a variant is replaced whole when the file selects
+//!   another one: its `kind` or `method` changes (a controller, the
+//!   integrator, an `init`), or its one key does (`[plant.model.chain]` over
+//!   `[plant.model.two_link]`, `plant.friction`, `plant.disturbance`,
+//!   `reference`, an `approximator`, `options.robust`, `options.leakage`,
+//!   `faults.controller_friction`). Selecting the same variant merges its
+//!   keys.
+//! * A base may extend another file in turn; a cycle is an error at
+//!   `extends`.
+//!
+//! An error about a key names the file and key path that set it, as written
+//! there, and says which file inherited it. The shipped fault and sweep
+//! scenarios all extend `paper.toml`, so they run the controllers of
+//! Table 1.
 
 use std::ops::Deref;
 use std::path::Path;
@@ -52,6 +79,7 @@ use serde::{Deserialize, Serialize};
 use crate::SimError;
 use crate::engine::{DisturbanceModel, Integrator, MetricsSpec, Trace};
 
+mod compose;
 mod controller;
 pub mod faults;
 mod keys;
@@ -299,7 +327,17 @@ impl Scenario {
     }
 
     /// Parses and checks a scenario from TOML text.
+    ///
+    /// A scenario that `extends` another must be read with
+    /// [`Scenario::load`]: the path it names is relative to its file.
     pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
+        if compose::has_extends(text) {
+            return Err(SimError::invalid(
+                "extends",
+                "is a path relative to the scenario file: read this scenario with \
+                 `Scenario::load` (or `sim` on the file)",
+            ));
+        }
         let spec: ScenarioSpec = toml::from_str(text).map_err(|e| parse::parse_error(text, &e))?;
         Self::new(spec)
     }
@@ -308,8 +346,25 @@ impl Scenario {
     /// cannot be read is [`SimError::Input`] (bad input, like a malformed
     /// file).
     /// Parse and check errors name the file.
+    ///
+    /// A file with `extends = "base.toml"` (relative to the file) is the
+    /// base scenario with the file's keys laid over it: tables merge key by
+    /// key, `controllers` merge by `name`, other values replace (the rules:
+    /// [Composition](crate::spec#composition)). Errors about an inherited
+    /// key name the file and key path that set it.
+    ///
+    /// ```
+    /// let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios");
+    /// let delay = sim::Scenario::load(&std::path::Path::new(dir).join("faults-delay.toml")).unwrap();
+    /// let paper = sim::Scenario::paper();
+    /// assert_eq!(delay.controllers, paper.controllers);
+    /// assert_eq!(delay.faults.as_ref().map(|f| f.delay_samples), Some(2));
+    /// ```
     pub fn load(path: &Path) -> Result<Self, SimError> {
         let text = std::fs::read_to_string(path).map_err(|e| SimError::input(path, e))?;
+        if compose::has_extends(&text) {
+            return compose::Composed::load(path, text)?.scenario();
+        }
         Self::from_toml_str(&text).map_err(|e| e.in_file(path))
     }
 

@@ -92,6 +92,21 @@ pub(super) fn key_path_at(entries: &[Entry], offset: usize) -> Option<String> {
     Some(chosen.path.clone())
 }
 
+/// Where the key `path` is written (its key's offset; for an array item,
+/// the item's), if the document has it.
+pub(super) fn key_path_at_exact(entries: &[Entry], path: &str) -> Option<usize> {
+    let mut at = entries.iter().filter(|e| e.path == path);
+    let first = at.next()?;
+    Some(
+        std::iter::once(first)
+            .chain(at)
+            .find(|e| e.leaf == Leaf::Key)
+            .unwrap_or(first)
+            .span
+            .start,
+    )
+}
+
 /// The first `` `quoted` `` word of a message.
 pub(super) fn first_quoted(message: &str) -> Option<&str> {
     let rest = &message[message.find('`')? + 1..];

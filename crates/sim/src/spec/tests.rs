@@ -713,3 +713,263 @@ fn former_key_names_are_still_read() {
         "{text}"
     );
 }
+
+/// `extends`: composition of scenario files.
+mod compose {
+    use std::path::PathBuf;
+
+    use super::super::compose::redundant_keys;
+    use super::*;
+
+    /// A fresh directory holding `paper.toml` and the given files.
+    fn dir_with(name: &str, files: &[(&str, &str)]) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("sim-compose-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("paper.toml"), PAPER).unwrap();
+        for (f, text) in files {
+            std::fs::write(dir.join(f), text).unwrap();
+        }
+        dir
+    }
+
+    fn shipped(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(name)
+    }
+
+    #[test]
+    fn every_shipped_scenario_but_the_paper_extends_it_and_repeats_nothing() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+        let mut seen = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            if !name.ends_with(".toml") || name == "paper.toml" {
+                continue;
+            }
+            seen += 1;
+            let text = std::fs::read_to_string(&path).unwrap();
+            assert!(
+                text.contains("\nextends = \"paper.toml\"\n"),
+                "{name} does not extend paper.toml"
+            );
+            assert_eq!(
+                redundant_keys(&path).unwrap(),
+                Vec::<String>::new(),
+                "{name}"
+            );
+            let s = Scenario::load(&path).unwrap();
+            assert_eq!(s.controllers, Scenario::paper().controllers, "{name}");
+        }
+        assert_eq!(seen, 8);
+    }
+
+    #[test]
+    fn the_repetition_check_finds_a_copied_controller_block() {
+        // A copy of the paper's TFCMAC block (one rate changed) below
+        // `extends`: every key but that rate is a repetition.
+        let start = PAPER.find("name = \"tfcmac\"").unwrap();
+        let block = &PAPER[PAPER[..start].rfind("[[controllers]]").unwrap()..];
+        let block = block.replacen("consequents = ", "consequents = 1.0 # ", 1);
+        let dir = dir_with(
+            "repeat",
+            &[(
+                "copy.toml",
+                &format!("extends = \"paper.toml\"\nduration = 10.0\n{block}"),
+            )],
+        );
+        let found = redundant_keys(&dir.join("copy.toml")).unwrap();
+        assert!(found.contains(&"duration".to_owned()), "{found:?}");
+        assert!(
+            found.contains(&"controllers[0].gains".to_owned())
+                || found.contains(&"controllers[0].gains.kv".to_owned()),
+            "{found:?}"
+        );
+        assert!(
+            found.iter().all(|k| !k.ends_with("consequents")),
+            "{found:?}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn shipped_friction_scenario_is_the_paper_with_its_friction_and_faults() {
+        let s = Scenario::load(&shipped("faults-friction.toml")).unwrap();
+        let paper = Scenario::paper();
+        let mut expected = paper.into_spec();
+        expected.description = s.description.clone();
+        // `plant.friction` switches variant (coulomb → sum): replaced whole.
+        expected.plant.friction = s.plant.friction.clone();
+        expected.faults = s.faults.clone();
+        assert_eq!(s.spec(), &expected);
+        assert!(
+            matches!(s.plant.friction, FrictionModel::Sum(_)),
+            "{:?}",
+            s.plant.friction
+        );
+    }
+
+    #[test]
+    fn controllers_merge_by_name_and_tables_key_by_key() {
+        let child = "extends = \"paper.toml\"\n\
+            [plant.model.two_link]\nm2 = 3.0\n\
+            [[controllers]]\nname = \"tfcmac\"\nrates = { consequents = 5000.0 }\n\
+            [[controllers]]\nname = \"pd-soft\"\nkind = \"pd\"\n\
+            gains = { kv = [5.0, 5.0], lambda = [10.0, 10.0], mu = 0.1 }\n";
+        let dir = dir_with("merge", &[("child.toml", child)]);
+        let s = Scenario::load(&dir.join("child.toml")).unwrap();
+        let paper = Scenario::paper();
+        let ModelSpec::TwoLink(arm) = &s.plant.model else {
+            panic!("two-link model expected")
+        };
+        assert_eq!((arm.m1, arm.m2, arm.l2), (0.8, 3.0, 1.0));
+        assert_eq!(s.controllers.len(), paper.controllers.len() + 1);
+        let t = s.controllers.iter().find(|c| c.name == "tfcmac").unwrap();
+        let p = paper
+            .controllers
+            .iter()
+            .find(|c| c.name == "tfcmac")
+            .unwrap();
+        let (tr, pr) = (t.rates.as_ref().unwrap(), p.rates.as_ref().unwrap());
+        assert_eq!(tr.consequents, 5000.0);
+        assert_eq!((tr.means, tr.widths), (pr.means, pr.widths));
+        assert_eq!((&t.approximator, &t.gains), (&p.approximator, &p.gains));
+        assert_eq!(s.controllers.last().unwrap().name, "pd-soft");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_different_variant_replaces_the_inherited_table() {
+        // `[plant.model.chain]` over the paper's `two_link`: a merge would
+        // leave both keys (an error); the variant replaces it.
+        let chain = serde_json::to_string(robot_dynamics::SerialChain::paper_arm().spec()).unwrap();
+        let chain: toml::Value = serde_json::from_str(&chain).unwrap();
+        let mut t = toml::Table::new();
+        t.insert("extends".into(), "paper.toml".into());
+        let mut model = toml::Table::new();
+        model.insert("chain".into(), chain);
+        let mut plant = toml::Table::new();
+        plant.insert("model".into(), model.into());
+        t.insert("plant".into(), plant.into());
+        let text = toml::to_string(&t).unwrap();
+        let dir = dir_with("variant", &[("chain.toml", &text)]);
+        let s = Scenario::load(&dir.join("chain.toml")).unwrap();
+        assert!(matches!(s.plant.model, ModelSpec::Chain(_)));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn errors_name_the_file_and_key_that_set_the_value() {
+        // A bad value inherited from the base: the base file and its key,
+        // and the file that extended it.
+        let base = PAPER.replace("sample_time = 0.001", "sample_time = -1.0");
+        let dir = dir_with(
+            "errors",
+            &[
+                ("base.toml", &base),
+                ("child.toml", "extends = \"base.toml\"\nduration = 5.0\n"),
+                (
+                    "typo.toml",
+                    "extends = \"paper.toml\"\n\n[metrics]\nbnad = 1.0\n",
+                ),
+                (
+                    "bad-rate.toml",
+                    "extends = \"paper.toml\"\n[[controllers]]\nname = \"cmac\"\n\
+                     rates = { consequents = -1.0 }\n",
+                ),
+            ],
+        );
+        let child = dir.join("child.toml");
+        let e = Scenario::load(&child).unwrap_err();
+        let SimError::InvalidScenario { file, key, reason } = &e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(
+            (file.as_deref(), key.as_str()),
+            (Some(&*dir.join("base.toml")), "sample_time")
+        );
+        assert!(reason.contains(&child.display().to_string()), "{e}");
+        // A parse error in the extending file: its line and column there.
+        let e = Scenario::load(&dir.join("typo.toml")).unwrap_err();
+        let SimError::ScenarioParse {
+            file,
+            key,
+            line,
+            column,
+            ..
+        } = &e
+        else {
+            panic!("{e:?}")
+        };
+        assert_eq!(file.as_deref(), Some(&*dir.join("typo.toml")));
+        assert_eq!(
+            (key.as_deref(), *line, *column),
+            (Some("metrics.bnad"), 4, 1),
+            "{e}"
+        );
+        // A check error on a merged controller: the key as written in the
+        // extending file (controllers[0]), not its merged index.
+        let e = Scenario::load(&dir.join("bad-rate.toml")).unwrap_err();
+        let SimError::InvalidScenario { file, key, .. } = &e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(file.as_deref(), Some(&*dir.join("bad-rate.toml")));
+        assert_eq!(key, "controllers[0].rates.consequents", "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bad_extends_are_typed_errors_at_the_key() {
+        let dir = dir_with(
+            "bad-extends",
+            &[
+                ("a.toml", "extends = \"b.toml\"\n"),
+                ("b.toml", "extends = \"a.toml\"\n"),
+                ("missing.toml", "extends = \"nowhere.toml\"\n"),
+                ("number.toml", "extends = 3\n"),
+                ("syntax.toml", "extends = \"broken.toml\"\n"),
+                ("broken.toml", "extends = \"paper.toml\"\nduration = [\n"),
+                (
+                    "nameless.toml",
+                    "extends = \"paper.toml\"\n[[controllers]]\nkind = \"pd\"\n",
+                ),
+            ],
+        );
+        let err = |f: &str| Scenario::load(&dir.join(f)).unwrap_err();
+        let at_key_in = |f: &str, in_file: &str, key: &str, reason: &str| {
+            let e = err(f);
+            assert_eq!(e.kind(), ErrorKind::BadInput, "{e}");
+            let SimError::InvalidScenario {
+                file,
+                key: k,
+                reason: r,
+            } = &e
+            else {
+                panic!("{f}: {e:?}")
+            };
+            assert_eq!(file.as_deref(), Some(&*dir.join(in_file)), "{e}");
+            assert_eq!(k, key, "{e}");
+            assert!(r.contains(reason), "{f}: {e}");
+        };
+        let at_key = |f: &str, key: &str, reason: &str| at_key_in(f, f, key, reason);
+        // b extends a, whose `extends` closes the cycle.
+        at_key_in("b.toml", "a.toml", "extends", "cycle");
+        at_key("missing.toml", "extends", "cannot read");
+        at_key("number.toml", "extends", "got integer");
+        at_key("nameless.toml", "controllers[0].name", "needs a name");
+        let e = err("syntax.toml");
+        assert!(
+            matches!(&e, SimError::ScenarioParse { file: Some(f), line: 2, .. } if f == &dir.join("broken.toml")),
+            "{e:?}"
+        );
+        // From text there is no file to resolve `extends` against.
+        let e = Scenario::from_toml_str("extends = \"paper.toml\"\n").unwrap_err();
+        assert!(
+            matches!(&e, SimError::InvalidScenario { key, .. } if key == "extends"),
+            "{e:?}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -45,6 +45,33 @@ fn leaves(text: &str) -> Vec<(String, std::ops::Range<usize>, bool)> {
     out
 }
 
+/// Parses `text`, the content of the shipped file `f` (edited): from text,
+/// or, for a file that extends `paper.toml`, as a file beside a copy of it.
+fn parse(f: &Path, text: &str) -> Result<Scenario, SimError> {
+    if !text.contains("\nextends = ") {
+        return Scenario::from_toml_str(text);
+    }
+    let dir = std::env::temp_dir().join(format!(
+        "sim-key-paths-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(f.with_file_name("paper.toml"), dir.join("paper.toml")).unwrap();
+    let file = dir.join(f.file_name().unwrap());
+    std::fs::write(&file, text).unwrap();
+    let result = Scenario::load(&file);
+    // An error names the edited file (the key is written there), never
+    // the base.
+    if let Err(
+        SimError::ScenarioParse { file: named, .. } | SimError::InvalidScenario { file: named, .. },
+    ) = &result
+    {
+        assert_eq!(named.as_deref(), Some(&*file), "{result:?}");
+    }
+    result
+}
+
 #[test]
 fn a_wrong_type_anywhere_names_its_exact_key() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
@@ -59,13 +86,15 @@ fn a_wrong_type_anywhere_names_its_exact_key() {
     let mut wrong = Vec::new();
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
-        Scenario::from_toml_str(&text).unwrap();
+        parse(f, &text).unwrap();
         for (path, span, is_str) in leaves(&text) {
             let bad = if is_str { "1.5" } else { "\"x\"" };
             let edited = format!("{}{bad}{}", &text[..span.start], &text[span.end..]);
             checked += 1;
-            match Scenario::from_toml_str(&edited) {
+            match parse(f, &edited) {
                 Err(SimError::ScenarioParse { key: Some(k), .. }) if k == path => {}
+                // `extends` is read before the scenario's types.
+                Err(SimError::InvalidScenario { key: k, .. }) if k == path && k == "extends" => {}
                 other => wrong.push(format!(
                     "{}: {path} = {bad}: {}",
                     f.file_name().unwrap().to_string_lossy(),
@@ -103,7 +132,7 @@ fn a_non_finite_number_anywhere_is_rejected_at_its_exact_key() {
             }
             let edited = format!("{}nan{}", &text[..span.start], &text[span.end..]);
             checked += 1;
-            match Scenario::from_toml_str(&edited) {
+            match parse(&f, &edited) {
                 Err(SimError::ScenarioParse { key: Some(k), .. })
                 | Err(SimError::InvalidScenario { key: k, .. })
                     if k == path => {}

@@ -21,7 +21,36 @@ fn config() -> ProptestConfig {
 /// Parses (and so validates) `text`; a rejection must be bad input with a
 /// one-line message.
 fn parse(text: &str) {
-    match Scenario::from_toml_str(text) {
+    check(Scenario::from_toml_str(text));
+}
+
+/// Parses `text` as a file beside a copy of `paper.toml`, so that its
+/// `extends = "paper.toml"` composes (the sweep file extends the paper).
+fn parse_extending(text: &str) {
+    let dir = std::env::temp_dir().join(format!(
+        "sim-parser-fuzz-{}-{:?}",
+        std::process::id(),
+        std::thread::current().id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("paper.toml"), PAPER).unwrap();
+    let file = dir.join("extending.toml");
+    std::fs::write(&file, text).unwrap();
+    check(Scenario::load(&file));
+}
+
+/// Parses `text` with the parser its file needs: `paper.toml` from text,
+/// the sweep file (which extends it) from a file.
+fn parse_shipped(text: &str, sweep: bool) {
+    if sweep {
+        parse_extending(text)
+    } else {
+        parse(text)
+    }
+}
+
+fn check(result: Result<Scenario, SimError>) {
+    match result {
         Ok(_) => {}
         Err(e) => {
             assert_eq!(e.kind(), sim::ErrorKind::BadInput, "{e}");
@@ -87,12 +116,12 @@ proptest! {
 
     #[test]
     fn truncated_files_never_panic(cut in 0usize..PAPER.len() + SWEEP.len()) {
-        let (text, at) = if cut < PAPER.len() { (PAPER, cut) } else { (SWEEP, cut - PAPER.len()) };
+        let (text, at, sweep) = if cut < PAPER.len() { (PAPER, cut, false) } else { (SWEEP, cut - PAPER.len(), true) };
         let mut at = at;
         while !text.is_char_boundary(at) {
             at -= 1;
         }
-        parse(&text[..at]);
+        parse_shipped(&text[..at], sweep);
     }
 
     #[test]
@@ -101,7 +130,7 @@ proptest! {
         let spans = number_spans(text);
         let (a, b) = spans[which.index(spans.len())];
         let edited = format!("{}{}{}", &text[..a], HOSTILE[v], &text[b..]);
-        parse(&edited);
+        parse_shipped(&edited, sweep);
     }
 
     #[test]
@@ -127,10 +156,10 @@ proptest! {
 #[test]
 fn every_hostile_value_at_every_number_never_panics() {
     let mut tried = 0;
-    for text in [PAPER, SWEEP] {
+    for (text, sweep) in [(PAPER, false), (SWEEP, true)] {
         for (a, b) in number_spans(text) {
             for v in HOSTILE {
-                parse(&format!("{}{v}{}", &text[..a], &text[b..]));
+                parse_shipped(&format!("{}{v}{}", &text[..a], &text[b..]), sweep);
                 tried += 1;
             }
         }
