@@ -67,7 +67,8 @@ pub struct JointSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkSpec {
-    /// Mass (kg), positive.
+    /// Mass (kg), non-negative; the last link with mass must not be
+    /// followed only by massless ones (`M` would be singular).
     pub mass: f64,
     /// Centre of mass in the link frame (m).
     #[serde(default)]
@@ -186,12 +187,41 @@ fn rpy_matrix([r, p, y]: [f64; 3]) -> M3<f64> {
     ]
 }
 
-fn validate_inertia(name: &str, i: &[[f64; 3]; 3]) -> Result<(), DynamicsError> {
+/// Relative tolerance of the inertia checks, see [`inertia_tolerance`].
+const INERTIA_RTOL: f64 = 1e-9;
+
+/// The absolute tolerance (kg·m²) of the symmetry, positive semi-definiteness
+/// and triangle-inequality checks of a link of mass `mass` and size `size`:
+/// `1e-9 · max(mass · size², |trace I|)`.
+///
+/// The link's contribution to `M` is of order `mass · size² + trace I`
+/// (`size`: the larger of the link frame's distances to the centre of mass and
+/// to the next joint), so a violation below `1e-9` of that changes `M` by a
+/// relative `1e-9` at most, far below the 6–9 significant digits URDF and CAD
+/// exports give, and far above round-off: exported tensors such as
+/// `ixx = -5.4e-20` on a 1 kg link pass, while a tolerance relative to the
+/// entries themselves would reject them (a zero moment has no scale of its
+/// own). Genuinely non-physical tensors (a negative moment or a violated
+/// triangle inequality of more than that) are rejected.
+pub(crate) fn inertia_tolerance(mass: f64, size: f64, i: &[[f64; 3]; 3]) -> f64 {
+    let trace = (i[0][0] + i[1][1] + i[2][2]).abs();
+    INERTIA_RTOL * (mass * size * size).max(trace).max(f64::MIN_POSITIVE)
+}
+
+/// Checks an inertia tensor about the centre of mass: finite, symmetric,
+/// positive semi-definite, principal moments satisfying the triangle
+/// inequality, each within [`inertia_tolerance`]`(mass, size, i)`. Errors name
+/// `name` and the condition violated.
+pub(crate) fn validate_inertia(
+    name: &str,
+    i: &[[f64; 3]; 3],
+    mass: f64,
+    size: f64,
+) -> Result<(), DynamicsError> {
     for r in 0..3 {
         check_finite(&format!("{name}[{r}]"), &i[r])?;
     }
-    let scale = i.iter().flatten().fold(0.0_f64, |a, v| a.max(v.abs()));
-    let tol = 1e-12 * scale.max(f64::MIN_POSITIVE);
+    let tol = inertia_tolerance(mass, size, i);
     for r in 0..3 {
         for c in 0..r {
             if (i[r][c] - i[c][r]).abs() > tol {
@@ -265,20 +295,36 @@ impl SerialChain {
         }
         let mut links = Vec::with_capacity(n);
         for (k, l) in spec.links.iter().enumerate() {
-            if !(l.mass.is_finite() && l.mass > 0.0) {
+            if !(l.mass.is_finite() && l.mass >= 0.0) {
                 return Err(invalid(
                     format!("links[{k}].mass"),
                     l.mass,
-                    "must be finite and positive",
+                    "must be finite and non-negative",
                 ));
             }
             check_finite(&format!("links[{k}].com"), &l.com)?;
-            validate_inertia(&format!("links[{k}].inertia"), &l.inertia)?;
+            let norm = |v: &[f64; 3]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+            let next = spec.joints.get(k + 1).map_or(0.0, |j| norm(&j.origin.xyz));
+            let size = norm(&l.com).max(next);
+            validate_inertia(&format!("links[{k}].inertia"), &l.inertia, l.mass, size)?;
             links.push(Link {
                 mass: l.mass,
                 com: l.com,
                 inertia: l.inertia,
             });
+        }
+        // Zero-mass links are accepted, but not a massless tail: the joints
+        // that move only massless links have zero rows in the translational
+        // part of M (and a prismatic joint a zero row outright), so M is
+        // singular. The tail is named by its first link. Other singular
+        // configurations (a point mass on a revolute axis) are left to
+        // forward dynamics' `SingularInertia`.
+        if let Some(k) = (0..n).rev().take_while(|&k| links[k].mass == 0.0).last() {
+            return Err(invalid(
+                format!("links[{k}].mass"),
+                0.0,
+                "this link and all links after it are massless, so M would be singular",
+            ));
         }
         Ok(Self {
             spec,
