@@ -176,7 +176,7 @@ fn check_finite(name: &str, x: &[f64]) -> Result<(), DynamicsError> {
     }
 }
 
-fn rpy_matrix([r, p, y]: [f64; 3]) -> M3<f64> {
+pub(crate) fn rpy_matrix([r, p, y]: [f64; 3]) -> M3<f64> {
     let (sr, cr) = r.sin_cos();
     let (sp, cp) = p.sin_cos();
     let (sy, cy) = y.sin_cos();

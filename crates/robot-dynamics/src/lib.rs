@@ -9,6 +9,8 @@ mod error;
 mod faer_backend;
 mod friction;
 mod two_link;
+#[cfg(feature = "urdf")]
+pub mod urdf;
 
 pub use chain::{ChainSpec, ChainWorkspace, JointKind, JointSpec, LinkSpec, Origin, SerialChain};
 pub use checks::{
@@ -24,6 +26,8 @@ pub use friction::{
     CoulombFriction, FrictionModel, FrictionSum, NoFriction, SmoothCoulomb, ViscousFriction,
 };
 pub use two_link::TwoLinkArm;
+#[cfg(feature = "urdf")]
+pub use urdf::{JointLimits, UrdfChain, UrdfError, UrdfNote, UrdfOptions};
 
 use nalgebra::DMatrix;
 
