@@ -8,7 +8,9 @@
 //! * [`pinocchio`] — the chain against Pinocchio fixtures;
 //! * [`passivity`] — the passivity-form term `f*` against inverse dynamics,
 //!   the term-by-term formula, Pinocchio and central differences;
-//! * [`no_alloc`] — workspace evaluations do not allocate.
+//! * [`no_alloc`] — workspace evaluations do not allocate;
+//! * `urdf` (feature `urdf`) — URDF loading: the shipped UR5 and Panda against
+//!   Pinocchio, the merge of fixed links, locking, every error, mutated files.
 //!
 //! Allocations are counted by `allocation-counter`, whose counting
 //! `#[global_allocator]` is installed for this whole binary by linking the
@@ -36,3 +38,5 @@ mod no_alloc;
 mod passivity;
 mod pinocchio;
 mod two_link;
+#[cfg(feature = "urdf")]
+mod urdf;
