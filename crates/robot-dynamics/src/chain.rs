@@ -67,8 +67,8 @@ pub struct JointSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkSpec {
-    /// Mass (kg), non-negative; the last link with mass must not be
-    /// followed only by massless ones (`M` would be singular).
+    /// Mass (kg), non-negative. A massless tail (a link and all links after
+    /// it massless) is rejected, since `M` would be singular.
     pub mass: f64,
     /// Centre of mass in the link frame (m).
     #[serde(default)]
@@ -313,10 +313,10 @@ impl SerialChain {
                 inertia: l.inertia,
             });
         }
-        // Zero-mass links are accepted, but not a massless tail: the joints
-        // that move only massless links have zero rows in the translational
-        // part of M (and a prismatic joint a zero row outright), so M is
-        // singular. The tail is named by its first link. Other singular
+        // Zero-mass links are accepted, but not a massless tail: a joint that
+        // moves only massless links has a zero row in M when it is prismatic
+        // (and at most rotational inertia when revolute), so the tail is
+        // rejected outright, named by its first link. Other singular
         // configurations (a point mass on a revolute axis) are left to
         // forward dynamics' `SingularInertia`.
         if let Some(k) = (0..n).rev().take_while(|&k| links[k].mass == 0.0).last() {

@@ -114,6 +114,8 @@ fn shipped_arms_match_pinocchio() {
 }
 
 #[test]
+// The UR5 file writes 2π as 6.28318530718; the limits are that literal.
+#[allow(clippy::approx_constant)]
 fn shipped_arms_load_with_default_options() {
     let ur5 = SerialChain::from_urdf_file(robots_dir().join("ur5.urdf"), &UrdfOptions::default())
         .unwrap();
@@ -341,7 +343,7 @@ fn a_locked_path_joint_composes_into_the_next_origin() {
     let r_back = rpy(o.rpy[0], o.rpy[1], o.rpy[2]);
     assert!((r_back - r).amax() < 1e-15 && (Vector3::from(o.xyz) - p).amax() < 1e-15);
     // Link a is fixed to the base once j1 is locked: only b moves.
-    assert_eq!(arm.chain.spec().links[0].mass, 2.0);
+    assert!((arm.chain.spec().links[0].mass - 2.0).abs() < 1e-15);
 }
 
 #[test]
