@@ -28,6 +28,7 @@ mod paper;
 mod params;
 mod readme;
 mod reproduce;
+mod robustness;
 mod setup;
 mod tune;
 mod tune_cmd;
@@ -80,6 +81,19 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run the fault scenarios, the Monte Carlo sweep and its
+    /// one-factor-at-a-time variants, and write `docs/robustness.md`.
+    Robustness {
+        /// Samples of the Monte Carlo sweep.
+        #[arg(long, default_value_t = robustness::DEFAULT_SAMPLES)]
+        samples: usize,
+        /// Samples of each one-factor sweep.
+        #[arg(long, default_value_t = robustness::DEFAULT_FACTOR_SAMPLES)]
+        factor_samples: usize,
+        /// Print the page instead of writing it.
+        #[arg(long)]
+        dry_run: bool,
+    },
     /// Tune every scheme's free parameters with the same budget and objective.
     Tune {
         /// Closed-loop runs per controller.
@@ -110,6 +124,11 @@ fn main() -> ExitCode {
             reproduce::reproduce(&root, &out, mode, bless)
         }
         Command::Tune { budget, dry_run } => tune_cmd::tune(&root, budget, dry_run),
+        Command::Robustness {
+            samples,
+            factor_samples,
+            dry_run,
+        } => robustness::robustness(&root, samples, factor_samples, dry_run),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
