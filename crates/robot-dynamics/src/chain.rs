@@ -3,6 +3,11 @@
 //! an axis, each link with a mass, a centre of mass and a 3×3 inertia tensor
 //! about its centre of mass (both in the link frame).
 //!
+//! The model traits use the recursive algorithms of `recursive.rs` on
+//! base-frame spatial quantities (RNEA, CRBA, ABA, the `O(n²)` Christoffel
+//! Coriolis matrix, the passivity RNEA). The Jacobian and dual-number forms
+//! below are kept as the independent reference (`SerialChain::oracle_*`):
+//!
 //! * `M(q) = Σ_i m_i J_vᵢᵀ J_vᵢ + J_ωᵢᵀ (R_i I_i R_iᵀ) J_ωᵢ` from the link
 //!   Jacobians (`J_vᵢ` at the centre of mass of link `i`).
 //! * `G(q) = ∂U/∂q = −Σ_i m_i J_vᵢᵀ g` with `U = −Σ_i m_i gᵀ c_i(q)`, exactly.
@@ -12,15 +17,18 @@
 //!   assembled as `V = ½(Ṁ + W − Wᵀ)` with columns `W_{:,j} = D_j q̇`
 //!   (`V_kj = ½(Ṁ_kj + Σ_i ∂M_ki/∂q_j q̇_i − Σ_i ∂M_ji/∂q_k q̇_i)`), where
 //!   `W` is the exact Jacobian of the momentum `M(q) q̇` (one dual pass per
-//!   joint, `O(n²)` each), so `V` costs `O(n³)`.
+//!   joint, `O(n²)` each), so `V` costs `O(n³)`. `Ṁ`
+//!   ([`InertiaDerivative`]) and `U` ([`PotentialEnergy`]) use this form.
 
 use nalgebra::{DMatrix, Matrix3};
 use serde::{Deserialize, Serialize};
 
 use crate::dual::{Dual, Real};
+use crate::recursive::{self, Bodies};
+use crate::spatial::{BodyInertia, Motion};
 use crate::{
-    Coriolis, DynamicsError, Gravity, Inertia, InertiaDerivative, Model, PotentialEnergy,
-    TwoLinkArm, check_vector,
+    Coriolis, DenseScratch, DynamicsError, Gravity, Inertia, InertiaDerivative, Model,
+    PotentialEnergy, TwoLinkArm, check_vector,
 };
 
 type V3<S> = [S; 3];
@@ -113,13 +121,24 @@ struct Link {
 
 /// An n-link serial chain of revolute and prismatic joints.
 ///
-/// * `M(q) = Σ_i m_i J_vᵢᵀ J_vᵢ + J_ωᵢᵀ (R_i I_i R_iᵀ) J_ωᵢ` from the link
-///   Jacobians (`J_vᵢ` at the centre of mass of link `i`);
-/// * `Ṁ = ∂M/∂q · q̇` and `W_{:,j} = (∂M/∂q_j) q̇ = ∂(M q̇)/∂q_j` exactly, by
-///   forward-mode dual numbers through the kinematics;
-/// * `V = ½(Ṁ + W − Wᵀ)`, the Christoffel matrix
-///   `V_kj = Σ_i c_ijk q̇_i`, `c_ijk = ½(∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k)`;
-/// * `G(q) = ∂U/∂q = −Σ_i m_i J_vᵢᵀ g` with `U = −Σ_i m_i gᵀ c_i(q)`.
+/// The model terms are recursive rigid-body algorithms on base-frame
+/// spatial vectors (Featherstone; as in Pinocchio):
+///
+/// * `M(q)` by the composite-rigid-body algorithm (CRBA), `O(n²)`;
+/// * `V(q, q̇)`, the Christoffel matrix
+///   `V_kj = Σ_i c_ijk q̇_i`, `c_ijk = ½(∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k)`,
+///   by the recursion behind Pinocchio's `computeCoriolisMatrix`, `O(n²)`;
+/// * `G(q)`, inverse dynamics and the passivity term `M q̈_r + V q̇_r + G`
+///   by the recursive Newton–Euler algorithm (RNEA, and its passivity form),
+///   `O(n)` ([`SerialChain::rnea_into`], [`SerialChain::passivity_rnea_into`]);
+/// * forward dynamics by the articulated-body algorithm (ABA), `O(n)`
+///   ([`SerialChain::aba_into`]);
+/// * `Ṁ = ∂M/∂q · q̇` exactly by forward-mode dual numbers through the
+///   kinematics, independently of `V`, and `U = −Σ_i m_i gᵀ c_i(q)`.
+///
+/// The Jacobian/dual-number forms of `M`, `V` and `G`
+/// ([`SerialChain::oracle_inertia`] and friends) are the reference the
+/// recursions are tested against.
 ///
 /// Joint `i` sits at `origin` (URDF `xyz`, `rpy = Rz Ry Rx`) in the frame of
 /// link `i − 1` (the base for `i = 0`), rotates about or slides along its unit
@@ -328,6 +347,7 @@ impl SerialChain {
 /// Scratch memory of a [`SerialChain`].
 #[derive(Debug, Clone)]
 pub struct ChainWorkspace {
+    bodies: Bodies,
     kin_f: Vec<Kin<f64>>,
     kin_d: Vec<Kin<Dual>>,
     jac_f: Vec<(V3<f64>, V3<f64>)>,
@@ -335,7 +355,6 @@ pub struct ChainWorkspace {
     q_d: Vec<Dual>,
     m_d: Vec<Dual>,
     p_d: Vec<Dual>,
-    w: DMatrix<f64>,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -567,6 +586,7 @@ impl Model for SerialChain {
     fn workspace(&self) -> ChainWorkspace {
         let n = self.joints.len();
         ChainWorkspace {
+            bodies: Bodies::new(n),
             kin_f: vec![Kin::default(); n],
             kin_d: vec![Kin::default(); n],
             jac_f: vec![Default::default(); n],
@@ -574,12 +594,224 @@ impl Model for SerialChain {
             q_d: vec![Dual::default(); n],
             m_d: vec![Dual::default(); n * n],
             p_d: vec![Dual::default(); n],
-            w: DMatrix::zeros(n, n),
         }
     }
 }
 
+/// Errors unless `x` has length `n` (an output or a reference, not checked for finiteness).
+fn check_len(what: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
+    if x.len() != n {
+        return Err(DynamicsError::DimensionMismatch {
+            what,
+            expected: n,
+            got: x.len(),
+        });
+    }
+    Ok(())
+}
+
+impl SerialChain {
+    /// Base-frame joint axes `s_i` and body inertias `Y_i` at `q` into
+    /// `ws.bodies` (one forward-kinematics pass).
+    fn load_bodies(&self, ws: &mut ChainWorkspace, q: &[f64]) {
+        self.kinematics(q, &mut ws.kin_f);
+        for (i, (k, (j, l))) in ws
+            .kin_f
+            .iter()
+            .zip(self.joints.iter().zip(&self.links))
+            .enumerate()
+        {
+            ws.bodies.s[i] = match j.kind {
+                // The axis through the joint origin p: (z, p × z).
+                JointKind::Revolute => Motion {
+                    w: k.z,
+                    v: cross(&k.p, &k.z),
+                },
+                JointKind::Prismatic => Motion {
+                    w: [0.0; 3],
+                    v: k.z,
+                },
+            };
+            ws.bodies.y[i] = BodyInertia::from_com(l.mass, &k.c, &k.iw);
+        }
+    }
+
+    /// Inverse dynamics `τ = M(q) q̈ + V(q, q̇) q̇ + G(q)` (no friction) by the
+    /// recursive Newton–Euler algorithm, `O(n)`, without heap allocation.
+    ///
+    /// ```
+    /// use robot_dynamics::{Coriolis, Gravity, Inertia, Model, SerialChain};
+    /// let chain = SerialChain::paper_arm();
+    /// let mut ws = chain.workspace();
+    /// let (q, qd, qdd) = ([0.3, -0.4], [1.0, 0.5], [0.2, -0.7]);
+    /// let mut tau = [0.0; 2];
+    /// chain.rnea_into(&mut ws, &q, &qd, &qdd, &mut tau).unwrap();
+    /// let (m, v, g) = (chain.inertia(&q).unwrap(), chain.coriolis(&q, &qd).unwrap(), chain.gravity(&q).unwrap());
+    /// for i in 0..2 {
+    ///     let want = g[i] + (0..2).map(|j| m[(i, j)] * qdd[j] + v[(i, j)] * qd[j]).sum::<f64>();
+    ///     assert!((tau[i] - want).abs() < 1e-12);
+    /// }
+    /// ```
+    pub fn rnea_into(
+        &self,
+        ws: &mut ChainWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let n = self.dof();
+        check_vector("q", q, n)?;
+        check_vector("qd", qd, n)?;
+        check_vector("qdd", qdd, n)?;
+        check_len("tau", tau, n)?;
+        Self::check_ws(ws, n)?;
+        self.load_bodies(ws, q);
+        recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd, Some(qdd), tau);
+        Ok(())
+    }
+
+    /// The nonlinear effects `V(q, q̇) q̇ + G(q)` (RNEA at `q̈ = 0`), `O(n)`.
+    pub fn nonlinear_effects_into(
+        &self,
+        ws: &mut ChainWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let n = self.dof();
+        check_vector("q", q, n)?;
+        check_vector("qd", qd, n)?;
+        check_len("nle", out, n)?;
+        Self::check_ws(ws, n)?;
+        self.load_bodies(ws, q);
+        recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd, None, out);
+        Ok(())
+    }
+
+    /// The passivity term `M(q) q̈_r + V(q, q̇) q̇_r + G(q)` (no friction) in
+    /// one `O(n)` pass (Pinocchio's `passivityRNEA`): the velocity products
+    /// use `q̇`, their other factor `q̇_r`, which gives exactly the
+    /// Christoffel `V`. `q_d_r`, `qdd_r` and `out` are checked for length only.
+    pub fn passivity_rnea_into(
+        &self,
+        ws: &mut ChainWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        qd_r: &[f64],
+        qdd_r: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let n = self.dof();
+        check_vector("q", q, n)?;
+        check_vector("qd", qd, n)?;
+        check_len("qd_r", qd_r, n)?;
+        check_len("qdd_r", qdd_r, n)?;
+        check_len("f_star", out, n)?;
+        Self::check_ws(ws, n)?;
+        self.load_bodies(ws, q);
+        recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd_r, Some(qdd_r), out);
+        Ok(())
+    }
+
+    /// Forward dynamics `q̈ = M(q)⁻¹ (τ − V(q, q̇) q̇ − G(q))` (no friction) by
+    /// the articulated-body algorithm, `O(n)`, without heap allocation.
+    ///
+    /// Errors: wrong lengths, non-finite inputs,
+    /// [`DynamicsError::SingularInertia`] when an articulated pivot is below
+    /// [`SINGULAR_PIVOT_RATIO`](crate::SINGULAR_PIVOT_RATIO) times the
+    /// largest diagonal entry of `M`, a non-finite result.
+    pub fn aba_into(
+        &self,
+        ws: &mut ChainWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError> {
+        let n = self.dof();
+        check_vector("q", q, n)?;
+        check_vector("qd", qd, n)?;
+        check_vector("tau", tau, n)?;
+        check_len("qdd", qdd, n)?;
+        Self::check_ws(ws, n)?;
+        self.load_bodies(ws, q);
+        recursive::aba(&mut ws.bodies, &self.spec.gravity, qd, tau, qdd)?;
+        if qdd.iter().any(|a| !a.is_finite()) {
+            return Err(DynamicsError::NonFiniteResult { what: "qdd" });
+        }
+        Ok(())
+    }
+
+    /// `M(q)` from the link Jacobians, the reference the CRBA of
+    /// [`Inertia::inertia_into`] is tested against (allocates).
+    pub fn oracle_inertia(&self, q: &[f64]) -> Result<DMatrix<f64>, DynamicsError> {
+        let n = self.dof();
+        check_vector("q", q, n)?;
+        let mut ws = self.workspace();
+        let mut m = DMatrix::zeros(n, n);
+        self.kinematics(q, &mut ws.kin_f);
+        self.mass_matrix(&ws.kin_f, &mut ws.jac_f, m.as_mut_slice(), 0);
+        Ok(m)
+    }
+
+    /// The Christoffel `V(q, q̇) = ½(Ṁ + W − Wᵀ)` from exact dual-number
+    /// derivatives of `M` (`O(n³)`), the reference the recursion of
+    /// [`Coriolis::coriolis_into`] is tested against (allocates).
+    ///
+    /// `Ṁ = ∂M/∂q · q̇` (one dual pass) and `W_{:,j} = (∂M/∂q_j) q̇ =
+    /// ∂(M q̇)/∂q_j` (one dual pass over the momentum `M q̇` per joint).
+    pub fn oracle_coriolis(&self, q: &[f64], qd: &[f64]) -> Result<DMatrix<f64>, DynamicsError> {
+        let n = self.dof();
+        check_vector("q", q, n)?;
+        check_vector("qd", qd, n)?;
+        let mut ws = self.workspace();
+        let mut v = DMatrix::zeros(n, n);
+        self.directional_inertia_derivative(&mut ws, q, |i| qd[i], 0, &mut v);
+        let mut w = DMatrix::zeros(n, n);
+        for j in 0..n {
+            for i in 0..n {
+                ws.q_d[i] = Dual {
+                    re: q[i],
+                    du: if i == j { 1.0 } else { 0.0 },
+                };
+            }
+            self.kinematics(&ws.q_d, &mut ws.kin_d);
+            self.momentum(&ws.kin_d, &mut ws.jac_d, qd, &mut ws.p_d, j);
+            for r in 0..n {
+                w[(r, j)] = ws.p_d[r].du;
+            }
+        }
+        for c in 0..n {
+            for r in 0..n {
+                v[(r, c)] = 0.5 * (v[(r, c)] + w[(r, c)] - w[(c, r)]);
+            }
+        }
+        Ok(v)
+    }
+
+    /// `G(q) = −Σ_i m_i J_vᵢᵀ g` from the link Jacobians, the reference the
+    /// RNEA of [`Gravity::gravity_into`] is tested against (allocates).
+    pub fn oracle_gravity(&self, q: &[f64]) -> Result<Vec<f64>, DynamicsError> {
+        let n = self.dof();
+        check_vector("q", q, n)?;
+        let mut ws = self.workspace();
+        self.kinematics(q, &mut ws.kin_f);
+        let mut g = vec![0.0; n];
+        let grav = &self.spec.gravity;
+        for i in 0..n {
+            self.link_jacobian(&ws.kin_f, i, &mut ws.jac_f);
+            let m = self.links[i].mass;
+            for j in 0..=i {
+                g[j] -= m * dot(grav, &ws.jac_f[j].0);
+            }
+        }
+        Ok(g)
+    }
+}
+
 impl Inertia for SerialChain {
+    /// The composite-rigid-body algorithm, `O(n²)`.
     fn inertia_into(
         &self,
         ws: &mut ChainWorkspace,
@@ -590,8 +822,8 @@ impl Inertia for SerialChain {
         check_vector("q", q, n)?;
         Self::check_matrix("M", m, n)?;
         Self::check_ws(ws, n)?;
-        self.kinematics(q, &mut ws.kin_f);
-        self.mass_matrix(&ws.kin_f, &mut ws.jac_f, m.as_mut_slice(), 0);
+        self.load_bodies(ws, q);
+        recursive::crba(&ws.bodies, m.as_mut_slice());
         Ok(())
     }
 }
@@ -616,10 +848,8 @@ impl InertiaDerivative for SerialChain {
 }
 
 impl Coriolis for SerialChain {
-    /// The Christoffel matrix from exact derivatives of `M`:
-    /// `V = ½(Ṁ + W − Wᵀ)` with `Ṁ = ∂M/∂q · q̇` (one dual pass) and
-    /// `W_{:,j} = (∂M/∂q_j) q̇ = ∂(M q̇)/∂q_j` (one dual pass over the
-    /// momentum `M q̇` per joint).
+    /// The Christoffel matrix by the `O(n²)` recursion behind Pinocchio's
+    /// `computeCoriolisMatrix`: `V = Σ_i J_iᵀ (Y_i J̇_i + B(Y_i, v_i) J_i)`.
     fn coriolis_into(
         &self,
         ws: &mut ChainWorkspace,
@@ -632,34 +862,91 @@ impl Coriolis for SerialChain {
         check_vector("qd", qd, n)?;
         Self::check_matrix("V", v, n)?;
         Self::check_ws(ws, n)?;
-        // Ṁ into `v`, then W_{:,j} = (∂M/∂q_j) q̇ = ∂(M q̇)/∂q_j column by
-        // column, each from one dual pass over M q̇ (O(n²) per pass).
-        self.directional_inertia_derivative(ws, q, |i| qd[i], 0, v);
-        let mut w = std::mem::replace(&mut ws.w, DMatrix::zeros(0, 0));
-        for j in 0..n {
-            for i in 0..n {
-                ws.q_d[i] = Dual {
-                    re: q[i],
-                    du: if i == j { 1.0 } else { 0.0 },
-                };
-            }
-            self.kinematics(&ws.q_d, &mut ws.kin_d);
-            self.momentum(&ws.kin_d, &mut ws.jac_d, qd, &mut ws.p_d, j);
-            for r in 0..n {
-                w[(r, j)] = ws.p_d[r].du;
-            }
-        }
-        for c in 0..n {
-            for r in 0..n {
-                v[(r, c)] = 0.5 * (v[(r, c)] + w[(r, c)] - w[(c, r)]);
-            }
-        }
-        ws.w = w;
+        self.load_bodies(ws, q);
+        recursive::coriolis(&mut ws.bodies, qd, v.as_mut_slice());
         Ok(())
+    }
+
+    /// One passivity-RNEA pass ([`SerialChain::passivity_rnea_into`]) plus
+    /// `bias`; with `keep_inertia`, the CRBA on the same kinematics writes
+    /// `M(q)` into `dense`.
+    fn passivity_terms_into(
+        &self,
+        ws: &mut ChainWorkspace,
+        dense: &mut DenseScratch,
+        q: &[f64],
+        qd: &[f64],
+        qd_r: &[f64],
+        qdd_r: &[f64],
+        bias: &[f64],
+        keep_inertia: bool,
+        out: &mut [f64],
+    ) -> Result<(), DynamicsError>
+    where
+        Self: Inertia + Gravity,
+    {
+        let n = self.dof();
+        check_vector("q", q, n)?;
+        check_vector("qd", qd, n)?;
+        check_len("qd_r", qd_r, n)?;
+        check_len("qdd_r", qdd_r, n)?;
+        check_len("bias", bias, n)?;
+        check_len("f_star", out, n)?;
+        Self::check_ws(ws, n)?;
+        dense.check_dof(n)?;
+        self.load_bodies(ws, q);
+        recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd_r, Some(qdd_r), out);
+        for (o, b) in out.iter_mut().zip(bias) {
+            *o += b;
+        }
+        if keep_inertia {
+            recursive::crba(&ws.bodies, dense.inertia_mut().as_mut_slice());
+        }
+        Ok(())
+    }
+
+    /// The articulated-body algorithm ([`SerialChain::aba_into`]) on
+    /// `τ − F − τ_d`, `O(n)`; `dense` is not used.
+    fn forward_dynamics_terms_into(
+        &self,
+        ws: &mut ChainWorkspace,
+        dense: &mut DenseScratch,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        friction: &[f64],
+        tau_d: Option<&[f64]>,
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError>
+    where
+        Self: Inertia + Gravity,
+    {
+        let n = self.dof();
+        check_vector("q", q, n)?;
+        check_vector("qd", qd, n)?;
+        check_vector("tau", tau, n)?;
+        check_len("F", friction, n)?;
+        if let Some(d) = tau_d {
+            check_vector("tau_d", d, n)?;
+        }
+        check_len("qdd", qdd, n)?;
+        Self::check_ws(ws, n)?;
+        dense.check_dof(n)?;
+        let rhs = dense.rhs_mut();
+        for i in 0..n {
+            let mut r = tau[i] - friction[i];
+            if let Some(d) = tau_d {
+                r -= d[i];
+            }
+            rhs[i] = r;
+        }
+        self.load_bodies(ws, q);
+        recursive::aba(&mut ws.bodies, &self.spec.gravity, qd, rhs, qdd)
     }
 }
 
 impl Gravity for SerialChain {
+    /// The RNEA at rest, `O(n)`.
     fn gravity_into(
         &self,
         ws: &mut ChainWorkspace,
@@ -668,24 +955,10 @@ impl Gravity for SerialChain {
     ) -> Result<(), DynamicsError> {
         let n = self.dof();
         check_vector("q", q, n)?;
-        if g.len() != n {
-            return Err(DynamicsError::DimensionMismatch {
-                what: "G",
-                expected: n,
-                got: g.len(),
-            });
-        }
+        check_len("G", g, n)?;
         Self::check_ws(ws, n)?;
-        self.kinematics(q, &mut ws.kin_f);
-        g.fill(0.0);
-        let grav = &self.spec.gravity;
-        for i in 0..n {
-            self.link_jacobian(&ws.kin_f, i, &mut ws.jac_f);
-            let m = self.links[i].mass;
-            for j in 0..=i {
-                g[j] -= m * dot(grav, &ws.jac_f[j].0);
-            }
-        }
+        self.load_bodies(ws, q);
+        recursive::gravity(&mut ws.bodies, &self.spec.gravity, g);
         Ok(())
     }
 }

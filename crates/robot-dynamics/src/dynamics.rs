@@ -4,7 +4,7 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector};
 
-use crate::{DynamicsError, Friction, Model, RigidBody, check_vector};
+use crate::{Coriolis, DynamicsError, Friction, Gravity, Inertia, Model, RigidBody, check_vector};
 
 /// Smallest admissible Cholesky pivot `L_jj²` relative to the largest diagonal
 /// entry of `M`; below it `M` is treated as singular.
@@ -30,8 +30,8 @@ pub enum CholeskyBackend {
 }
 
 /// Scratch memory for [`forward_dynamics_into`], [`inverse_dynamics_into`] and
-/// [`passivity_into`]: the model's own workspace plus `M`, `V`, `G`, `F` and
-/// the right-hand side.
+/// [`passivity_into`]: the model's own workspace, the dense terms
+/// ([`DenseScratch`]) and `F`.
 ///
 /// Allocate it once per model (`DynamicsWorkspace::new(&model)`), then reuse it.
 ///
@@ -44,13 +44,52 @@ pub enum CholeskyBackend {
 pub struct DynamicsWorkspace<W> {
     /// The model's own scratch memory.
     pub model: W,
+    dense: DenseScratch,
+    f: Vec<f64>,
+}
+
+/// The dense scratch terms of a [`DynamicsWorkspace`]: `M`, `V`, `G`, a
+/// right-hand side and the Cholesky backend's buffers, handed to the hooks
+/// [`Coriolis::passivity_terms_into`] and
+/// [`Coriolis::forward_dynamics_terms_into`]. Their provided (dense)
+/// implementations fill it; a model with a recursive form uses what it needs.
+#[derive(Debug, Clone)]
+pub struct DenseScratch {
     m: DMatrix<f64>,
     v: DMatrix<f64>,
     g: Vec<f64>,
-    f: Vec<f64>,
     rhs: DVector<f64>,
     #[cfg(feature = "faer")]
     faer: Option<crate::faer_backend::FaerScratch>,
+}
+
+impl DenseScratch {
+    /// Degrees of freedom this scratch was built for.
+    pub fn dof(&self) -> usize {
+        self.g.len()
+    }
+
+    /// The `n×n` inertia buffer (what [`DynamicsWorkspace::last_inertia`] shows).
+    pub fn inertia_mut(&mut self) -> &mut DMatrix<f64> {
+        &mut self.m
+    }
+
+    /// The length-`n` right-hand-side buffer.
+    pub fn rhs_mut(&mut self) -> &mut [f64] {
+        self.rhs.as_mut_slice()
+    }
+
+    /// Errors unless this scratch is for `n` joints.
+    pub fn check_dof(&self, n: usize) -> Result<(), DynamicsError> {
+        if self.dof() != n {
+            return Err(DynamicsError::DimensionMismatch {
+                what: "workspace",
+                expected: n,
+                got: self.dof(),
+            });
+        }
+        Ok(())
+    }
 }
 
 impl<W> DynamicsWorkspace<W> {
@@ -75,21 +114,23 @@ impl<W> DynamicsWorkspace<W> {
         let CholeskyBackend::Nalgebra = backend;
         Self {
             model: model.workspace(),
-            m: DMatrix::zeros(n, n),
-            v: DMatrix::zeros(n, n),
-            g: vec![0.0; n],
+            dense: DenseScratch {
+                m: DMatrix::zeros(n, n),
+                v: DMatrix::zeros(n, n),
+                g: vec![0.0; n],
+                rhs: DVector::zeros(n),
+                #[cfg(feature = "faer")]
+                faer: (backend == CholeskyBackend::Faer)
+                    .then(|| crate::faer_backend::FaerScratch::new(n)),
+            },
             f: vec![0.0; n],
-            rhs: DVector::zeros(n),
-            #[cfg(feature = "faer")]
-            faer: (backend == CholeskyBackend::Faer)
-                .then(|| crate::faer_backend::FaerScratch::new(n)),
         }
     }
 
     /// The Cholesky backend in use.
     pub fn backend(&self) -> CholeskyBackend {
         #[cfg(feature = "faer")]
-        if self.faer.is_some() {
+        if self.dense.faer.is_some() {
             return CholeskyBackend::Faer;
         }
         CholeskyBackend::Nalgebra
@@ -97,16 +138,17 @@ impl<W> DynamicsWorkspace<W> {
 
     /// Degrees of freedom this workspace was built for.
     pub fn dof(&self) -> usize {
-        self.g.len()
+        self.f.len()
     }
 
-    /// `M(q)` as evaluated by the last successful [`passivity_into`] or
-    /// [`inverse_dynamics_into`] with this workspace (zeros before any), so
-    /// that a caller that also needs `M` (`L₁ = ½ αᵀ M α`) does not evaluate
-    /// it twice. [`forward_dynamics_into`] overwrites it with its Cholesky
-    /// factor.
+    /// `M(q)` as evaluated by the last successful [`passivity_into`] with
+    /// this workspace (zeros before any), so that a caller that also needs
+    /// `M` (`L₁ = ½ αᵀ M α`) does not evaluate it twice. After
+    /// [`inverse_dynamics_into`] or [`forward_dynamics_into`] its content is
+    /// unspecified (the dense forms leave `M` or its Cholesky factor there;
+    /// [`SerialChain`](crate::SerialChain)'s recursions do not evaluate `M`).
     pub fn last_inertia(&self) -> &DMatrix<f64> {
-        &self.m
+        &self.dense.m
     }
 
     fn check_dof(&self, n: usize) -> Result<(), DynamicsError> {
@@ -174,64 +216,8 @@ where
     }
     check_out("qdd", qdd, n)?;
 
-    model.inertia_into(&mut ws.model, q, &mut ws.m)?;
-    model.coriolis_into(&mut ws.model, q, qd, &mut ws.v)?;
-    model.gravity_into(&mut ws.model, q, &mut ws.g)?;
     friction.friction_into(qd, &mut ws.f)?;
-
-    for i in 0..n {
-        let mut r = tau[i] - ws.g[i] - ws.f[i];
-        if let Some(d) = tau_d {
-            r -= d[i];
-        }
-        for j in 0..n {
-            r -= ws.v[(i, j)] * qd[j];
-        }
-        ws.rhs[i] = r;
-    }
-
-    let scale = (0..n).map(|i| ws.m[(i, i)]).fold(0.0_f64, f64::max);
-    let is_singular = |l: &DMatrix<f64>| {
-        !(scale.is_finite() && scale > 0.0)
-            || (0..n).any(|j| {
-                let pivot = l[(j, j)] * l[(j, j)];
-                pivot.is_nan() || pivot < SINGULAR_PIVOT_RATIO * scale
-            })
-    };
-    #[cfg(feature = "faer")]
-    let solved_by_faer = match &mut ws.faer {
-        Some(scratch) => {
-            if !scratch.solve_in_place(&mut ws.m, &mut ws.rhs, is_singular) {
-                return Err(DynamicsError::SingularInertia);
-            }
-            true
-        }
-        None => false,
-    };
-    #[cfg(not(feature = "faer"))]
-    let solved_by_faer = false;
-    if !solved_by_faer {
-        // `Cholesky::new` consumes its matrix and factorises in place;
-        // `unpack_dirty` hands the buffer back, so that the workspace keeps its
-        // allocation.
-        let m = std::mem::replace(&mut ws.m, DMatrix::zeros(0, 0));
-        let Some(chol) = Cholesky::new(m) else {
-            // Error path only: the consumed buffer is re-allocated.
-            ws.m = DMatrix::zeros(n, n);
-            return Err(DynamicsError::SingularInertia);
-        };
-        let singular = is_singular(chol.l_dirty());
-        if !singular {
-            chol.solve_mut(&mut ws.rhs);
-        }
-        ws.m = chol.unpack_dirty();
-        if singular {
-            return Err(DynamicsError::SingularInertia);
-        }
-    }
-    for (a, r) in qdd.iter_mut().zip(ws.rhs.iter()) {
-        *a = *r;
-    }
+    model.forward_dynamics_terms_into(&mut ws.model, &mut ws.dense, q, qd, tau, &ws.f, tau_d, qdd)?;
     if qdd.iter().any(|a| !a.is_finite()) {
         return Err(DynamicsError::NonFiniteResult { what: "qdd" });
     }
@@ -271,8 +257,10 @@ where
     check_vector("qd", qd, n)?;
     check_vector("qdd", qdd, n)?;
     check_out("tau", tau, n)?;
-    // Inverse dynamics is the passivity form at q̇_r = q̇, q̈_r = q̈.
-    passivity_into(model, friction, ws, q, qd, qd, qdd, tau)?;
+    // Inverse dynamics is the passivity form at q̇_r = q̇, q̈_r = q̈ (without
+    // keeping M).
+    friction.friction_into(qd, &mut ws.f)?;
+    model.passivity_terms_into(&mut ws.model, &mut ws.dense, q, qd, qd, qdd, &ws.f, false, tau)?;
     if tau.iter().any(|t| !t.is_finite()) {
         return Err(DynamicsError::NonFiniteResult { what: "tau" });
     }
@@ -342,18 +330,8 @@ where
     check_out("qdd_r", qdd_r, n)?;
     check_out("f_star", out, n)?;
 
-    model.inertia_into(&mut ws.model, q, &mut ws.m)?;
-    model.coriolis_into(&mut ws.model, q, qd, &mut ws.v)?;
-    model.gravity_into(&mut ws.model, q, &mut ws.g)?;
     friction.friction_into(qd, &mut ws.f)?;
-    for i in 0..n {
-        let mut acc = ws.g[i] + ws.f[i];
-        for j in 0..n {
-            acc += ws.m[(i, j)] * qdd_r[j] + ws.v[(i, j)] * qd_r[j];
-        }
-        out[i] = acc;
-    }
-    Ok(())
+    model.passivity_terms_into(&mut ws.model, &mut ws.dense, q, qd, qd_r, qdd_r, &ws.f, true, out)
 }
 
 /// Allocating wrapper around [`passivity_into`].
@@ -410,4 +388,123 @@ where
     let mut tau = vec![0.0; model.dof()];
     inverse_dynamics_into(model, friction, &mut ws, q, qd, qdd, &mut tau)?;
     Ok(tau)
+}
+
+/// The provided [`Coriolis::forward_dynamics_terms_into`]: dense `M`, `V`,
+/// `G` and a Cholesky solve.
+pub(crate) fn dense_forward<R>(
+    model: &R,
+    ws: &mut R::Workspace,
+    dense: &mut DenseScratch,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    f: &[f64],
+    tau_d: Option<&[f64]>,
+    qdd: &mut [f64],
+) -> Result<(), DynamicsError>
+where
+    R: Inertia + Coriolis + Gravity + ?Sized,
+{
+    let n = model.dof();
+    dense.check_dof(n)?;
+    check_vector("tau", tau, n)?;
+    check_out("F", f, n)?;
+    if let Some(d) = tau_d {
+        check_vector("tau_d", d, n)?;
+    }
+    check_out("qdd", qdd, n)?;
+    model.inertia_into(ws, q, &mut dense.m)?;
+    model.coriolis_into(ws, q, qd, &mut dense.v)?;
+    model.gravity_into(ws, q, &mut dense.g)?;
+
+    for i in 0..n {
+        let mut r = tau[i] - dense.g[i] - f[i];
+        if let Some(d) = tau_d {
+            r -= d[i];
+        }
+        for j in 0..n {
+            r -= dense.v[(i, j)] * qd[j];
+        }
+        dense.rhs[i] = r;
+    }
+
+    let scale = (0..n).map(|i| dense.m[(i, i)]).fold(0.0_f64, f64::max);
+    let is_singular = |l: &DMatrix<f64>| {
+        !(scale.is_finite() && scale > 0.0)
+            || (0..n).any(|j| {
+                let pivot = l[(j, j)] * l[(j, j)];
+                pivot.is_nan() || pivot < SINGULAR_PIVOT_RATIO * scale
+            })
+    };
+    #[cfg(feature = "faer")]
+    let solved_by_faer = match &mut dense.faer {
+        Some(scratch) => {
+            if !scratch.solve_in_place(&mut dense.m, &mut dense.rhs, is_singular) {
+                return Err(DynamicsError::SingularInertia);
+            }
+            true
+        }
+        None => false,
+    };
+    #[cfg(not(feature = "faer"))]
+    let solved_by_faer = false;
+    if !solved_by_faer {
+        // `Cholesky::new` consumes its matrix and factorises in place;
+        // `unpack_dirty` hands the buffer back, so that the workspace keeps its
+        // allocation.
+        let m = std::mem::replace(&mut dense.m, DMatrix::zeros(0, 0));
+        let Some(chol) = Cholesky::new(m) else {
+            // Error path only: the consumed buffer is re-allocated.
+            dense.m = DMatrix::zeros(n, n);
+            return Err(DynamicsError::SingularInertia);
+        };
+        let singular = is_singular(chol.l_dirty());
+        if !singular {
+            chol.solve_mut(&mut dense.rhs);
+        }
+        dense.m = chol.unpack_dirty();
+        if singular {
+            return Err(DynamicsError::SingularInertia);
+        }
+    }
+    for (a, r) in qdd.iter_mut().zip(dense.rhs.iter()) {
+        *a = *r;
+    }
+    Ok(())
+}
+
+/// The provided [`Coriolis::passivity_terms_into`]: dense `M`, `V`, `G`,
+/// then `(G_i + bias_i) + Σ_j (M_ij q̈_r,j + V_ij q̇_r,j)`, `j` ascending.
+pub(crate) fn dense_passivity<R>(
+    model: &R,
+    ws: &mut R::Workspace,
+    dense: &mut DenseScratch,
+    q: &[f64],
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: &[f64],
+    bias: &[f64],
+    out: &mut [f64],
+) -> Result<(), DynamicsError>
+where
+    R: Inertia + Coriolis + Gravity + ?Sized,
+{
+    let n = model.dof();
+    dense.check_dof(n)?;
+    check_out("qd_r", qd_r, n)?;
+    check_out("qdd_r", qdd_r, n)?;
+    check_out("bias", bias, n)?;
+    check_out("f_star", out, n)?;
+    model.inertia_into(ws, q, &mut dense.m)?;
+    model.coriolis_into(ws, q, qd, &mut dense.v)?;
+    model.gravity_into(ws, q, &mut dense.g)?;
+    for i in 0..n {
+        let mut acc = dense.g[i] + bias[i];
+        for j in 0..n {
+            acc += dense.m[(i, j)] * qdd_r[j] + dense.v[(i, j)] * qd_r[j];
+        }
+        out[i] = acc;
+    }
+    Ok(())
 }

@@ -8,6 +8,8 @@ mod error;
 #[cfg(feature = "faer")]
 mod faer_backend;
 mod friction;
+mod recursive;
+mod spatial;
 mod two_link;
 
 pub use chain::{ChainSpec, ChainWorkspace, JointKind, JointSpec, LinkSpec, Origin, SerialChain};
@@ -16,7 +18,7 @@ pub use checks::{
     symmetry_residual,
 };
 pub use dynamics::{
-    CholeskyBackend, DynamicsWorkspace, FAER_MIN_DOF, SINGULAR_PIVOT_RATIO, forward_dynamics,
+    CholeskyBackend, DenseScratch, DynamicsWorkspace, FAER_MIN_DOF, SINGULAR_PIVOT_RATIO, forward_dynamics,
     forward_dynamics_into, inverse_dynamics, inverse_dynamics_into, passivity, passivity_into,
 };
 pub use error::DynamicsError;
@@ -108,6 +110,62 @@ pub trait Coriolis: Model {
         let mut v = DMatrix::zeros(n, n);
         self.coriolis_into(&mut ws, q, qd, &mut v)?;
         Ok(v)
+    }
+
+    /// The hook behind [`passivity_into`] and [`inverse_dynamics_into`]:
+    /// writes `out_i = (G_i + bias_i) + Σ_j (M_ij q̈_r,j + V_ij(q, q̇) q̇_r,j)`
+    /// (`bias` is the friction `F(q̇)`), and, with `keep_inertia`, leaves
+    /// `M(q)` in `dense` (`DynamicsWorkspace::last_inertia`).
+    ///
+    /// The provided implementation evaluates the dense `M`, `V`, `G` into
+    /// `dense` and sums in exactly that order. A model with a recursive form
+    /// overrides it ([`SerialChain`]: one `O(n)` passivity-RNEA pass, the
+    /// same sum up to round-off). Errors: wrong lengths, non-finite `q` or
+    /// `qd` (`qd_r`, `qdd_r` are checked for length only).
+    fn passivity_terms_into(
+        &self,
+        ws: &mut Self::Workspace,
+        dense: &mut DenseScratch,
+        q: &[f64],
+        qd: &[f64],
+        qd_r: &[f64],
+        qdd_r: &[f64],
+        bias: &[f64],
+        keep_inertia: bool,
+        out: &mut [f64],
+    ) -> Result<(), DynamicsError>
+    where
+        Self: Inertia + Gravity,
+    {
+        let _ = keep_inertia; // the dense sum needs M anyway
+        dynamics::dense_passivity(self, ws, dense, q, qd, qd_r, qdd_r, bias, out)
+    }
+
+    /// The hook behind [`forward_dynamics_into`]: writes
+    /// `q̈ = M(q)⁻¹ (τ − V(q, q̇) q̇ − G(q) − friction − τ_d)`.
+    ///
+    /// The provided implementation evaluates the dense `M`, `V`, `G` into
+    /// `dense` and solves with its Cholesky backend, the right-hand side
+    /// summed as `(((τ_i − G_i) − F_i) − τ_d,i) − Σ_j V_ij q̇_j`. A model with
+    /// a recursive form overrides it ([`SerialChain`]: the articulated-body
+    /// algorithm, `O(n)`). Errors: wrong lengths, non-finite input, a
+    /// singular `M` ([`DynamicsError::SingularInertia`]); `qdd` is not
+    /// checked for finiteness (the caller does).
+    fn forward_dynamics_terms_into(
+        &self,
+        ws: &mut Self::Workspace,
+        dense: &mut DenseScratch,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+        friction: &[f64],
+        tau_d: Option<&[f64]>,
+        qdd: &mut [f64],
+    ) -> Result<(), DynamicsError>
+    where
+        Self: Inertia + Gravity,
+    {
+        dynamics::dense_forward(self, ws, dense, q, qd, tau, friction, tau_d, qdd)
     }
 }
 

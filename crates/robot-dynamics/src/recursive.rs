@@ -1,0 +1,247 @@
+//! Recursive rigid-body algorithms over a serial chain (Featherstone;
+//! Pinocchio's `rnea`, `crba`, `aba`, `computeCoriolisMatrix`,
+//! `passivityRNEA`), all in base-frame Plücker coordinates: joint `i`'s
+//! motion axis `s_i` and body `i`'s spatial inertia `Y_i` (both in the base
+//! frame) are loaded into a [`Bodies`] by the caller; then
+//!
+//! * velocities `v_i = v_{i−1} + s_i q̇_i`, axis rates `ṡ_i = v_{i−1} × s_i`;
+//! * [`passivity`]: `f_i = Y_i a_r,i + B(Y_i, v_i) v_r,i` with
+//!   `a_r,i = a_r,i−1 + s_i q̈_r,i + ṡ_i q̇_r,i` (`a_r,−1 = −g`) and
+//!   `B(Y, v) x = ½ (v ×* Y x − Y (v × x) + x ×* Y v)`; `τ_i = s_i · Σ_{j≥i} f_j`,
+//!   `O(n)`. At `q̇_r = q̇` it is the RNEA `f_i = Y_i a_i + v_i ×* Y_i v_i`;
+//! * [`crba`]: `M_jk = s_j · Yc_k s_k` (`j ≤ k`, `Yc_k = Σ_{i≥k} Y_i`), `O(n²)`;
+//! * [`coriolis`]: `V = Σ_i J_iᵀ (Y_i J̇_i + B(Y_i, v_i) J_i)`, i.e.
+//!   `V_jk = s_j · (Yc_m ṡ_k + Bc_m s_k)` with `m = max(j, k)` and
+//!   `Bc_m = Σ_{i≥m} B(Y_i, v_i)`, `O(n²)`: exactly the Christoffel matrix
+//!   (`B + Bᵀ` is the rate of change of `Y`, so `Ṁ − 2V` is skew, and
+//!   `B(Y, v) v = v ×* Y v`, so `V q̇` is the Coriolis force);
+//! * [`aba`]: the articulated-body algorithm, `q̈` in `O(n)`.
+//!
+//! Nothing here allocates: every buffer is in [`Bodies`], sized once.
+
+use crate::spatial::{
+    BodyInertia, Force, M6, Motion, V3, add6_assign, coriolis_body_apply, coriolis_body_matrix,
+    m6_apply, m6_apply_transpose,
+};
+use crate::{DynamicsError, SINGULAR_PIVOT_RATIO};
+
+/// A chain's joint axes and body inertias in the base frame, and the
+/// per-body buffers of the recursions.
+#[derive(Debug, Clone)]
+pub(crate) struct Bodies {
+    /// Joint motion axes `s_i`.
+    pub(crate) s: Vec<Motion>,
+    /// Body inertias `Y_i` about the base origin.
+    pub(crate) y: Vec<BodyInertia>,
+    v: Vec<Motion>,
+    sdot: Vec<Motion>,
+    f: Vec<Force>,
+    bc: Vec<M6>,
+    ia: Vec<M6>,
+    pa: Vec<Force>,
+    u: Vec<Force>,
+    d: Vec<f64>,
+    uu: Vec<f64>,
+}
+
+impl Bodies {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            s: vec![Motion::default(); n],
+            y: vec![BodyInertia::default(); n],
+            v: vec![Motion::default(); n],
+            sdot: vec![Motion::default(); n],
+            f: vec![Force::default(); n],
+            bc: vec![[[0.0; 6]; 6]; n],
+            ia: vec![[[0.0; 6]; 6]; n],
+            pa: vec![Force::default(); n],
+            u: vec![Force::default(); n],
+            d: vec![0.0; n],
+            uu: vec![0.0; n],
+        }
+    }
+
+    fn dof(&self) -> usize {
+        self.s.len()
+    }
+}
+
+/// The base acceleration `(0, −g)` that stands for gravity.
+fn base_acceleration(gravity: &V3) -> Motion {
+    Motion {
+        w: [0.0; 3],
+        v: [-gravity[0], -gravity[1], -gravity[2]],
+    }
+}
+
+/// Velocities `v_i` and axis rates `ṡ_i = v_{i−1} × s_i` from `q̇`.
+fn velocities(b: &mut Bodies, qd: &[f64]) {
+    let mut vp = Motion::default();
+    for i in 0..b.dof() {
+        let s = b.s[i];
+        b.sdot[i] = vp.cross(&s);
+        vp += s.scale(qd[i]);
+        b.v[i] = vp;
+    }
+}
+
+/// `τ_i = s_i · Σ_{j≥i} f_j` from the body forces in `b.f`.
+fn project_forces(b: &Bodies, tau: &mut [f64]) {
+    let mut acc = Force::default();
+    for i in (0..b.dof()).rev() {
+        acc += b.f[i];
+        tau[i] = b.s[i].dot(&acc);
+    }
+}
+
+/// `M q̈_r + V(q, q̇) q̇_r + G` into `tau` (Pinocchio's `passivityRNEA`;
+/// `qdd_r = None` for `q̈_r = 0`);
+/// with `qd_r` equal to `qd` the RNEA `M q̈ + V q̇ + G` (the same bits: the
+/// general body term reduces exactly to the RNEA's there).
+pub(crate) fn passivity(
+    b: &mut Bodies,
+    gravity: &V3,
+    qd: &[f64],
+    qd_r: &[f64],
+    qdd_r: Option<&[f64]>,
+    tau: &mut [f64],
+) {
+    let plain = qd_r == qd;
+    let mut vp = Motion::default();
+    let mut vrp = Motion::default();
+    let mut arp = base_acceleration(gravity);
+    for i in 0..b.dof() {
+        let s = b.s[i];
+        let sdot = vp.cross(&s);
+        let v = vp + s.scale(qd[i]);
+        let ar = arp + s.scale(qdd_r.map_or(0.0, |a| a[i])) + sdot.scale(qd_r[i]);
+        let y = &b.y[i];
+        let yv = y.apply(&v);
+        b.f[i] = if plain {
+            y.apply(&ar) + v.cross_force(&yv)
+        } else {
+            let vr = vrp + s.scale(qd_r[i]);
+            vrp = vr;
+            y.apply(&ar) + coriolis_body_apply(y, &v, &yv, &vr)
+        };
+        vp = v;
+        arp = ar;
+    }
+    project_forces(b, tau);
+}
+
+/// `G(q)` into `g`: the body forces `Y_i (0, −g)` projected.
+pub(crate) fn gravity(b: &mut Bodies, gravity: &V3, g: &mut [f64]) {
+    let a0 = base_acceleration(gravity);
+    for i in 0..b.dof() {
+        b.f[i] = b.y[i].apply(&a0);
+    }
+    project_forces(b, g);
+}
+
+/// `M(q)` into the column-major `n×n` slice `m` (CRBA).
+pub(crate) fn crba(b: &Bodies, m: &mut [f64]) {
+    let n = b.dof();
+    let mut yc = BodyInertia::default();
+    for k in (0..n).rev() {
+        yc = yc + b.y[k];
+        let f = yc.apply(&b.s[k]);
+        for j in 0..=k {
+            let x = b.s[j].dot(&f);
+            m[j + k * n] = x;
+            m[k + j * n] = x;
+        }
+    }
+}
+
+/// The Christoffel `V(q, q̇)` into the column-major `n×n` slice `c`.
+pub(crate) fn coriolis(b: &mut Bodies, qd: &[f64], c: &mut [f64]) {
+    let n = b.dof();
+    velocities(b, qd);
+    for i in 0..n {
+        b.bc[i] = coriolis_body_matrix(&b.y[i], &b.v[i]);
+    }
+    let mut yc = BodyInertia::default();
+    for m in (0..n).rev() {
+        yc = yc + b.y[m];
+        if m + 1 < n {
+            let (head, tail) = b.bc.split_at_mut(m + 1);
+            add6_assign(&mut head[m], &tail[0]);
+        }
+        let bc = &b.bc[m];
+        let (s, sdot) = (b.s[m], b.sdot[m]);
+        // Column m, rows j ≤ m: s_j · (Yc_m ṡ_m + Bc_m s_m).
+        let col = yc.apply(&sdot) + m6_apply(bc, &s);
+        for j in 0..=m {
+            c[j + m * n] = b.s[j].dot(&col);
+        }
+        // Row m, columns k < m: ṡ_k · Yc_m s_m + s_k · Bc_mᵀ s_m.
+        let g1 = yc.apply(&s);
+        let g2 = m6_apply_transpose(bc, &s);
+        for k in 0..m {
+            c[m + k * n] = b.sdot[k].dot(&g1) + b.s[k].dot(&g2);
+        }
+    }
+}
+
+/// Forward dynamics `q̈ = M⁻¹ (τ − V q̇ − G)` by the articulated-body
+/// algorithm. A pivot `D_i = s_iᵀ I^A_i s_i` below
+/// [`SINGULAR_PIVOT_RATIO`] times the largest diagonal entry of `M` (or not
+/// finite) is [`DynamicsError::SingularInertia`]; `qdd` is then left as is.
+pub(crate) fn aba(
+    b: &mut Bodies,
+    gravity: &V3,
+    qd: &[f64],
+    tau: &[f64],
+    qdd: &mut [f64],
+) -> Result<(), DynamicsError> {
+    let n = b.dof();
+    velocities(b, qd);
+    for i in 0..n {
+        let y = &b.y[i];
+        b.ia[i] = y.matrix();
+        b.pa[i] = b.v[i].cross_force(&y.apply(&b.v[i]));
+    }
+    let mut yc = BodyInertia::default();
+    let mut scale = 0.0_f64;
+    for i in (0..n).rev() {
+        yc = yc + b.y[i];
+        let s = b.s[i];
+        scale = scale.max(s.dot(&yc.apply(&s)));
+        let u = m6_apply(&b.ia[i], &s);
+        let d = s.dot(&u);
+        let uu = tau[i] - s.dot(&b.pa[i]);
+        b.u[i] = u;
+        b.d[i] = d;
+        b.uu[i] = uu;
+        if i > 0 {
+            let ua = u.to_array();
+            let mut ia = b.ia[i];
+            for r in 0..6 {
+                for k in 0..6 {
+                    ia[r][k] -= ua[r] * ua[k] / d;
+                }
+            }
+            let c = b.sdot[i].scale(qd[i]);
+            let pa = b.pa[i] + m6_apply(&ia, &c) + u.scale(uu / d);
+            add6_assign(&mut b.ia[i - 1], &ia);
+            b.pa[i - 1] += pa;
+        }
+    }
+    if !(scale.is_finite() && scale > 0.0)
+        || b
+            .d
+            .iter()
+            .any(|d| d.is_nan() || *d < SINGULAR_PIVOT_RATIO * scale)
+    {
+        return Err(DynamicsError::SingularInertia);
+    }
+    let mut a = base_acceleration(gravity);
+    for i in 0..n {
+        let ap = a + b.sdot[i].scale(qd[i]);
+        let x = (b.uu[i] - ap.dot(&b.u[i])) / b.d[i];
+        qdd[i] = x;
+        a = ap + b.s[i].scale(x);
+    }
+    Ok(())
+}
