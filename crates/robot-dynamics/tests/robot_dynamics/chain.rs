@@ -54,6 +54,11 @@ fn paper_arm_as_chain_matches_closed_form() {
 /// placements, masses, centres of mass and inertia tensors `R diag(a,b,c) Rᵀ`
 /// with `(a, b, c)` satisfying the triangle inequality strictly.
 fn chain_strategy() -> impl Strategy<Value = ChainSpec> {
+    chain_strategy_up_to(7)
+}
+
+/// [`chain_strategy`] with 2 to `max_joints` links.
+pub(super) fn chain_strategy_up_to(max_joints: usize) -> impl Strategy<Value = ChainSpec> {
     let axis = (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64)
         .prop_filter("axis away from zero", |(x, y, z)| {
             x * x + y * y + z * z > 0.05
@@ -94,7 +99,7 @@ fn chain_strategy() -> impl Strategy<Value = ChainSpec> {
             }
         });
     let gravity = prop::array::uniform3(-10.0..10.0f64);
-    (2usize..=7)
+    (2usize..=max_joints)
         .prop_flat_map(move |n| {
             (
                 prop::collection::vec(joint.clone(), n),
@@ -109,7 +114,7 @@ fn chain_strategy() -> impl Strategy<Value = ChainSpec> {
         })
 }
 
-fn state_strategy(n: usize) -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> {
+pub(super) fn state_strategy(n: usize) -> impl Strategy<Value = (Vec<f64>, Vec<f64>)> {
     (
         prop::collection::vec(-3.0..3.0f64, n),
         prop::collection::vec(-2.0..2.0f64, n),
@@ -127,7 +132,7 @@ fn case() -> impl Strategy<Value = (ChainSpec, Vec<f64>, Vec<f64>)> {
 
 /// Size of the problem: total mass times squared reach plus rotational
 /// inertia, the scale of `M`'s entries.
-fn inertia_scale(spec: &ChainSpec, q: &[f64]) -> f64 {
+pub(super) fn inertia_scale(spec: &ChainSpec, q: &[f64]) -> f64 {
     let reach: f64 = spec
         .joints
         .iter()
@@ -153,7 +158,7 @@ fn inertia_scale(spec: &ChainSpec, q: &[f64]) -> f64 {
     mass * reach.max(1.0).powi(2) + rot
 }
 
-fn config(cases: u32) -> Config {
+pub(super) fn config(cases: u32) -> Config {
     Config {
         cases,
         rng_seed: RngSeed::Fixed(0x5eed_2018),

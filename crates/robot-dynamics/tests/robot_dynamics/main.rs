@@ -8,6 +8,8 @@
 //! * [`pinocchio`] — the chain against Pinocchio fixtures;
 //! * [`passivity`] — the passivity-form term `f*` against inverse dynamics,
 //!   the term-by-term formula, Pinocchio and central differences;
+//! * [`recursive`] — the chain's recursive algorithms (RNEA, CRBA, Coriolis
+//!   matrix, ABA, passivity RNEA) against the dual-number oracle;
 //! * [`no_alloc`] — workspace evaluations do not allocate.
 //!
 //! Allocations are counted by `allocation-counter`, whose counting
@@ -35,4 +37,5 @@ mod chain;
 mod no_alloc;
 mod passivity;
 mod pinocchio;
+mod recursive;
 mod two_link;

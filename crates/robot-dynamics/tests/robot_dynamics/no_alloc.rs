@@ -6,7 +6,7 @@
 use nalgebra::DMatrix;
 use robot_dynamics::{
     CholeskyBackend, CoulombFriction, DynamicsWorkspace, Friction, FrictionModel, FrictionSum,
-    Inertia, InertiaDerivative, PotentialEnergy, RigidBody, SerialChain, SmoothCoulomb, TwoLinkArm,
+    Inertia, InertiaDerivative, Model, PotentialEnergy, RigidBody, SerialChain, SmoothCoulomb, TwoLinkArm,
     ViscousFriction, forward_dynamics_into, inverse_dynamics_into, passivity_into,
 };
 
@@ -102,6 +102,36 @@ fn evaluations_with_a_workspace_do_not_allocate() {
     for backend in crate::backends() {
         assert_no_alloc(&seven, &model, backend);
     }
+    assert_chain_methods_do_not_allocate(&seven);
+}
+
+/// `SerialChain`'s own recursions (RNEA, nonlinear effects, passivity RNEA,
+/// ABA), bad input included.
+fn assert_chain_methods_do_not_allocate(chain: &SerialChain) {
+    let n = chain.dof();
+    let mut ws = chain.workspace();
+    let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
+    let qd: Vec<f64> = (0..n).map(|i| 0.7 - 0.2 * i as f64).collect();
+    let t: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+    let mut bad = q.clone();
+    bad[0] = f64::NAN;
+    let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+    let mut errors = 0;
+    let info = allocation_counter::measure(|| {
+        for _ in 0..3 {
+            chain.rnea_into(&mut ws, &q, &qd, &t, &mut a).unwrap();
+            chain.nonlinear_effects_into(&mut ws, &q, &qd, &mut b).unwrap();
+            chain
+                .passivity_rnea_into(&mut ws, &q, &qd, &t, &qd, &mut b)
+                .unwrap();
+            chain.aba_into(&mut ws, &q, &qd, &a, &mut b).unwrap();
+            errors += usize::from(chain.aba_into(&mut ws, &bad, &qd, &a, &mut b).is_err());
+            errors += usize::from(chain.rnea_into(&mut ws, &bad, &qd, &t, &mut a).is_err());
+        }
+    });
+    assert_eq!(errors, 6);
+    assert_eq!(info.count_total, 0, "{n}-dof chain allocated: {info:?}");
+    assert!(a.iter().chain(&b).all(|x| x.is_finite()));
 }
 
 #[test]

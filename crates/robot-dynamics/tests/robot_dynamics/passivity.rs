@@ -64,9 +64,15 @@ fn term_by_term<R: RigidBody, F: Friction>(
 }
 
 /// Checks one model and friction over a few states: bit for bit against
-/// inverse dynamics (at `q̇_r = q̇`), the term-by-term formula and the
-/// allocating wrapper.
+/// inverse dynamics (at `q̇_r = q̇`) and the allocating wrapper, and against
+/// the term-by-term formula bit for bit for a model in dense form (`dense`)
+/// and to round-off (`1e-12` relative) for one with a recursive passivity
+/// pass ([`SerialChain`]).
 fn check_bitwise<R: RigidBody, F: Friction>(model: &R, friction: &F) {
+    check(model, friction, true);
+}
+
+fn check<R: RigidBody, F: Friction>(model: &R, friction: &F, dense: bool) {
     let n = model.dof();
     let mut ws = DynamicsWorkspace::new(model);
     let mut out = vec![0.0; n];
@@ -75,11 +81,20 @@ fn check_bitwise<R: RigidBody, F: Friction>(model: &R, friction: &F) {
         let x = state(n, k);
         let [q, qd, qd_r, qdd_r] = &x;
         passivity_into(model, friction, &mut ws, q, qd, qd_r, qdd_r, &mut out).unwrap();
-        assert_eq!(
-            bits(&out),
-            bits(&term_by_term(model, friction, &x)),
-            "state {k}"
-        );
+        let want = term_by_term(model, friction, &x);
+        if dense {
+            assert_eq!(bits(&out), bits(&want), "state {k}");
+        } else {
+            let scale = want.iter().fold(1.0, |a: f64, v| a.max(v.abs()));
+            for i in 0..n {
+                assert!(
+                    (out[i] - want[i]).abs() <= 1e-12 * scale,
+                    "state {k} joint {i}: {} vs {}",
+                    out[i],
+                    want[i]
+                );
+            }
+        }
         assert_eq!(
             bits(&out),
             bits(&passivity(model, friction, q, qd, qd_r, qdd_r).unwrap())
@@ -116,20 +131,22 @@ fn equals_inverse_dynamics_and_the_term_by_term_formula_bit_for_bit() {
                 ViscousFriction::new(vec![0.3, 0.1]).unwrap(),
             ),
         );
-        check_bitwise(
+        check(
             &SerialChain::from_two_link_arm(&arm).unwrap(),
             &CoulombFriction::paper(),
+            false,
         );
     }
     for (_, chain) in chains() {
         let n = chain.dof();
-        check_bitwise(&chain, &NoFriction);
-        check_bitwise(
+        check(&chain, &NoFriction, false);
+        check(
             &chain,
             &FrictionModel::Sum(vec![
                 FrictionModel::Coulomb(CoulombFriction::uniform(n, 0.05).unwrap()),
                 FrictionModel::SmoothCoulomb(SmoothCoulomb::new(vec![0.02; n], 1e-3).unwrap()),
             ]),
+            false,
         );
     }
 }
