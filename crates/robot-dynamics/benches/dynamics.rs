@@ -4,14 +4,16 @@
 //! Panda-like (7 joints) chains, every evaluation with a workspace (no
 //! allocation). The chains go through the generic entry points
 //! (`forward_dynamics_into`, `inverse_dynamics_into`, `passivity_into`), so
-//! that the numbers are what a caller of the crate gets.
+//! that the numbers are what a caller of the crate gets. The `*_paths`
+//! groups time `SerialChain`'s own recursions and the two forward-dynamics
+//! routes, ABA against CRBA + nonlinear effects + Cholesky.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::DMatrix;
+use nalgebra::{Cholesky, DMatrix, DVector};
 use robot_dynamics::{
-    ChainSpec, DynamicsWorkspace, NoFriction, RigidBody, SerialChain, TwoLinkArm,
+    ChainSpec, DynamicsWorkspace, Inertia, Model, NoFriction, RigidBody, SerialChain, TwoLinkArm,
     forward_dynamics_into, inverse_dynamics_into, passivity_into,
 };
 
@@ -174,6 +176,75 @@ fn bench_model<R: RigidBody>(c: &mut Criterion, name: &str, model: &R) {
     group.finish();
 }
 
+/// `SerialChain`'s own methods, and forward dynamics by CRBA + Cholesky.
+fn bench_chain_paths(c: &mut Criterion, name: &str, chain: &SerialChain) {
+    let n = chain.dof();
+    let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
+    let qd: Vec<f64> = (0..n).map(|i| 0.7 - 0.2 * i as f64).collect();
+    let tau: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+    let qd_r: Vec<f64> = (0..n).map(|i| 0.5 - 0.1 * i as f64).collect();
+    let mut ws = chain.workspace();
+    let mut out = vec![0.0; n];
+    let mut m = DMatrix::zeros(n, n);
+    let mut rhs = DVector::zeros(n);
+    let mut group = c.benchmark_group(format!("{name}_paths"));
+    group.bench_function("rnea", |b| {
+        b.iter(|| {
+            chain
+                .rnea_into(
+                    &mut ws,
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&tau),
+                    &mut out,
+                )
+                .unwrap()
+        })
+    });
+    group.bench_function("passivity_rnea", |b| {
+        b.iter(|| {
+            chain
+                .passivity_rnea_into(
+                    &mut ws,
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&qd_r),
+                    black_box(&tau),
+                    &mut out,
+                )
+                .unwrap()
+        })
+    });
+    group.bench_function("aba", |b| {
+        b.iter(|| {
+            chain
+                .aba_into(
+                    &mut ws,
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&tau),
+                    &mut out,
+                )
+                .unwrap()
+        })
+    });
+    group.bench_function("crba_cholesky", |b| {
+        b.iter(|| {
+            chain.inertia_into(&mut ws, black_box(&q), &mut m).unwrap();
+            chain
+                .nonlinear_effects_into(&mut ws, black_box(&q), black_box(&qd), &mut out)
+                .unwrap();
+            for i in 0..n {
+                rhs[i] = tau[i] - out[i];
+            }
+            let chol = Cholesky::new(std::mem::replace(&mut m, DMatrix::zeros(0, 0))).unwrap();
+            chol.solve_mut(&mut rhs);
+            m = chol.unpack_dirty();
+        })
+    });
+    group.finish();
+}
+
 fn benches(c: &mut Criterion) {
     let arm = TwoLinkArm::paper();
     bench_model(c, "two_link_closed_form", &arm);
@@ -181,6 +252,8 @@ fn benches(c: &mut Criterion) {
     bench_model(c, "seven_link_chain", &seven_link());
     bench_model(c, "ur5_chain", &chain(UR5));
     bench_model(c, "panda_chain", &chain(PANDA));
+    bench_chain_paths(c, "ur5", &chain(UR5));
+    bench_chain_paths(c, "panda", &chain(PANDA));
 }
 
 criterion_group!(dynamics, benches);

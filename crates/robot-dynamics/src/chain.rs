@@ -131,7 +131,8 @@ struct Link {
 /// * `G(q)`, inverse dynamics and the passivity term `M q̈_r + V q̇_r + G`
 ///   by the recursive Newton–Euler algorithm (RNEA, and its passivity form),
 ///   `O(n)` ([`SerialChain::rnea_into`], [`SerialChain::passivity_rnea_into`]);
-/// * forward dynamics by the articulated-body algorithm (ABA), `O(n)`
+/// * forward dynamics by CRBA + RNEA + Cholesky (the faster at 6–7 joints),
+///   and by the articulated-body algorithm (ABA), `O(n)`
 ///   ([`SerialChain::aba_into`]);
 /// * `Ṁ = ∂M/∂q · q̇` exactly by forward-mode dual numbers through the
 ///   kinematics, independently of `V`, and `U = −Σ_i m_i gᵀ c_i(q)`.
@@ -710,7 +711,14 @@ impl SerialChain {
         check_len("f_star", out, n)?;
         Self::check_ws(ws, n)?;
         self.load_bodies(ws, q);
-        recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd_r, Some(qdd_r), out);
+        recursive::passivity(
+            &mut ws.bodies,
+            &self.spec.gravity,
+            qd,
+            qd_r,
+            Some(qdd_r),
+            out,
+        );
         Ok(())
     }
 
@@ -895,7 +903,14 @@ impl Coriolis for SerialChain {
         Self::check_ws(ws, n)?;
         dense.check_dof(n)?;
         self.load_bodies(ws, q);
-        recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd_r, Some(qdd_r), out);
+        recursive::passivity(
+            &mut ws.bodies,
+            &self.spec.gravity,
+            qd,
+            qd_r,
+            Some(qdd_r),
+            out,
+        );
         for (o, b) in out.iter_mut().zip(bias) {
             *o += b;
         }
@@ -905,8 +920,12 @@ impl Coriolis for SerialChain {
         Ok(())
     }
 
-    /// The articulated-body algorithm ([`SerialChain::aba_into`]) on
-    /// `τ − F − τ_d`, `O(n)`; `dense` is not used.
+    /// CRBA and the nonlinear effects `V q̇ + G` (RNEA at `q̈ = 0`) on one
+    /// forward-kinematics pass, then the Cholesky solve of `dense` (its
+    /// backend, its singularity test) with the right-hand side
+    /// `((τ_i − (V q̇ + G)_i) − F_i) − τ_d,i`. At 6–7 joints this is faster
+    /// than the articulated-body algorithm ([`SerialChain::aba_into`],
+    /// `docs/performance.md`).
     fn forward_dynamics_terms_into(
         &self,
         ws: &mut ChainWorkspace,
@@ -932,16 +951,18 @@ impl Coriolis for SerialChain {
         check_len("qdd", qdd, n)?;
         Self::check_ws(ws, n)?;
         dense.check_dof(n)?;
+        self.load_bodies(ws, q);
+        recursive::crba(&ws.bodies, dense.inertia_mut().as_mut_slice());
         let rhs = dense.rhs_mut();
+        recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd, None, rhs);
         for i in 0..n {
-            let mut r = tau[i] - friction[i];
+            let mut r = tau[i] - rhs[i] - friction[i];
             if let Some(d) = tau_d {
                 r -= d[i];
             }
             rhs[i] = r;
         }
-        self.load_bodies(ws, q);
-        recursive::aba(&mut ws.bodies, &self.spec.gravity, qd, rhs, qdd)
+        dense.cholesky_solve_into(qdd)
     }
 }
 

@@ -1,6 +1,14 @@
 //! Forward and inverse dynamics of Eq. (1) and the passivity-form term `f*`
 //! of Eq. (5), built on the model traits, with a reusable
 //! [`DynamicsWorkspace`] so that an evaluation does no heap allocation.
+//!
+//! Each entry point computes the friction `F(q̇)` and hands the rigid-body
+//! part to a hook of [`Coriolis`]: [`Coriolis::forward_dynamics_terms_into`]
+//! and [`Coriolis::passivity_terms_into`]. Their provided implementations
+//! (`dense_forward`, `dense_passivity` below) use the dense `M`, `V`, `G`
+//! (the closed-form [`TwoLinkArm`](crate::TwoLinkArm)); a
+//! [`SerialChain`](crate::SerialChain) overrides them with its `O(n)`
+//! recursions (CRBA, RNEA, passivity RNEA).
 
 use nalgebra::{Cholesky, DMatrix, DVector};
 
@@ -77,6 +85,58 @@ impl DenseScratch {
     /// The length-`n` right-hand-side buffer.
     pub fn rhs_mut(&mut self) -> &mut [f64] {
         self.rhs.as_mut_slice()
+    }
+
+    /// Solves `M x = rhs` by the Cholesky backend, with `M` and the
+    /// right-hand side in this scratch, into `qdd`; `M` is overwritten with
+    /// its factor. A pivot `L_jj²` below [`SINGULAR_PIVOT_RATIO`] times the
+    /// largest diagonal entry of `M` is [`DynamicsError::SingularInertia`]
+    /// (`qdd` is then left as is).
+    pub(crate) fn cholesky_solve_into(&mut self, qdd: &mut [f64]) -> Result<(), DynamicsError> {
+        let n = self.dof();
+        let scale = (0..n).map(|i| self.m[(i, i)]).fold(0.0_f64, f64::max);
+        let is_singular = |l: &DMatrix<f64>| {
+            !(scale.is_finite() && scale > 0.0)
+                || (0..n).any(|j| {
+                    let pivot = l[(j, j)] * l[(j, j)];
+                    pivot.is_nan() || pivot < SINGULAR_PIVOT_RATIO * scale
+                })
+        };
+        #[cfg(feature = "faer")]
+        let solved_by_faer = match &mut self.faer {
+            Some(scratch) => {
+                if !scratch.solve_in_place(&mut self.m, &mut self.rhs, is_singular) {
+                    return Err(DynamicsError::SingularInertia);
+                }
+                true
+            }
+            None => false,
+        };
+        #[cfg(not(feature = "faer"))]
+        let solved_by_faer = false;
+        if !solved_by_faer {
+            // `Cholesky::new` consumes its matrix and factorises in place;
+            // `unpack_dirty` hands the buffer back, so that the workspace keeps its
+            // allocation.
+            let m = std::mem::replace(&mut self.m, DMatrix::zeros(0, 0));
+            let Some(chol) = Cholesky::new(m) else {
+                // Error path only: the consumed buffer is re-allocated.
+                self.m = DMatrix::zeros(n, n);
+                return Err(DynamicsError::SingularInertia);
+            };
+            let singular = is_singular(chol.l_dirty());
+            if !singular {
+                chol.solve_mut(&mut self.rhs);
+            }
+            self.m = chol.unpack_dirty();
+            if singular {
+                return Err(DynamicsError::SingularInertia);
+            }
+        }
+        for (a, r) in qdd.iter_mut().zip(self.rhs.iter()) {
+            *a = *r;
+        }
+        Ok(())
     }
 
     /// Errors unless this scratch is for `n` joints.
@@ -174,8 +234,11 @@ fn check_out(what: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsErro
     Ok(())
 }
 
-/// Forward dynamics `q̈ = M(q)⁻¹ (τ − V(q, q̇) q̇ − G(q) − F(q̇) − τ_d)` by a
-/// Cholesky solve, without heap allocation.
+/// Forward dynamics `q̈ = M(q)⁻¹ (τ − V(q, q̇) q̇ − G(q) − F(q̇) − τ_d)`,
+/// without heap allocation: a Cholesky solve of the dense `M` (the
+/// workspace's [`CholeskyBackend`]), with `M` by the CRBA and `V q̇ + G` by
+/// the RNEA for a [`SerialChain`](crate::SerialChain) (through
+/// [`Coriolis::forward_dynamics_terms_into`]).
 ///
 /// `tau_d` is the disturbance torque of Eq. (1) (`None` for zero).
 /// Errors: wrong lengths, non-finite inputs, a singular `M`
@@ -217,7 +280,16 @@ where
     check_out("qdd", qdd, n)?;
 
     friction.friction_into(qd, &mut ws.f)?;
-    model.forward_dynamics_terms_into(&mut ws.model, &mut ws.dense, q, qd, tau, &ws.f, tau_d, qdd)?;
+    model.forward_dynamics_terms_into(
+        &mut ws.model,
+        &mut ws.dense,
+        q,
+        qd,
+        tau,
+        &ws.f,
+        tau_d,
+        qdd,
+    )?;
     if qdd.iter().any(|a| !a.is_finite()) {
         return Err(DynamicsError::NonFiniteResult { what: "qdd" });
     }
@@ -225,7 +297,9 @@ where
 }
 
 /// Inverse dynamics `τ = M(q) q̈ + V(q, q̇) q̇ + G(q) + F(q̇)` (no
-/// disturbance), without heap allocation.
+/// disturbance), without heap allocation: [`passivity_into`] at `q̇_r = q̇`,
+/// `q̈_r = q̈` without keeping `M` (for a [`SerialChain`](crate::SerialChain)
+/// the RNEA, `O(n)`).
 ///
 /// ```
 /// use robot_dynamics::{DynamicsWorkspace, NoFriction, TwoLinkArm, inverse_dynamics_into};
@@ -260,7 +334,17 @@ where
     // Inverse dynamics is the passivity form at q̇_r = q̇, q̈_r = q̈ (without
     // keeping M).
     friction.friction_into(qd, &mut ws.f)?;
-    model.passivity_terms_into(&mut ws.model, &mut ws.dense, q, qd, qd, qdd, &ws.f, false, tau)?;
+    model.passivity_terms_into(
+        &mut ws.model,
+        &mut ws.dense,
+        q,
+        qd,
+        qd,
+        qdd,
+        &ws.f,
+        false,
+        tau,
+    )?;
     if tau.iter().any(|t| !t.is_finite()) {
         return Err(DynamicsError::NonFiniteResult { what: "tau" });
     }
@@ -278,8 +362,12 @@ where
 /// out. With `q̇_r = q̇` and `q̈_r = q̈` it is [`inverse_dynamics_into`], bit
 /// for bit.
 ///
-/// Each entry is evaluated in the order
-/// `(G_i + F_i) + Σ_j (M_ij q̈_r,j + V_ij q̇_r,j)`, `j` ascending.
+/// For a model in dense form each entry is evaluated in the order
+/// `(G_i + F_i) + Σ_j (M_ij q̈_r,j + V_ij q̇_r,j)`, `j` ascending; a
+/// [`SerialChain`](crate::SerialChain) computes `M q̈_r + V q̇_r + G` in one
+/// `O(n)` passivity-RNEA pass, then adds `F` (and evaluates `M` by the CRBA
+/// for [`DynamicsWorkspace::last_inertia`]); see
+/// [`Coriolis::passivity_terms_into`].
 ///
 /// Errors: wrong lengths (of the workspace, `q`, `qd`, `qd_r`, `qdd_r` or
 /// `out`) and non-finite `q` or `qd`. `qd_r` and `qdd_r` are checked for
@@ -331,7 +419,17 @@ where
     check_out("f_star", out, n)?;
 
     friction.friction_into(qd, &mut ws.f)?;
-    model.passivity_terms_into(&mut ws.model, &mut ws.dense, q, qd, qd_r, qdd_r, &ws.f, true, out)
+    model.passivity_terms_into(
+        &mut ws.model,
+        &mut ws.dense,
+        q,
+        qd,
+        qd_r,
+        qdd_r,
+        &ws.f,
+        true,
+        out,
+    )
 }
 
 /// Allocating wrapper around [`passivity_into`].
@@ -429,49 +527,7 @@ where
         dense.rhs[i] = r;
     }
 
-    let scale = (0..n).map(|i| dense.m[(i, i)]).fold(0.0_f64, f64::max);
-    let is_singular = |l: &DMatrix<f64>| {
-        !(scale.is_finite() && scale > 0.0)
-            || (0..n).any(|j| {
-                let pivot = l[(j, j)] * l[(j, j)];
-                pivot.is_nan() || pivot < SINGULAR_PIVOT_RATIO * scale
-            })
-    };
-    #[cfg(feature = "faer")]
-    let solved_by_faer = match &mut dense.faer {
-        Some(scratch) => {
-            if !scratch.solve_in_place(&mut dense.m, &mut dense.rhs, is_singular) {
-                return Err(DynamicsError::SingularInertia);
-            }
-            true
-        }
-        None => false,
-    };
-    #[cfg(not(feature = "faer"))]
-    let solved_by_faer = false;
-    if !solved_by_faer {
-        // `Cholesky::new` consumes its matrix and factorises in place;
-        // `unpack_dirty` hands the buffer back, so that the workspace keeps its
-        // allocation.
-        let m = std::mem::replace(&mut dense.m, DMatrix::zeros(0, 0));
-        let Some(chol) = Cholesky::new(m) else {
-            // Error path only: the consumed buffer is re-allocated.
-            dense.m = DMatrix::zeros(n, n);
-            return Err(DynamicsError::SingularInertia);
-        };
-        let singular = is_singular(chol.l_dirty());
-        if !singular {
-            chol.solve_mut(&mut dense.rhs);
-        }
-        dense.m = chol.unpack_dirty();
-        if singular {
-            return Err(DynamicsError::SingularInertia);
-        }
-    }
-    for (a, r) in qdd.iter_mut().zip(dense.rhs.iter()) {
-        *a = *r;
-    }
-    Ok(())
+    dense.cholesky_solve_into(qdd)
 }
 
 /// The provided [`Coriolis::passivity_terms_into`]: dense `M`, `V`, `G`,

@@ -18,8 +18,9 @@ pub use checks::{
     symmetry_residual,
 };
 pub use dynamics::{
-    CholeskyBackend, DenseScratch, DynamicsWorkspace, FAER_MIN_DOF, SINGULAR_PIVOT_RATIO, forward_dynamics,
-    forward_dynamics_into, inverse_dynamics, inverse_dynamics_into, passivity, passivity_into,
+    CholeskyBackend, DenseScratch, DynamicsWorkspace, FAER_MIN_DOF, SINGULAR_PIVOT_RATIO,
+    forward_dynamics, forward_dynamics_into, inverse_dynamics, inverse_dynamics_into, passivity,
+    passivity_into,
 };
 pub use error::DynamicsError;
 pub use friction::{
@@ -147,8 +148,8 @@ pub trait Coriolis: Model {
     /// The provided implementation evaluates the dense `M`, `V`, `G` into
     /// `dense` and solves with its Cholesky backend, the right-hand side
     /// summed as `(((τ_i − G_i) − F_i) − τ_d,i) − Σ_j V_ij q̇_j`. A model with
-    /// a recursive form overrides it ([`SerialChain`]: the articulated-body
-    /// algorithm, `O(n)`). Errors: wrong lengths, non-finite input, a
+    /// a recursive form overrides it ([`SerialChain`]: `M` by the CRBA and
+    /// `V q̇ + G` by the RNEA, then the same solve). Errors: wrong lengths, non-finite input, a
     /// singular `M` ([`DynamicsError::SingularInertia`]); `qdd` is not
     /// checked for finiteness (the caller does).
     fn forward_dynamics_terms_into(

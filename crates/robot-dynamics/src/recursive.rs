@@ -229,8 +229,7 @@ pub(crate) fn aba(
         }
     }
     if !(scale.is_finite() && scale > 0.0)
-        || b
-            .d
+        || b.d
             .iter()
             .any(|d| d.is_nan() || *d < SINGULAR_PIVOT_RATIO * scale)
     {

@@ -105,7 +105,9 @@ impl Motion {
     /// The six coordinates `(ω, v)`.
     #[inline]
     fn to_array(self) -> [f64; 6] {
-        [self.w[0], self.w[1], self.w[2], self.v[0], self.v[1], self.v[2]]
+        [
+            self.w[0], self.w[1], self.w[2], self.v[0], self.v[1], self.v[2],
+        ]
     }
 
     /// The unit motion along coordinate `k` of `(ω, v)`.
@@ -151,7 +153,9 @@ impl Force {
     /// The six coordinates `(n, f)`.
     #[inline]
     pub(crate) fn to_array(self) -> [f64; 6] {
-        [self.n[0], self.n[1], self.n[2], self.f[0], self.f[1], self.f[2]]
+        [
+            self.n[0], self.n[1], self.n[2], self.f[0], self.f[1], self.f[2],
+        ]
     }
 
     /// The force with coordinates `a = (n, f)`.
@@ -365,9 +369,7 @@ mod tests {
         // B + Bᵀ = v×* I − I v× (symmetric), checked on two motions.
         let bm = coriolis_body_matrix(&i, &v);
         let (x, y) = (motion(2.0), motion(-0.5));
-        let sym = |a: &Motion, b: &Motion| {
-            a.dot(&m6_apply(&bm, b)) + b.dot(&m6_apply(&bm, a))
-        };
+        let sym = |a: &Motion, b: &Motion| a.dot(&m6_apply(&bm, b)) + b.dot(&m6_apply(&bm, a));
         let idot = |a: &Motion, b: &Motion| {
             a.dot(&v.cross_force(&i.apply(b))) - a.dot(&i.apply(&v.cross(b)))
         };

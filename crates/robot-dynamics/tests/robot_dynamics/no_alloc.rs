@@ -6,8 +6,8 @@
 use nalgebra::DMatrix;
 use robot_dynamics::{
     CholeskyBackend, CoulombFriction, DynamicsWorkspace, Friction, FrictionModel, FrictionSum,
-    Inertia, InertiaDerivative, Model, PotentialEnergy, RigidBody, SerialChain, SmoothCoulomb, TwoLinkArm,
-    ViscousFriction, forward_dynamics_into, inverse_dynamics_into, passivity_into,
+    Inertia, InertiaDerivative, Model, PotentialEnergy, RigidBody, SerialChain, SmoothCoulomb,
+    TwoLinkArm, ViscousFriction, forward_dynamics_into, inverse_dynamics_into, passivity_into,
 };
 
 use super::pinocchio::fixtures;
@@ -120,7 +120,9 @@ fn assert_chain_methods_do_not_allocate(chain: &SerialChain) {
     let info = allocation_counter::measure(|| {
         for _ in 0..3 {
             chain.rnea_into(&mut ws, &q, &qd, &t, &mut a).unwrap();
-            chain.nonlinear_effects_into(&mut ws, &q, &qd, &mut b).unwrap();
+            chain
+                .nonlinear_effects_into(&mut ws, &q, &qd, &mut b)
+                .unwrap();
             chain
                 .passivity_rnea_into(&mut ws, &q, &qd, &t, &qd, &mut b)
                 .unwrap();

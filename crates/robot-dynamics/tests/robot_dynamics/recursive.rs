@@ -3,15 +3,22 @@
 //! entry points and `SerialChain`'s own methods, against the dual-number /
 //! Jacobian oracle (`SerialChain::oracle_*`) over random 2–8-joint chains.
 
+// Exact comparisons (outputs left untouched, identical paths) are the point
+// in places.
+#![allow(clippy::float_cmp)]
+
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use robot_dynamics::{
     ChainSpec, Coriolis, DynamicsError, DynamicsWorkspace, Gravity, Inertia, JointKind, JointSpec,
-    LinkSpec, Model, NoFriction, Origin, SerialChain, forward_dynamics_into,
-    inverse_dynamics_into, passivity_into,
+    LinkSpec, Model, NoFriction, Origin, SerialChain, forward_dynamics_into, inverse_dynamics_into,
+    passivity_into,
 };
 
 use super::chain::{chain_strategy_up_to, config, state_strategy};
+
+/// A chain, `(q, q̇)`, `(q̇_r, q̈_r)` and `τ`.
+type Case = (ChainSpec, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
 fn amax(x: &[f64]) -> f64 {
     x.iter().fold(0.0, |a: f64, v| a.max(v.abs()))
@@ -35,7 +42,7 @@ fn oracle_sum(chain: &SerialChain, q: &[f64], qd: &[f64], y: &[f64], x: &[f64]) 
 }
 
 /// A chain, a state `(q, q̇)` and three more vectors (`q̇_r`, `q̈_r`, `τ`).
-fn case() -> impl Strategy<Value = (ChainSpec, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> {
+fn case() -> impl Strategy<Value = Case> {
     chain_strategy_up_to(8)
         .prop_flat_map(|spec| {
             let n = spec.joints.len();
@@ -95,11 +102,15 @@ proptest! {
             prop_assert!((r[i] - tau[i]).abs() <= 1e-10 * size, "ABA joint {}: {} vs {}", i, r[i], tau[i]);
         }
 
-        // The generic entry points take the recursive paths.
+        // The generic entry points take the recursive paths (forward
+        // dynamics: CRBA + RNEA + Cholesky, the same residual bound).
         let mut dws = DynamicsWorkspace::new(&chain);
         let mut a = vec![0.0; n];
         forward_dynamics_into(&chain, &NoFriction, &mut dws, &q, &qd, &tau, None, &mut a).unwrap();
-        prop_assert_eq!(&a, &qdd);
+        let r = oracle_sum(&chain, &q, &qd, &qd, &a);
+        for i in 0..n {
+            prop_assert!((r[i] - tau[i]).abs() <= 1e-10 * size, "forward joint {}: {} vs {}", i, r[i], tau[i]);
+        }
         inverse_dynamics_into(&chain, &NoFriction, &mut dws, &q, &qd, &qdd_r, &mut out).unwrap();
         let mut b = vec![0.0; n];
         chain.rnea_into(&mut ws, &q, &qd, &qdd_r, &mut b).unwrap();
@@ -196,28 +207,54 @@ fn the_recursions_reject_bad_input_by_name() {
     let mut ws = chain.workspace();
     let (ok, short, nan) = ([0.1, 0.2], [0.1], [0.0, f64::NAN]);
     let mut out = [0.0; 2];
-    let mismatch = |r: Result<(), DynamicsError>, what: &str| {
-        matches!(r, Err(DynamicsError::DimensionMismatch { what: w, .. }) if w == what)
-    };
-    let non_finite = |r: Result<(), DynamicsError>, what: &str| {
-        matches!(r, Err(DynamicsError::NonFinite { what: w, index: 1, .. }) if w == what)
-    };
-    assert!(mismatch(chain.rnea_into(&mut ws, &short, &ok, &ok, &mut out), "q"));
-    assert!(non_finite(chain.rnea_into(&mut ws, &ok, &ok, &nan, &mut out), "qdd"));
-    assert!(mismatch(chain.rnea_into(&mut ws, &ok, &ok, &ok, &mut [0.0; 3]), "tau"));
-    assert!(non_finite(chain.nonlinear_effects_into(&mut ws, &ok, &nan, &mut out), "qd"));
-    assert!(mismatch(chain.passivity_rnea_into(&mut ws, &ok, &ok, &short, &ok, &mut out), "qd_r"));
-    assert!(mismatch(chain.passivity_rnea_into(&mut ws, &ok, &ok, &ok, &short, &mut out), "qdd_r"));
-    assert!(non_finite(chain.aba_into(&mut ws, &ok, &ok, &nan, &mut out), "tau"));
-    assert!(mismatch(chain.aba_into(&mut ws, &ok, &ok, &ok, &mut [0.0; 1]), "qdd"));
+    let mismatch = |r: Result<(), DynamicsError>, what: &str| matches!(r, Err(DynamicsError::DimensionMismatch { what: w, .. }) if w == what);
+    let non_finite = |r: Result<(), DynamicsError>, what: &str| matches!(r, Err(DynamicsError::NonFinite { what: w, index: 1, .. }) if w == what);
+    assert!(mismatch(
+        chain.rnea_into(&mut ws, &short, &ok, &ok, &mut out),
+        "q"
+    ));
+    assert!(non_finite(
+        chain.rnea_into(&mut ws, &ok, &ok, &nan, &mut out),
+        "qdd"
+    ));
+    assert!(mismatch(
+        chain.rnea_into(&mut ws, &ok, &ok, &ok, &mut [0.0; 3]),
+        "tau"
+    ));
+    assert!(non_finite(
+        chain.nonlinear_effects_into(&mut ws, &ok, &nan, &mut out),
+        "qd"
+    ));
+    assert!(mismatch(
+        chain.passivity_rnea_into(&mut ws, &ok, &ok, &short, &ok, &mut out),
+        "qd_r"
+    ));
+    assert!(mismatch(
+        chain.passivity_rnea_into(&mut ws, &ok, &ok, &ok, &short, &mut out),
+        "qdd_r"
+    ));
+    assert!(non_finite(
+        chain.aba_into(&mut ws, &ok, &ok, &nan, &mut out),
+        "tau"
+    ));
+    assert!(mismatch(
+        chain.aba_into(&mut ws, &ok, &ok, &ok, &mut [0.0; 1]),
+        "qdd"
+    ));
     let mut ws3 = {
         let mut s = chain.spec().clone();
         s.joints.push(s.joints[1]);
         s.links.push(s.links[1]);
         SerialChain::new(s).unwrap().workspace()
     };
-    assert!(mismatch(chain.aba_into(&mut ws3, &ok, &ok, &ok, &mut out), "workspace"));
+    assert!(mismatch(
+        chain.aba_into(&mut ws3, &ok, &ok, &ok, &mut out),
+        "workspace"
+    ));
     assert!(mismatch(chain.oracle_inertia(&short).map(|_| ()), "q"));
-    assert!(non_finite(chain.oracle_coriolis(&ok, &nan).map(|_| ()), "qd"));
+    assert!(non_finite(
+        chain.oracle_coriolis(&ok, &nan).map(|_| ()),
+        "qd"
+    ));
     assert_eq!(out, [0.0; 2], "output written on error");
 }
