@@ -178,10 +178,14 @@ fn f_star_as_written_out<R: RigidBody, F: Friction>(
 }
 
 /// `ComputedTorque`'s `f*` and `τ = f* + K_v α − u_R` equal the written-out
-/// formula bit for bit (the closed loop is pinned byte for byte).
-fn assert_computed_torque_bitwise<R: RigidBody + Clone, F: Friction + Clone>(
+/// formula from the model's dense `M`, `V`, `G` within `rel` (relative to
+/// the largest `|f*_i|`): bit for bit (`rel = 0`) for models whose
+/// passivity term is that dense formula (the closed loop is pinned byte for
+/// byte), to round-off for a chain, whose term is one recursive pass.
+fn assert_computed_torque_matches<R: RigidBody + Clone, F: Friction + Clone>(
     model: R,
     friction: F,
+    rel: f64,
 ) {
     let gains = Gains::paper();
     let mut ct = ComputedTorque::new(model.clone(), friction.clone(), gains.clone()).unwrap();
@@ -197,15 +201,35 @@ fn assert_computed_torque_bitwise<R: RigidBody + Clone, F: Friction + Clone>(
         ct.update(0.0, 1e-3, Measurement { q: &q, dq: &qd }, refs(), &mut tau)
             .unwrap();
         let want = f_star_as_written_out(&model, &friction, &gains.lambda, &q, &qd);
-        assert_eq!(
-            ct.f_star().iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
-            want.map(f64::to_bits),
-            "q = {q:?}, qd = {qd:?}"
-        );
         let tel = ct.telemetry();
-        for i in 0..2 {
-            let t = want[i] + gains.kv[i] * tel.alpha[i] - tel.u_r[i];
-            assert_eq!(tau[i].to_bits(), t.to_bits(), "q = {q:?}, qd = {qd:?}");
+        let tau_want: Vec<f64> = (0..2)
+            .map(|i| want[i] + gains.kv[i] * tel.alpha[i] - tel.u_r[i])
+            .collect();
+        if rel == 0.0 {
+            assert_eq!(
+                ct.f_star().iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                want.map(f64::to_bits),
+                "q = {q:?}, qd = {qd:?}"
+            );
+            for i in 0..2 {
+                assert_eq!(
+                    tau[i].to_bits(),
+                    tau_want[i].to_bits(),
+                    "q = {q:?}, qd = {qd:?}"
+                );
+            }
+        } else {
+            let scale = want.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+            for i in 0..2 {
+                assert!(
+                    (ct.f_star()[i] - want[i]).abs() <= rel * scale,
+                    "q = {q:?}, qd = {qd:?}"
+                );
+                assert!(
+                    (tau[i] - tau_want[i]).abs() <= rel * scale,
+                    "q = {q:?}, qd = {qd:?}"
+                );
+            }
         }
     }
 }
@@ -213,11 +237,13 @@ fn assert_computed_torque_bitwise<R: RigidBody + Clone, F: Friction + Clone>(
 #[test]
 fn computed_torque_is_the_written_out_formula_bit_for_bit() {
     let arm = TwoLinkArm::paper();
-    assert_computed_torque_bitwise(arm, NoFriction);
-    assert_computed_torque_bitwise(arm, CoulombFriction::paper());
+    assert_computed_torque_matches(arm, NoFriction, 0.0);
+    assert_computed_torque_matches(arm, CoulombFriction::paper(), 0.0);
+    // The chain's passivity term is one recursive (RNEA) pass, not the dense
+    // formula: the same value to round-off.
     let chain = SerialChain::from_two_link_arm(&arm).unwrap();
-    assert_computed_torque_bitwise(chain.clone(), NoFriction);
-    assert_computed_torque_bitwise(chain, CoulombFriction::paper());
+    assert_computed_torque_matches(chain.clone(), NoFriction, 1e-12);
+    assert_computed_torque_matches(chain, CoulombFriction::paper(), 1e-12);
 }
 
 fn ratfc(seed: u64, n_l: (usize, usize)) -> Tfcmac {
