@@ -3,13 +3,13 @@
 //! `docs/robustness.md` (and its box plot) from the results, so that the page
 //! always describes the controllers of `paper.toml`.
 
-use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
 use sim::spec::{SweepParam, SweepSpec};
 use sim::{Experiment, RunOptions, Scenario};
 
+use crate::doc::{self, Block};
 use crate::error::Error;
 use crate::files;
 use crate::format::significant;
@@ -206,15 +206,6 @@ fn e3(v: f64) -> String {
     format!("{v:.2e}")
 }
 
-fn table(out: &mut String, head: &[String], rows: &[Vec<String>]) {
-    let _ = writeln!(out, "| {} |", head.join(" | "));
-    let _ = writeln!(out, "|{}", "---|".repeat(head.len()));
-    for r in rows {
-        let _ = writeln!(out, "| {} |", r.join(" | "));
-    }
-    out.push('\n');
-}
-
 fn render(
     names: &[String],
     rows: &[(String, Vec<Cell>)],
@@ -224,164 +215,164 @@ fn render(
     factor_samples: usize,
     factors: &[(&str, Vec<String>, sim::build::SweepSummary)],
 ) -> String {
-    let mut o = String::new();
     let head = |first: &str| {
         std::iter::once(first.to_owned())
             .chain(names.iter().map(|n| format!("`{n}`")))
             .collect::<Vec<_>>()
     };
-    o.push_str(
-        "# Robustness: faults, uncertainty and a Monte Carlo study\n\n\
-         This page is written by `cargo xtask robustness` from the runs it \
-         describes; rerun it after changing a controller (every scenario here \
-         extends `crates/sim/scenarios/paper.toml`, so it runs the controllers \
-         of Table 1). The paper claims robustness to \"parameter disturbances, \
-         external interference and unmodeled dynamics\" but shows one nominal \
-         run.\n\n## How to reproduce\n\n```sh\ncargo xtask robustness    \
-         # this page; --samples N, --factor-samples N, --dry-run\n\
-         cargo run --release -p sim-cli -- compare crates/sim/scenarios/faults-delay.toml -o out   \
-         # one fault scenario\n```\n\n\
-         Every fault scenario is `paper.toml` plus a `[faults]` table (keys: \
-         the `sim::spec::faults` module docs); all carry `error_bound = 1.0` \
-         rad, so a run whose error leaves ±1 rad is stopped and reported \
-         instead of running on.\n\n",
-    );
-    table(
-        &mut o,
-        &["file".to_owned(), "fault".to_owned()],
-        &FAULTS
+    let para = |s: &str| Block::Para(s.to_owned());
+    let fault_table = |f: &dyn Fn(&Cell) -> String| Block::Table {
+        header: head("scenario"),
+        rows: rows
             .iter()
-            .map(|(f, d)| vec![format!("`{f}`"), (*d).to_owned()])
-            .collect::<Vec<_>>(),
-    );
-    o.push_str(
-        "## Fault runs (10 s, 1 kHz)\n\nJoint-averaged position RMSE \
-         `sqrt((RMSE_1² + RMSE_2²)/2)` (rad) over the whole run:\n\n",
-    );
-    let cells = |f: &dyn Fn(&Cell) -> String| {
-        rows.iter()
             .map(|(name, cells)| {
                 std::iter::once(name.clone())
                     .chain(cells.iter().map(f))
-                    .collect::<Vec<_>>()
+                    .collect()
             })
-            .collect::<Vec<_>>()
+            .collect(),
     };
-    table(
-        &mut o,
-        &head("scenario"),
-        &cells(&|c| match c.rmse {
+    let mut factor_rows = vec![
+        std::iter::once(format!("all ({samples} samples)"))
+            .chain(summary.controllers.iter().map(factor_cell))
+            .collect::<Vec<_>>(),
+    ];
+    for (name, keys, s) in factors {
+        let drawn: Vec<String> = keys.iter().map(|k| format!("`{k}`")).collect();
+        factor_rows.push(
+            std::iter::once(format!("{name}: {}", drawn.join(", ")))
+                .chain(s.controllers.iter().map(factor_cell))
+                .collect(),
+        );
+    }
+    let mut readings: Vec<String> = summary
+        .controllers
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.failures > 0)
+        .map(|(i, c)| {
+            let causes: Vec<String> = factors
+                .iter()
+                .filter(|(_, _, s)| s.controllers[i].failures > 0)
+                .map(|(name, _, s)| {
+                    format!("{name} ({} of {factor_samples})", s.controllers[i].failures)
+                })
+                .collect();
+            format!(
+                "`{}` fails on {} of {samples} samples; alone, {}.",
+                c.controller,
+                c.failures,
+                if causes.is_empty() {
+                    "no single factor makes it fail (only their combination does)".to_owned()
+                } else {
+                    format!("these factors make it fail: {}", causes.join("; "))
+                }
+            )
+        })
+        .collect();
+    if readings.is_empty() {
+        readings.push("No controller fails on any sample.".to_owned());
+    }
+    let blocks = vec![
+        Block::Heading(1, "Robustness: faults, uncertainty and a Monte Carlo study".to_owned()),
+        para(
+            "This page is written by `cargo xtask robustness` from the runs it \
+             describes; rerun it after changing a controller (every scenario here \
+             extends `crates/sim/scenarios/paper.toml`, so it runs the controllers \
+             of Table 1). The paper claims robustness to \"parameter disturbances, \
+             external interference and unmodeled dynamics\" but shows one nominal \
+             run.",
+        ),
+        Block::Heading(2, "How to reproduce".to_owned()),
+        Block::Code(
+            "cargo xtask robustness    # this page; --samples N, --factor-samples N, --dry-run\n\
+             cargo run --release -p sim-cli -- compare crates/sim/scenarios/faults-delay.toml -o out   \
+             # one fault scenario"
+                .to_owned(),
+        ),
+        para(
+            "Every fault scenario is `paper.toml` plus a `[faults]` table (keys: \
+             the `sim::spec::faults` module docs); all carry `error_bound = 1.0` \
+             rad, so a run whose error leaves ±1 rad is stopped and reported \
+             instead of running on.",
+        ),
+        Block::Table {
+            header: vec!["file".to_owned(), "fault".to_owned()],
+            rows: FAULTS
+                .iter()
+                .map(|(f, d)| vec![format!("`{f}`"), (*d).to_owned()])
+                .collect(),
+        },
+        Block::Heading(2, "Fault runs (10 s, 1 kHz)".to_owned()),
+        para(
+            "Joint-averaged position RMSE `sqrt((RMSE_1² + RMSE_2²)/2)` (rad) over \
+             the whole run:",
+        ),
+        fault_table(&|c| match c.rmse {
             Ok(v) => e3(v),
             Err(t) => format!("stopped at t = {} s", significant(t, 3)),
         }),
-    );
-    o.push_str("Worst error after settling, `max_j max_(t ≥ 1 s) |e_j|` (rad):\n\n");
-    table(
-        &mut o,
-        &head("scenario"),
-        &cells(&|c| c.max_after.map_or_else(|| "—".to_owned(), e3)),
-    );
-    o.push_str(
-        "Peak commanded torque `max_(j,k) |τ_j(t_k)|` (N·m; for a stopped run, \
-         up to the stop). With torque limits the applied torque is clipped, \
-         the commanded one is not:\n\n",
-    );
-    table(
-        &mut o,
-        &head("scenario"),
-        &cells(&|c| significant(c.peak_tau, 3)),
-    );
-
-    let _ = write!(
-        o,
-        "## Monte Carlo sweep ({samples} samples)\n\n\
-         `crates/sim/scenarios/sweep-paper.toml`, seed {SEED}; each sample draws\n\n"
-    );
-    for p in &spec.params {
-        let _ = writeln!(o, "- `{}` ~ {}", p.key, dist(&p.dist));
-    }
-    o.push_str(
-        "\nComputed-torque is built on each sample's drawn plant (its exact \
-         model), so it stays the upper bracket. A failed sample (|e| > 1 rad, \
-         or a non-finite state) is excluded from the statistics and counted.\n\n",
-    );
-    stats_table(&mut o, summary);
-    o.push_str(
-        "![Box plot of the RMSE per controller](robustness-boxplot.svg)\n\n\
-         Box plot (`docs/robustness-boxplot.svg`): quartiles with a line at \
-         the median, whiskers to 1.5 IQR, outliers as points, failed samples \
-         counted under the box.\n\n",
-    );
-
-    let _ = write!(
-        o,
-        "## What causes the failures: one factor at a time ({factor_samples} samples each)\n\n\
-         The same sweep with only one group of its parameters drawn, the \
-         others at their nominal values (seed {SEED}). Failures per controller, \
-         then the median and p95 RMSE (rad) of the runs that did not fail:\n\n"
-    );
-    let mut rows = Vec::new();
-    let mut all = vec![format!("all ({samples} samples)")];
-    for c in &summary.controllers {
-        all.push(factor_cell(c));
-    }
-    rows.push(all);
-    for (name, keys, s) in factors {
-        let mut r = vec![format!(
-            "{name}: {}",
-            keys.iter()
-                .map(|k| format!("`{k}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )];
-        for c in &s.controllers {
-            r.push(factor_cell(c));
-        }
-        rows.push(r);
-    }
-    table(&mut o, &head("drawn"), &rows);
-    o.push_str("Readings (computed from the tables above):\n\n");
-    for (i, c) in summary.controllers.iter().enumerate() {
-        if c.failures == 0 {
-            continue;
-        }
-        let causes: Vec<String> = factors
-            .iter()
-            .filter(|(_, _, s)| s.controllers[i].failures > 0)
-            .map(|(name, _, s)| {
-                format!("{name} ({} of {factor_samples})", s.controllers[i].failures)
-            })
-            .collect();
-        let _ = writeln!(
-            o,
-            "- `{}` fails on {} of {samples} samples; alone, {}.",
-            c.controller,
-            c.failures,
-            if causes.is_empty() {
-                "no single factor makes it fail (only their combination does)".to_owned()
-            } else {
-                format!("these factors make it fail: {}", causes.join("; "))
-            }
-        );
-    }
-    if summary.controllers.iter().all(|c| c.failures == 0) {
-        o.push_str("- No controller fails on any sample.\n");
-    }
-    o.push_str(
-        "\n## What the tests check\n\n\
-         `crates/sim/tests/sim/robustness.rs` checks each fault against an \
-         independent reconstruction and shows it failing on a wrong input: \
-         payload timing, delay (and not a shift of one sample less), noise \
-         statistics and seeding, torque limits and saturation counts, model \
-         mismatch, disturbance steps and bursts, the error bound and \
-         non-finite divergence, and sweeps (identical records for 1–3 \
-         threads, shards merging into the unsharded summary). \
-         `robustness_input.rs`: every bad `[faults]`/`[sweep]` value is a \
-         one-line error naming its key. `parser_fuzz.rs`: hostile files never \
-         panic. `robustness_no_alloc.rs`: the fault loop allocates nothing per \
-         sample.\n",
-    );
-    o
+        para("Worst error after settling, `max_j max_(t ≥ 1 s) |e_j|` (rad):"),
+        fault_table(&|c| c.max_after.map_or_else(|| "—".to_owned(), e3)),
+        para(
+            "Peak commanded torque `max_(j,k) |τ_j(t_k)|` (N·m; for a stopped run, \
+             up to the stop). With torque limits the applied torque is clipped, \
+             the commanded one is not:",
+        ),
+        fault_table(&|c| significant(c.peak_tau, 3)),
+        Block::Heading(2, format!("Monte Carlo sweep ({samples} samples)")),
+        Block::Para(format!(
+            "`crates/sim/scenarios/sweep-paper.toml`, seed {SEED}; each sample draws"
+        )),
+        Block::List(
+            spec.params
+                .iter()
+                .map(|p| format!("`{}` ~ {}", p.key, dist(&p.dist)))
+                .collect(),
+        ),
+        para(
+            "Computed-torque is built on each sample's drawn plant (its exact \
+             model), so it stays the upper bracket. A failed sample (|e| > 1 rad, \
+             or a non-finite state) is excluded from the statistics and counted.",
+        ),
+        stats_table(summary),
+        para("![Box plot of the RMSE per controller](robustness-boxplot.svg)"),
+        para(
+            "Box plot (`docs/robustness-boxplot.svg`): quartiles with a line at \
+             the median, whiskers to 1.5 IQR, outliers as points, failed samples \
+             counted under the box.",
+        ),
+        Block::Heading(
+            2,
+            format!("What causes the failures: one factor at a time ({factor_samples} samples each)"),
+        ),
+        Block::Para(format!(
+            "The same sweep with only one group of its parameters drawn, the \
+             others at their nominal values (seed {SEED}). Failures per controller, \
+             then the median and p95 RMSE (rad) of the runs that did not fail:"
+        )),
+        Block::Table {
+            header: head("drawn"),
+            rows: factor_rows,
+        },
+        para("Readings (computed from the tables above):"),
+        Block::List(readings),
+        Block::Heading(2, "What the tests check".to_owned()),
+        para(
+            "`crates/sim/tests/sim/robustness.rs` checks each fault against an \
+             independent reconstruction and shows it failing on a wrong input: \
+             payload timing, delay (and not a shift of one sample less), noise \
+             statistics and seeding, torque limits and saturation counts, model \
+             mismatch, disturbance steps and bursts, the error bound and \
+             non-finite divergence, and sweeps (identical records for 1–3 \
+             threads, shards merging into the unsharded summary). \
+             `robustness_input.rs`: every bad `[faults]`/`[sweep]` value is a \
+             one-line error naming its key. `parser_fuzz.rs`: hostile files never \
+             panic. `robustness_no_alloc.rs`: the fault loop allocates nothing per \
+             sample.",
+        ),
+    ];
+    doc::markdown(&blocks)
 }
 
 fn dist(d: &sim::spec::Distribution) -> String {
@@ -398,7 +389,7 @@ fn factor_cell(c: &sim::build::ControllerStats) -> String {
     }
 }
 
-fn stats_table(o: &mut String, s: &sim::build::SweepSummary) {
+fn stats_table(s: &sim::build::SweepSummary) -> Block {
     let head: Vec<String> = [
         "controller",
         "ok",
@@ -430,7 +421,7 @@ fn stats_table(o: &mut String, s: &sim::build::SweepSummary) {
             ]
         })
         .collect();
-    table(o, &head, &rows);
+    Block::Table { header: head, rows }
 }
 
 /// Checks that the nominal row of the page's first table is Table 1 of the

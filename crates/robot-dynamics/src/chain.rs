@@ -28,7 +28,7 @@ use crate::recursive::{self, Bodies};
 use crate::spatial::{BodyInertia, Motion};
 use crate::{
     Coriolis, DenseScratch, DynamicsError, Gravity, Inertia, InertiaDerivative, Model,
-    PotentialEnergy, TwoLinkArm, check_vector,
+    PotentialEnergy, TwoLinkArm, check_len, check_vector,
 };
 
 type V3<S> = [S; 3];
@@ -643,18 +643,6 @@ impl Model for SerialChain {
             p_d: vec![Dual::default(); n],
         }
     }
-}
-
-/// Errors unless `x` has length `n` (an output or a reference, not checked for finiteness).
-fn check_len(what: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
-    if x.len() != n {
-        return Err(DynamicsError::DimensionMismatch {
-            what,
-            expected: n,
-            got: x.len(),
-        });
-    }
-    Ok(())
 }
 
 impl SerialChain {

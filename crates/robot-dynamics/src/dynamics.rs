@@ -12,7 +12,9 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector};
 
-use crate::{Coriolis, DynamicsError, Friction, Gravity, Inertia, Model, RigidBody, check_vector};
+use crate::{
+    Coriolis, DynamicsError, Friction, Gravity, Inertia, Model, RigidBody, check_len, check_vector,
+};
 
 /// Smallest admissible Cholesky pivot `L_jj²` relative to the largest diagonal
 /// entry of `M`; below it `M` is treated as singular.
@@ -223,17 +225,6 @@ impl<W> DynamicsWorkspace<W> {
     }
 }
 
-fn check_out(what: &'static str, x: &[f64], n: usize) -> Result<(), DynamicsError> {
-    if x.len() != n {
-        return Err(DynamicsError::DimensionMismatch {
-            what,
-            expected: n,
-            got: x.len(),
-        });
-    }
-    Ok(())
-}
-
 /// Forward dynamics `q̈ = M(q)⁻¹ (τ − V(q, q̇) q̇ − G(q) − F(q̇) − τ_d)`,
 /// without heap allocation: a Cholesky solve of the dense `M` (the
 /// workspace's [`CholeskyBackend`]), with `M` by the CRBA and `V q̇ + G` by
@@ -277,7 +268,7 @@ where
     if let Some(d) = tau_d {
         check_vector("tau_d", d, n)?;
     }
-    check_out("qdd", qdd, n)?;
+    check_len("qdd", qdd, n)?;
 
     friction.friction_into(qd, &mut ws.f)?;
     model.forward_dynamics_terms_into(
@@ -330,7 +321,7 @@ where
     check_vector("q", q, n)?;
     check_vector("qd", qd, n)?;
     check_vector("qdd", qdd, n)?;
-    check_out("tau", tau, n)?;
+    check_len("tau", tau, n)?;
     // Inverse dynamics is the passivity form at q̇_r = q̇, q̈_r = q̈ (without
     // keeping M).
     friction.friction_into(qd, &mut ws.f)?;
@@ -414,9 +405,9 @@ where
     ws.check_dof(n)?;
     check_vector("q", q, n)?;
     check_vector("qd", qd, n)?;
-    check_out("qd_r", qd_r, n)?;
-    check_out("qdd_r", qdd_r, n)?;
-    check_out("f_star", out, n)?;
+    check_len("qd_r", qd_r, n)?;
+    check_len("qdd_r", qdd_r, n)?;
+    check_len("f_star", out, n)?;
 
     friction.friction_into(qd, &mut ws.f)?;
     model.passivity_terms_into(
@@ -488,6 +479,23 @@ where
     Ok(tau)
 }
 
+/// Evaluates the dense `M(q)`, `V(q, q̇)` and `G(q)` into `dense`: the terms
+/// of the provided (dense) forward-dynamics and passivity hooks.
+fn dense_terms<R>(
+    model: &R,
+    ws: &mut R::Workspace,
+    dense: &mut DenseScratch,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(), DynamicsError>
+where
+    R: Inertia + Coriolis + Gravity + ?Sized,
+{
+    model.inertia_into(ws, q, &mut dense.m)?;
+    model.coriolis_into(ws, q, qd, &mut dense.v)?;
+    model.gravity_into(ws, q, &mut dense.g)
+}
+
 /// The provided [`Coriolis::forward_dynamics_terms_into`]: dense `M`, `V`,
 /// `G` and a Cholesky solve.
 pub(crate) fn dense_forward<R>(
@@ -507,14 +515,12 @@ where
     let n = model.dof();
     dense.check_dof(n)?;
     check_vector("tau", tau, n)?;
-    check_out("F", f, n)?;
+    check_len("F", f, n)?;
     if let Some(d) = tau_d {
         check_vector("tau_d", d, n)?;
     }
-    check_out("qdd", qdd, n)?;
-    model.inertia_into(ws, q, &mut dense.m)?;
-    model.coriolis_into(ws, q, qd, &mut dense.v)?;
-    model.gravity_into(ws, q, &mut dense.g)?;
+    check_len("qdd", qdd, n)?;
+    dense_terms(model, ws, dense, q, qd)?;
 
     for i in 0..n {
         let mut r = tau[i] - dense.g[i] - f[i];
@@ -548,13 +554,11 @@ where
 {
     let n = model.dof();
     dense.check_dof(n)?;
-    check_out("qd_r", qd_r, n)?;
-    check_out("qdd_r", qdd_r, n)?;
-    check_out("bias", bias, n)?;
-    check_out("f_star", out, n)?;
-    model.inertia_into(ws, q, &mut dense.m)?;
-    model.coriolis_into(ws, q, qd, &mut dense.v)?;
-    model.gravity_into(ws, q, &mut dense.g)?;
+    check_len("qd_r", qd_r, n)?;
+    check_len("qdd_r", qdd_r, n)?;
+    check_len("bias", bias, n)?;
+    check_len("f_star", out, n)?;
+    dense_terms(model, ws, dense, q, qd)?;
     for i in 0..n {
         let mut acc = dense.g[i] + bias[i];
         for j in 0..n {

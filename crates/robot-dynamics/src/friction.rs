@@ -8,18 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{DynamicsError, Friction, check_vector};
-
-fn check_output(f: &[f64], expected: usize) -> Result<(), DynamicsError> {
-    if f.len() != expected {
-        return Err(DynamicsError::DimensionMismatch {
-            what: "F",
-            expected,
-            got: f.len(),
-        });
-    }
-    Ok(())
-}
+use crate::{DynamicsError, Friction, check_len, check_vector};
 
 fn check_coefficients(name: &str, c: &[f64]) -> Result<(), DynamicsError> {
     if c.is_empty() {
@@ -54,13 +43,13 @@ pub struct NoFriction;
 impl Friction for NoFriction {
     fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
         check_vector("qd", qd, qd.len())?;
-        check_output(f, qd.len())?;
+        check_len("F", f, qd.len())?;
         f.fill(0.0);
         Ok(())
     }
     fn add_friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
         check_vector("qd", qd, qd.len())?;
-        check_output(f, qd.len())
+        check_len("F", f, qd.len())
     }
 }
 
@@ -76,7 +65,7 @@ fn per_joint(
     term: impl Fn(f64, f64) -> f64,
 ) -> Result<(), DynamicsError> {
     check_vector("qd", qd, coeffs.len())?;
-    check_output(f, qd.len())?;
+    check_len("F", f, qd.len())?;
     for ((fi, &v), &c) in f.iter_mut().zip(qd).zip(coeffs) {
         let t = term(c, v);
         if add {
@@ -331,7 +320,7 @@ pub enum FrictionModel {
 
 impl Friction for FrictionModel {
     fn friction_into(&self, qd: &[f64], f: &mut [f64]) -> Result<(), DynamicsError> {
-        check_output(f, qd.len())?;
+        check_len("F", f, qd.len())?;
         f.fill(0.0);
         self.add_friction_into(qd, f)
     }

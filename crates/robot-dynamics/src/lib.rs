@@ -307,13 +307,7 @@ pub const STACK_DOF: usize = 16;
 /// assert!(matches!(check_vector("q", &[0.0, f64::NAN], 2), Err(DynamicsError::NonFinite { index: 1, .. })));
 /// ```
 pub fn check_vector(what: &'static str, x: &[f64], expected: usize) -> Result<(), DynamicsError> {
-    if x.len() != expected {
-        return Err(DynamicsError::DimensionMismatch {
-            what,
-            expected,
-            got: x.len(),
-        });
-    }
+    check_len(what, x, expected)?;
     match x.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(DynamicsError::NonFinite {
             what,
@@ -322,4 +316,21 @@ pub fn check_vector(what: &'static str, x: &[f64], expected: usize) -> Result<()
         }),
         None => Ok(()),
     }
+}
+
+/// Errors unless `x` has length `expected` (an output, or an input checked
+/// for its length only).
+pub(crate) fn check_len(
+    what: &'static str,
+    x: &[f64],
+    expected: usize,
+) -> Result<(), DynamicsError> {
+    if x.len() != expected {
+        return Err(DynamicsError::DimensionMismatch {
+            what,
+            expected,
+            got: x.len(),
+        });
+    }
+    Ok(())
 }

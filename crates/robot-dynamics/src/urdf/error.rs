@@ -203,57 +203,42 @@ pub enum UrdfError {
     },
 }
 
+/// `match $e { every variant's `file` field bound as `$file` => $body }`:
+/// one list of the variants for the getter and the setter.
+macro_rules! with_file {
+    ($e:expr, $file:ident => $body:expr) => {
+        match $e {
+            UrdfError::Read { $file, .. }
+            | UrdfError::Parse { $file, .. }
+            | UrdfError::NoLinks { $file }
+            | UrdfError::DuplicateName { $file, .. }
+            | UrdfError::UnknownLink { $file, .. }
+            | UrdfError::UnknownJoint { $file, .. }
+            | UrdfError::MultipleParents { $file, .. }
+            | UrdfError::Loop { $file, .. }
+            | UrdfError::MultipleRoots { $file, .. }
+            | UrdfError::AmbiguousTip { $file, .. }
+            | UrdfError::TipNotBelowBase { $file, .. }
+            | UrdfError::NoMovingJoint { $file, .. }
+            | UrdfError::UnsupportedJoint { $file, .. }
+            | UrdfError::InvalidAttribute { $file, .. }
+            | UrdfError::InvalidOption { $file, .. }
+            | UrdfError::NonPhysicalInertia { $file, .. }
+            | UrdfError::MasslessSubchain { $file, .. }
+            | UrdfError::Chain { $file, .. } => $body,
+        }
+    };
+}
+
 impl UrdfError {
     /// The file the error came from, if loading from one.
     pub fn file(&self) -> Option<&std::path::Path> {
-        self.file_slot().as_deref()
-    }
-
-    fn file_slot(&self) -> &Option<PathBuf> {
-        match self {
-            Self::Read { file, .. }
-            | Self::Parse { file, .. }
-            | Self::NoLinks { file }
-            | Self::DuplicateName { file, .. }
-            | Self::UnknownLink { file, .. }
-            | Self::UnknownJoint { file, .. }
-            | Self::MultipleParents { file, .. }
-            | Self::Loop { file, .. }
-            | Self::MultipleRoots { file, .. }
-            | Self::AmbiguousTip { file, .. }
-            | Self::TipNotBelowBase { file, .. }
-            | Self::NoMovingJoint { file, .. }
-            | Self::UnsupportedJoint { file, .. }
-            | Self::InvalidAttribute { file, .. }
-            | Self::InvalidOption { file, .. }
-            | Self::NonPhysicalInertia { file, .. }
-            | Self::MasslessSubchain { file, .. }
-            | Self::Chain { file, .. } => file,
-        }
+        with_file!(self, file => file.as_deref())
     }
 
     /// The same error, attributed to `path`.
     pub(super) fn in_file(mut self, path: PathBuf) -> Self {
-        match &mut self {
-            Self::Read { file, .. }
-            | Self::Parse { file, .. }
-            | Self::NoLinks { file }
-            | Self::DuplicateName { file, .. }
-            | Self::UnknownLink { file, .. }
-            | Self::UnknownJoint { file, .. }
-            | Self::MultipleParents { file, .. }
-            | Self::Loop { file, .. }
-            | Self::MultipleRoots { file, .. }
-            | Self::AmbiguousTip { file, .. }
-            | Self::TipNotBelowBase { file, .. }
-            | Self::NoMovingJoint { file, .. }
-            | Self::UnsupportedJoint { file, .. }
-            | Self::InvalidAttribute { file, .. }
-            | Self::InvalidOption { file, .. }
-            | Self::NonPhysicalInertia { file, .. }
-            | Self::MasslessSubchain { file, .. }
-            | Self::Chain { file, .. } => *file = Some(path),
-        }
+        with_file!(&mut self, file => *file = Some(path));
         self
     }
 }

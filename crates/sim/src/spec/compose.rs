@@ -130,10 +130,7 @@ impl Composed {
                 extends.type_str()
             )));
         };
-        let base_path = path
-            .parent()
-            .unwrap_or_else(|| Path::new(""))
-            .join(&relative);
+        let base_path = relative_to(path, &relative);
         let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
             invalid(format!(
                 "cannot read `{}` (relative to this file): {e}",
@@ -236,6 +233,13 @@ impl Composed {
             }
         }
     }
+}
+
+/// `relative` read from the directory of the file `path`.
+fn relative_to(path: &Path, relative: &str) -> PathBuf {
+    path.parent()
+        .unwrap_or_else(|| Path::new(""))
+        .join(relative)
 }
 
 /// A key's path in the composed table, in the file that sets it, and in
@@ -414,21 +418,10 @@ pub(super) fn redundant_keys(path: &Path) -> Result<Vec<String>, SimError> {
     let Some(Value::String(relative)) = own.remove("extends") else {
         return Ok(Vec::new());
     };
-    let base_path = path
-        .parent()
-        .unwrap_or_else(|| Path::new(""))
-        .join(relative);
+    let base_path = relative_to(path, &relative);
     let base_text =
         std::fs::read_to_string(&base_path).map_err(|e| SimError::input(&base_path, e))?;
-    let base = if has_extends(&base_text) {
-        Composed::load(&base_path, base_text)?.table
-    } else {
-        let mut t: Table = base_text
-            .parse()
-            .map_err(|e| parse_error(&base_text, &e).in_file(&base_path))?;
-        t.remove("extends");
-        t
-    };
+    let base = Composed::load(&base_path, base_text)?.table;
     let mut out = Vec::new();
     same_keys(&base, &own, "", &mut out);
     Ok(out)
