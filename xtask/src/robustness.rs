@@ -327,7 +327,10 @@ fn render(
         Block::List(
             spec.params
                 .iter()
-                .map(|p| format!("`{}` ~ {}", p.key, dist(&p.dist)))
+                .map(|p| match p.truncate {
+                    Some([lo, hi]) => format!("`{}` ~ {} on [{lo}, {hi}]", p.key, dist(&p.dist)),
+                    None => format!("`{}` ~ {}", p.key, dist(&p.dist)),
+                })
                 .collect(),
         ),
         para(
@@ -367,7 +370,10 @@ fn render(
              non-finite divergence, and sweeps (identical records for 1–3 \
              threads, shards merging into the unsharded summary). \
              `robustness_input.rs`: every bad `[faults]`/`[sweep]` value is a \
-             one-line error naming its key. `parser_fuzz.rs`: hostile files never \
+             one-line error naming its key, including a distribution that can \
+             draw a value the scenario refuses (a normal on a mass without \
+             `truncate`), so a bad input is never counted as a controller \
+             failure. `parser_fuzz.rs`: hostile files never \
              panic. `robustness_no_alloc.rs`: the fault loop allocates nothing per \
              sample.",
         ),

@@ -17,9 +17,12 @@
 //! # Failures
 //!
 //! Each `(sample, controller)` run goes through [`Experiment::run`]; a run that
-//! stops early (non-finite state or torque, error bound, controller error) or
-//! whose drawn scenario is invalid (a negative mass from a normal draw) is a
-//! failed record with its reason, excluded from the statistics and counted.
+//! stops early (non-finite state or torque, error bound, controller error) is
+//! a failed record with its reason, excluded from the statistics and counted.
+//! A drawn value the scenario refuses is not a controller failure: loading
+//! refuses a `[sweep]` whose distributions can draw one
+//! ([`crate::spec::sweep`]), and should one get through, the sweep stops
+//! with that error.
 //!
 //! # Statistics
 //!
@@ -145,7 +148,7 @@ pub fn sweep(
     jobs.par_iter()
         .map(|&(s, c)| {
             let (drawn, values) = draw_sample(scn, sw, opts.seed, s)?;
-            let run = drawn.and_then(|d| Experiment::new(&d).run(&names[c], RunOptions::new()));
+            let run = Experiment::new(&drawn).run(&names[c], RunOptions::new());
             let rec = match run {
                 Err(e) => Record {
                     sample: s,
@@ -154,7 +157,7 @@ pub fn sweep(
                     rmse: f64::NAN,
                     rmse_q: Vec::new(),
                     rms_tau: Vec::new(),
-                    failure: Some(one_field(&format!("invalid sample: {e}"))),
+                    failure: Some(one_field(&format!("run refused: {e}"))),
                 },
                 Ok(run) => match (&run.failure, &run.metrics) {
                     (None, Some(m)) => Record {

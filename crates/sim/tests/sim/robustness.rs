@@ -519,18 +519,12 @@ fn sweep_spec() -> ScenarioSpec {
     s.sweep = Some(SweepSpec {
         controllers: Vec::new(),
         params: vec![
-            SweepParam {
-                key: "plant.model.two_link.m2".into(),
-                dist: Distribution::Uniform([1.8, 2.8]),
-            },
-            SweepParam {
-                key: "initial_state.q[0]".into(),
-                dist: Distribution::Normal([0.09, 0.02]),
-            },
-            SweepParam {
-                key: "plant.disturbance.sine.amplitude[1]".into(),
-                dist: Distribution::Uniform([0.0, 0.6]),
-            },
+            SweepParam::new("plant.model.two_link.m2", Distribution::Uniform([1.8, 2.8])),
+            SweepParam::new("initial_state.q[0]", Distribution::Normal([0.09, 0.02])),
+            SweepParam::new(
+                "plant.disturbance.sine.amplitude[1]",
+                Distribution::Uniform([0.0, 0.6]),
+            ),
         ],
     });
     s
@@ -581,7 +575,6 @@ fn sweep_results_do_not_depend_on_the_thread_count() {
     // A drawn value lands in the scenario: sample 0's m2 is the one drawn.
     let (drawn, values) =
         sim::spec::sweep::draw_sample(&s, s.sweep.as_ref().unwrap(), 42, 0).unwrap();
-    let drawn = drawn.unwrap();
     assert_eq!(arm(&drawn).m2, values[0]);
     assert_eq!(drawn.initial_state.q[0], values[1]);
     assert!((1.8..2.8).contains(&values[0]));
@@ -639,14 +632,52 @@ fn shards_merge_into_the_unsharded_summary() {
 }
 
 #[test]
+fn a_distribution_that_can_draw_an_invalid_value_is_refused_when_loaded() {
+    // m1 ~ N(0.8, 1) can draw a non-physical m1 ≤ 0: the scenario is refused
+    // at the distribution, naming the value and the inner error, so no
+    // sample can count a bad input as a controller failure.
+    let mut s = sweep_spec();
+    s.sweep.as_mut().unwrap().params[0] =
+        SweepParam::new("plant.model.two_link.m1", Distribution::Normal([0.8, 1.0]));
+    let err = Scenario::new(s.clone()).unwrap_err().to_string();
+    assert!(err.contains("sweep.params[0].dist"), "{err}");
+    assert!(
+        err.contains("plant.model.two_link.m1") && err.contains("truncate"),
+        "{err}"
+    );
+    // So is a uniform whose range reaches an invalid value.
+    s.sweep.as_mut().unwrap().params[0] = SweepParam::new(
+        "plant.model.two_link.m1",
+        Distribution::Uniform([-0.1, 0.9]),
+    );
+    let err = Scenario::new(s.clone()).unwrap_err().to_string();
+    assert!(
+        err.contains("sweep.params[0].dist") && err.contains("-0.1"),
+        "{err}"
+    );
+    // A normal on an unbounded quantity is accepted as it is.
+    s.sweep.as_mut().unwrap().params[0] =
+        SweepParam::new("initial_state.q[1]", Distribution::Normal([0.0, 5.0]));
+    Scenario::new(s.clone()).unwrap();
+    // A truncation that keeps almost nothing is refused.
+    let mut p = SweepParam::new("plant.model.two_link.m1", Distribution::Normal([0.8, 0.1]));
+    p.truncate = Some([2.0, 3.0]);
+    s.sweep.as_mut().unwrap().params[0] = p;
+    let err = Scenario::new(s).unwrap_err().to_string();
+    assert!(
+        err.contains("sweep.params[0].truncate") && err.contains("1 %"),
+        "{err}"
+    );
+}
+
+#[test]
 fn failing_samples_are_counted_and_do_not_abort_the_sweep() {
     let mut s = sweep_spec();
-    // m1 ~ N(0.8, 1): some draws are non-physical (≤ 0), and the error bound
-    // is tight enough to stop some of the others.
-    s.sweep.as_mut().unwrap().params[0] = SweepParam {
-        key: "plant.model.two_link.m1".into(),
-        dist: Distribution::Normal([0.8, 1.0]),
-    };
+    // m1 ~ N(0.8, 1) truncated to [0.1, 3]: the draws stay physical, and the
+    // error bound is tight enough to stop some of the runs.
+    let mut p = SweepParam::new("plant.model.two_link.m1", Distribution::Normal([0.8, 1.0]));
+    p.truncate = Some([0.1, 3.0]);
+    s.sweep.as_mut().unwrap().params[0] = p;
     s.faults.as_mut().unwrap().error_bound = Some(0.095);
     let s = Scenario::new(s).unwrap();
     let opts = SweepOptions {
@@ -672,17 +703,13 @@ fn failing_samples_are_counted_and_do_not_abort_the_sweep() {
     for c in &sum.controllers {
         assert_eq!(c.ok + c.failures, 12);
     }
-    let invalid = recs
-        .iter()
-        .filter(|r| r.values[0] <= 0.0)
-        .collect::<Vec<_>>();
-    assert!(!invalid.is_empty());
-    for r in invalid {
+    // Every draw is inside the truncation, and the redraws kept the draws
+    // spread over it (an untruncated N(0.8, 1) falls outside in ~27 % of
+    // the draws).
+    assert!(recs.iter().all(|r| (0.1..=3.0).contains(&r.values[0])));
+    for r in recs.iter().filter(|r| r.failure.is_some()) {
         let why = r.failure.as_deref().unwrap();
-        assert!(
-            why.contains("invalid sample") && why.contains("m1"),
-            "{why}"
-        );
+        assert!(why.contains("error_bound"), "{why}");
     }
 }
 

@@ -115,6 +115,20 @@ fn bad_sweep_tables_name_their_key() {
         "must be finite",
     );
     rejected(
+        &p("plant.model.two_link.m2", "{ normal = [2.3, 0.5] }"),
+        "sweep.params[0].dist",
+        "can draw `plant.model.two_link.m2` = -1.98",
+    );
+    // An empty truncation keeps nothing of the distribution.
+    rejected(
+        &format!(
+            "{}\ntruncate = [4.0, 0.5]",
+            p("plant.model.two_link.m2", "{ normal = [2.3, 0.5] }")
+        ),
+        "sweep.params[0].truncate",
+        "at least 1 %",
+    );
+    rejected(
         &p("plant.model.two_link.m9", "{ uniform = [1.0, 2.0] }"),
         "sweep.params[0].key",
         "no key `m9`",
