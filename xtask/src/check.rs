@@ -37,6 +37,11 @@ pub(crate) struct ExpectedResults {
     /// (which the guard refuses while the diagnostic runs: bless it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) errata: Option<ErrataTables>,
+    /// RMSE of the robust-tuned controllers (`paper-robust.toml`) on the
+    /// paper run, guarded with the same tolerances. `None` in a file blessed
+    /// before robust tuning was recorded (refused while it runs: bless it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) robust: Option<RmseTable>,
 }
 
 /// The two scientific verdicts of a run, as recorded by `--bless`.
@@ -82,7 +87,15 @@ impl ExpectedResults {
             rmse_q: rmse_q.clone(),
             verdicts: Some(Verdicts::of(rmse_q)),
             errata: None,
+            robust: None,
         }
+    }
+
+    /// The same file, also recording the robust-tuned table `robust` (none
+    /// when empty).
+    pub(crate) fn with_robust(mut self, robust: &RmseTable) -> Self {
+        self.robust = (!robust.is_empty()).then(|| robust.clone());
+        self
     }
 
     /// The same file, also recording the errata diagnostic `errata`.
@@ -154,6 +167,9 @@ pub(crate) enum Failure {
     /// The errata diagnostic ran, but the expected-results file records no
     /// values for it.
     ErrataNotRecorded,
+    /// The robust-tuned controllers ran, but the expected-results file
+    /// records no values for them.
+    RobustNotRecorded,
     /// A stated parameter in the scenario differs from the paper's.
     NotPaperSetting {
         /// Which parameter.
@@ -229,6 +245,10 @@ impl std::fmt::Display for Failure {
                 f,
                 "regression: the expected results record no errata diagnostic (bless the file)"
             ),
+            Failure::RobustNotRecorded => write!(
+                f,
+                "regression: the expected results record no robust-tuned table (bless the file)"
+            ),
             Failure::NotPaperSetting {
                 parameter,
                 found,
@@ -293,6 +313,26 @@ pub(crate) fn errata_regression(expected: &ExpectedResults, actual: &ErrataTable
             table_regression(expected, &empty, act, &prefix, &mut failures);
         }
     }
+    failures
+}
+
+/// The regression guard of the robust-tuned table: `actual` against the
+/// recorded one, with the same tolerances and controller names prefixed
+/// `robust tuning / `.
+pub(crate) fn robust_regression(expected: &ExpectedResults, actual: &RmseTable) -> Vec<Failure> {
+    let recorded = match &expected.robust {
+        Some(r) => r,
+        None if actual.is_empty() => return Vec::new(),
+        None => return vec![Failure::RobustNotRecorded],
+    };
+    let mut failures = Vec::new();
+    table_regression(
+        expected,
+        recorded,
+        actual,
+        "robust tuning / ",
+        &mut failures,
+    );
     failures
 }
 
@@ -753,6 +793,35 @@ mod tests {
         let back: ExpectedResults =
             serde_json::from_str(&serde_json::to_string_pretty(&e).unwrap()).unwrap();
         assert_eq!(back, e);
+    }
+
+    #[test]
+    fn the_robust_table_is_guarded_and_must_be_recorded() {
+        let robust = table(&[("cmac", [0.02, 0.01]), ("tfcmac", [0.01, 0.008])]);
+        let e = ExpectedResults::from_results(&paper_like()).with_robust(&robust);
+        assert_eq!(robust_regression(&e, &robust), vec![]);
+        // A changed value is a regression, named with its table.
+        let mut moved = robust.clone();
+        moved.get_mut("tfcmac").unwrap()[1] = 0.009;
+        let f = robust_regression(&e, &moved);
+        assert!(
+            matches!(&f[..], [Failure::Regression { controller, joint: 2, .. }] if controller == "robust tuning / tfcmac"),
+            "{f:?}"
+        );
+        // A file blessed before robust tuning: refused while it runs.
+        let old = ExpectedResults::from_results(&paper_like());
+        assert_eq!(
+            robust_regression(&old, &robust),
+            vec![Failure::RobustNotRecorded]
+        );
+        assert_eq!(robust_regression(&old, &RmseTable::new()), vec![]);
+        // An empty table is not recorded at all.
+        assert_eq!(
+            ExpectedResults::from_results(&paper_like())
+                .with_robust(&RmseTable::new())
+                .robust,
+            None
+        );
     }
 
     #[test]

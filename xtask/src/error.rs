@@ -30,6 +30,9 @@ pub(crate) enum Error {
         /// Why.
         reason: String,
     },
+    /// A command's input is inconsistent (a shard of another design, a
+    /// scenario without the table a command needs); the message says what.
+    Invalid(String),
     /// `--bless` found no results block to rewrite in the README.
     ReadmeMarkers {
         /// The README.
@@ -46,6 +49,7 @@ impl std::fmt::Display for Error {
             Error::RunFailed { controller, reason } => {
                 write!(f, "the run of `{controller}` failed: {reason}")
             }
+            Error::Invalid(why) => write!(f, "{why}"),
             Error::ReadmeMarkers { path } => write!(
                 f,
                 "{}: no results block to bless (the lines `{}` … `{}`)",

@@ -14,7 +14,12 @@
 //! * `cargo xtask tune [--budget N] [--dry-run]` searches every scheme's free
 //!   parameters with the same budget and objective, writes the choice into
 //!   `crates/sim/scenarios/paper.toml` and the search into
-//!   `xtask/tuning-record.json`.
+//!   `xtask/tuning-record.json`. `--objective robust` scores every candidate
+//!   on the robust set of `crates/sim/scenarios/tune-robust.toml` instead
+//!   (perturbed, delayed and noisy runs under an actuator limit; see the
+//!   `tune_robust` module), writes `crates/sim/scenarios/paper-robust.toml`
+//!   and `xtask/tuning-record-robust.json`, and can be split with
+//!   `--shard i/n --shard-out FILE` and finished with `--merge FILE…`.
 
 mod check;
 mod doc;
@@ -32,6 +37,7 @@ mod robustness;
 mod setup;
 mod tune;
 mod tune_cmd;
+mod tune_robust;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -96,13 +102,34 @@ enum Command {
     },
     /// Tune every scheme's free parameters with the same budget and objective.
     Tune {
-        /// Closed-loop runs per controller.
-        #[arg(long, default_value_t = tune_cmd::DEFAULT_BUDGET)]
-        budget: usize,
+        /// Candidates per scheme (default 48 nominal, 64 robust).
+        #[arg(long)]
+        budget: Option<usize>,
+        /// What a candidate is scored on.
+        #[arg(long, value_enum, default_value_t = Objective::Nominal)]
+        objective: Objective,
         /// Print the choice without writing the scenario or the record.
         #[arg(long)]
         dry_run: bool,
+        /// Evaluate only shard `i/n` (0-based) of the robust search's jobs.
+        #[arg(long, requires = "shard_out", conflicts_with = "merge")]
+        shard: Option<String>,
+        /// Where `--shard` writes its jobs (JSON).
+        #[arg(long)]
+        shard_out: Option<PathBuf>,
+        /// Finish the robust search from these shard files.
+        #[arg(long, num_args = 1..)]
+        merge: Vec<PathBuf>,
     },
+}
+
+/// What `cargo xtask tune` scores a candidate on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Objective {
+    /// `RMSE(q₁) + RMSE(q₂)` of the shipped paper run.
+    Nominal,
+    /// The worst of that over the robust set (`tune_robust`).
+    Robust,
 }
 
 fn main() -> ExitCode {
@@ -123,7 +150,45 @@ fn main() -> ExitCode {
             };
             reproduce::reproduce(&root, &out, mode, bless)
         }
-        Command::Tune { budget, dry_run } => tune_cmd::tune(&root, budget, dry_run),
+        Command::Tune {
+            budget,
+            objective,
+            dry_run,
+            shard,
+            shard_out,
+            merge,
+        } => match objective {
+            Objective::Nominal if shard.is_some() || !merge.is_empty() => {
+                Err(error::Error::Invalid(
+                    "--shard and --merge split the robust search: add --objective robust".into(),
+                ))
+            }
+            Objective::Nominal => {
+                tune_cmd::tune(&root, budget.unwrap_or(tune_cmd::DEFAULT_BUDGET), dry_run)
+            }
+            Objective::Robust => {
+                let mode = match (shard, shard_out) {
+                    (Some(s), Some(out)) => match sim::build::Shard::parse(&s) {
+                        Ok(sh) => Ok(tune_robust::Mode::Shard {
+                            index: sh.index,
+                            count: sh.count,
+                            out,
+                        }),
+                        Err(e) => Err(error::Error::from(e)),
+                    },
+                    _ if !merge.is_empty() => Ok(tune_robust::Mode::Merge(merge)),
+                    _ => Ok(tune_robust::Mode::All),
+                };
+                mode.and_then(|m| {
+                    tune_robust::tune(
+                        &root,
+                        budget.unwrap_or(tune_robust::DEFAULT_BUDGET),
+                        m,
+                        dry_run,
+                    )
+                })
+            }
+        },
         Command::Robustness {
             samples,
             factor_samples,

@@ -59,6 +59,8 @@ pub(crate) const DEFAULT_SAMPLES: usize = 200;
 pub(crate) const DEFAULT_FACTOR_SAMPLES: usize = 100;
 /// The master seed of every sweep on the page.
 const SEED: u64 = 1;
+/// The longest measurement delay of the delay-margin table (samples).
+const MAX_DELAY: usize = 5;
 
 /// One controller's outcome in one fault scenario.
 struct Cell {
@@ -127,6 +129,57 @@ pub(crate) fn robustness(
         );
     }
 
+    // The robust-tuned controllers (`paper-robust.toml`), when tuned: the
+    // same fault scenarios and sweep with their controller blocks.
+    let started = Instant::now();
+    let robust_file = root.join(crate::tune_robust::ROBUST_SCENARIO);
+    let robust = if robust_file.exists() {
+        let controllers = Scenario::load(&robust_file)?.controllers.clone();
+        let with = move |s: &Scenario| s.edit(|x| x.controllers.clone_from(&controllers));
+        let mut rows = vec![(
+            "nominal (`paper-robust.toml`)".to_owned(),
+            fault_row(&with(&paper)?)?,
+        )];
+        for (file, _) in FAULTS {
+            let s = Scenario::load(&dir.join(file))?;
+            rows.push((format!("`{file}`"), fault_row(&with(&s)?)?));
+        }
+        let records = run_sweep(&with(&sweep_scn)?, samples)?;
+        let summary = sim::build::summarize(SEED, &keys(&spec), &records);
+        Some((rows, records, summary, with))
+    } else {
+        None
+    };
+    // Delay margin: the delay scenario with 0 … MAX_DELAY samples, both tunings.
+    let delay_scn = Scenario::load(&dir.join("faults-delay.toml"))?;
+    let mut delays = Vec::new();
+    for tuning in ["nominal", "robust"] {
+        let mut rows = Vec::new();
+        for d in 0..=MAX_DELAY {
+            let s = delay_scn.edit(|x| {
+                if let Some(f) = &mut x.faults {
+                    f.delay_samples = d;
+                }
+            })?;
+            let s = match (&robust, tuning) {
+                (Some((.., with)), "robust") => with(&s)?,
+                (None, "robust") => continue,
+                _ => s,
+            };
+            rows.push((format!("{d} ({d} ms)"), fault_row(&s)?));
+        }
+        if !rows.is_empty() {
+            delays.push((tuning, rows));
+        }
+    }
+    eprintln!(
+        "robust-tuned runs and delay margins: {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    let robust_parts = robust
+        .as_ref()
+        .map(|(rows, _, summary, _)| (rows.as_slice(), summary));
+
     let page = render(
         &names,
         &rows,
@@ -135,6 +188,8 @@ pub(crate) fn robustness(
         &summary,
         factor_samples,
         &factors,
+        robust_parts,
+        &delays,
     );
     // The nominal runs must be Table 1 as recorded; if not, `paper.toml`
     // changed without `reproduce-paper --bless`, and the page would describe
@@ -158,6 +213,15 @@ pub(crate) fn robustness(
         &format!("RMSE over {samples} samples of sweep-paper.toml (seed {SEED})"),
         &docs.join("robustness-boxplot.svg"),
     )?;
+    if let Some((_, records, ..)) = &robust {
+        sim::plot::boxplot::sweep_boxplot(
+            records,
+            &format!(
+                "RMSE over {samples} samples of sweep-paper.toml (seed {SEED}), robust-tuned controllers"
+            ),
+            &docs.join("robustness-boxplot-robust.svg"),
+        )?;
+    }
     files::write(&docs.join("robustness.md"), &page)?;
     eprintln!("wrote docs/robustness.md and docs/robustness-boxplot.svg");
     Ok(true)
@@ -206,6 +270,13 @@ fn e3(v: f64) -> String {
     format!("{v:.2e}")
 }
 
+/// Labelled rows of cells, one cell per controller.
+type FaultRows = Vec<(String, Vec<Cell>)>;
+
+/// The fault rows and the sweep summary of the robust-tuned controllers.
+type RobustParts<'a> = Option<(&'a [(String, Vec<Cell>)], &'a sim::build::SweepSummary)>;
+
+#[allow(clippy::too_many_arguments)] // one argument per section of the page
 fn render(
     names: &[String],
     rows: &[(String, Vec<Cell>)],
@@ -214,6 +285,8 @@ fn render(
     summary: &sim::build::SweepSummary,
     factor_samples: usize,
     factors: &[(&str, Vec<String>, sim::build::SweepSummary)],
+    robust: RobustParts<'_>,
+    delays: &[(&str, FaultRows)],
 ) -> String {
     let head = |first: &str| {
         std::iter::once(first.to_owned())
@@ -221,16 +294,22 @@ fn render(
             .collect::<Vec<_>>()
     };
     let para = |s: &str| Block::Para(s.to_owned());
-    let fault_table = |f: &dyn Fn(&Cell) -> String| Block::Table {
-        header: head("scenario"),
-        rows: rows
-            .iter()
-            .map(|(name, cells)| {
-                std::iter::once(name.clone())
-                    .chain(cells.iter().map(f))
-                    .collect()
-            })
-            .collect(),
+    let table_of =
+        |first: &str, rows: &[(String, Vec<Cell>)], f: &dyn Fn(&Cell) -> String| Block::Table {
+            header: head(first),
+            rows: rows
+                .iter()
+                .map(|(name, cells)| {
+                    std::iter::once(name.clone())
+                        .chain(cells.iter().map(f))
+                        .collect()
+                })
+                .collect(),
+        };
+    let fault_table = |f: &dyn Fn(&Cell) -> String| table_of("scenario", rows, f);
+    let rmse_cell = |c: &Cell| match c.rmse {
+        Ok(v) => e3(v),
+        Err(t) => format!("stopped at t = {} s", significant(t, 3)),
     };
     let mut factor_rows = vec![
         std::iter::once(format!("all ({samples} samples)"))
@@ -308,10 +387,7 @@ fn render(
             "Joint-averaged position RMSE `sqrt((RMSE_1² + RMSE_2²)/2)` (rad) over \
              the whole run:",
         ),
-        fault_table(&|c| match c.rmse {
-            Ok(v) => e3(v),
-            Err(t) => format!("stopped at t = {} s", significant(t, 3)),
-        }),
+        fault_table(&rmse_cell),
         para("Worst error after settling, `max_j max_(t ≥ 1 s) |e_j|` (rad):"),
         fault_table(&|c| c.max_after.map_or_else(|| "—".to_owned(), e3)),
         para(
@@ -360,6 +436,59 @@ fn render(
         },
         para("Readings (computed from the tables above):"),
         Block::List(readings),
+    ];
+    let mut blocks = blocks;
+    if let Some((rrows, rsummary)) = robust {
+        blocks.extend([
+            Block::Heading(2, "Robust-tuned controllers (`paper-robust.toml`)".to_owned()),
+            para(
+                "The same fault scenarios and Monte Carlo sweep with the controller \
+                 blocks of `crates/sim/scenarios/paper-robust.toml`, tuned by `cargo \
+                 xtask tune --objective robust` (every candidate scored on perturbed, \
+                 delayed and noisy runs under an actuator limit; the reproduction \
+                 report's \"Table 1 under robust tuning\" says how). Joint-averaged \
+                 position RMSE (rad):",
+            ),
+            table_of("scenario", rrows, &rmse_cell),
+            para("Peak commanded torque (N·m):"),
+            table_of("scenario", rrows, &|c| significant(c.peak_tau, 3)),
+            Block::Para(format!(
+                "Monte Carlo sweep, {samples} samples of `sweep-paper.toml` (seed {SEED}, \
+                 the same draws as above):"
+            )),
+            stats_table(rsummary),
+            para("![Box plot of the RMSE per robust-tuned controller](robustness-boxplot-robust.svg)"),
+        ]);
+    }
+    if !delays.is_empty() {
+        blocks.push(Block::Heading(
+            2,
+            format!("Delay margin (0–{MAX_DELAY} samples)"),
+        ));
+        blocks.push(para(
+            "`faults-delay.toml` with the measurement delay set to 0 … 5 samples \
+             (the controller at `t_k` sees the state of `t_(k−d)`); joint-averaged \
+             RMSE (rad), or when the error left ±1 rad. The delay margin of a \
+             controller is the largest delay of the table it survives.",
+        ));
+        for (tuning, rows) in delays {
+            let margin: Vec<String> = (0..names.len())
+                .map(|i| {
+                    let ok = rows
+                        .iter()
+                        .take_while(|(_, cells)| cells[i].rmse.is_ok())
+                        .count();
+                    format!("`{}` {}", names[i], ok.saturating_sub(1))
+                })
+                .collect();
+            blocks.push(Block::Para(format!(
+                "{tuning} tuning; delay margin in samples: {}.",
+                margin.join(", ")
+            )));
+            blocks.push(table_of("delay (samples)", rows, &rmse_cell));
+        }
+    }
+    blocks.extend([
         Block::Heading(2, "What the tests check".to_owned()),
         para(
             "`crates/sim/tests/sim/robustness.rs` checks each fault against an \
@@ -377,7 +506,7 @@ fn render(
              panic. `robustness_no_alloc.rs`: the fault loop allocates nothing per \
              sample.",
         ),
-    ];
+    ]);
     doc::markdown(&blocks)
 }
 

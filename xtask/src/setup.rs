@@ -60,6 +60,19 @@ enum Free {
     Blocks,
     /// Number of RBF centres (`centres.count` or `centres.points`).
     Centres,
+    /// `options.robust`: the paper's `sign` or a `boundary_layer`
+    /// (categorical, [`ROBUST_TERMS`]; robust objective only).
+    Robust,
+    /// `options.robust.boundary_layer.phi` (used with a boundary layer).
+    Phi,
+    /// `options.leakage`: none, σ- or e-modification (categorical,
+    /// [`LEAKAGES`]; robust objective only).
+    Leakage,
+    /// The leakage gain σ or κ (used with a leakage).
+    LeakageGain,
+    /// `options.param_bound`: the box projection of every parameter; the
+    /// top of its range means none ([`PARAM_BOUND_RANGE`]).
+    ParamBound,
 }
 
 impl Free {
@@ -74,6 +87,11 @@ impl Free {
             Free::Layers => "approximator.layers",
             Free::Blocks => "approximator.blocks",
             Free::Centres => "approximator.centres",
+            Free::Robust => "options.robust (u_R)",
+            Free::Phi => "options.robust.phi (boundary layer)",
+            Free::Leakage => "options.leakage",
+            Free::LeakageGain => "options.leakage gain (σ or κ)",
+            Free::ParamBound => "options.param_bound (projection)",
         }
     }
 }
@@ -91,6 +109,27 @@ const WIDTH_RANGE: (f64, f64) = (0.5, 6.0);
 const LAYERS_BLOCKS_RANGE: (usize, usize) = (2, 8);
 /// Number of RBF centres along the diagonal (integer).
 const CENTRES_RANGE: (usize, usize) = (4, 64);
+
+/// The robust term's choices, in the order of the `options.robust` axis.
+pub(crate) const ROBUST_TERMS: [&str; 2] = ["sign", "boundary_layer"];
+/// The leakage choices, in the order of the `options.leakage` axis.
+pub(crate) const LEAKAGES: [&str; 3] = ["none", "sigma", "e_modification"];
+/// Boundary-layer half-width `φ` of `α` (rad/s, log scale): from a layer far
+/// inside the tracking errors of the paper run (`|α| ~ 1e-2`) to one that
+/// makes `u_R` linear over the whole transient.
+const PHI_RANGE: (f64, f64) = (1e-3, 1.0);
+/// σ or κ (log scale): from negligible against the learning term to one
+/// that pulls the parameters back within a second.
+const LEAKAGE_RANGE: (f64, f64) = (1e-4, 1.0);
+/// The projection box `|θ_i| ≤ param_bound` (log scale); the top of the
+/// range stands for no projection, so that the nominal controller (no
+/// bound) is a point of the box (its start).
+pub(crate) const PARAM_BOUND_RANGE: (f64, f64) = (1.0, 1e4);
+/// The value a categorical or unused axis takes when the scenario does not
+/// use it (`φ`, a leakage gain): the geometric middle of its range.
+fn log_middle((lo, hi): (f64, f64)) -> f64 {
+    (lo * hi).sqrt()
+}
 
 /// The NN input vectors searched (categorical), in the order of the axis's
 /// values `0, 1, …`: `lewis` is `X = [e, ė, q_d, q̇_d, q̈_d]`, `state` is
@@ -125,7 +164,70 @@ pub(crate) fn ranges_for(x: InputVector, dof: usize) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// One run of a candidate on one scenario of the robust set
+/// (`crate::tune_robust`).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Trial {
+    /// `RMSE(q₁) + RMSE(q₂)` over the run (rad).
+    pub(crate) rmse: f64,
+    /// RMSE per joint (rad).
+    pub(crate) rmse_q: [f64; 2],
+    /// Peak applied `|τ_j|` (N·m).
+    pub(crate) peak_tau: Vec<f64>,
+    /// Samples at which `faults.torque_limit` clipped the commanded torque,
+    /// summed over the joints.
+    pub(crate) saturated: usize,
+}
+
 impl Setup {
+    /// Loads the scenario file at `path` (any shipped scenario).
+    pub(crate) fn load_file(path: &Path) -> Result<Self, Error> {
+        Ok(Self {
+            scenario: Scenario::load(path)?,
+        })
+    }
+
+    /// The scenario.
+    pub(crate) fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// A setup of an already checked scenario.
+    pub(crate) fn of(scenario: Scenario) -> Self {
+        Self { scenario }
+    }
+
+    /// The same setup with the scenario changed by `change` (and checked).
+    pub(crate) fn edit(&self, change: impl FnOnce(&mut ScenarioSpec)) -> Result<Self, Error> {
+        self.edited(change)
+    }
+
+    /// Runs `controller` with the scenario's faults; a run that stops early
+    /// (error bound, non-finite state or torque) is `Err` with the reason.
+    pub(crate) fn trial(&self, controller: &str) -> Result<Trial, String> {
+        let run = Experiment::new(&self.scenario)
+            .run(controller, RunOptions::new())
+            .map_err(|e| e.to_string())?;
+        if let Some(f) = &run.failure {
+            return Err(f.to_string());
+        }
+        let m = run.metrics.as_ref().ok_or("too short")?;
+        let n = run.trace.dof;
+        let mut peak_tau = vec![0.0_f64; n];
+        for row in run.trace.tau.chunks(n) {
+            for (p, t) in peak_tau.iter_mut().zip(row) {
+                *p = p.max(t.abs());
+            }
+        }
+        let rmse_q = two(&m.rmse_q);
+        Ok(Trial {
+            rmse: rmse_q[0] + rmse_q[1],
+            rmse_q,
+            peak_tau,
+            saturated: run.saturated_samples.iter().sum(),
+        })
+    }
+
     /// Loads the shipped paper scenario.
     pub(crate) fn load(root: &Path) -> Result<Self, Error> {
         let scenario = Scenario::load(&scenario_path(root))?;
@@ -251,7 +353,7 @@ impl Setup {
     /// Which free parameters `spec` has, and their current values. Rates
     /// that are zero (held fixed by design: e.g. RBF centres) are not
     /// searched.
-    fn free_of(spec: &ControllerSpec) -> Vec<(Free, f64)> {
+    fn free_of(spec: &ControllerSpec, robust: bool) -> Vec<(Free, f64)> {
         let mut out = Vec::new();
         if spec.approximator.is_some() {
             let x = spec.input.unwrap_or_default();
@@ -296,12 +398,45 @@ impl Setup {
             }
             None => {}
         }
+        if robust && spec.approximator.is_some() {
+            use adaptive_control::{Leakage, RobustTerm};
+            let o = &spec.options;
+            let (kind, phi) = match o.robust {
+                RobustTerm::BoundaryLayer { phi } => (1.0, phi),
+                _ => (0.0, log_middle(PHI_RANGE)),
+            };
+            let (leak, gain) = match o.leakage {
+                Leakage::Sigma { sigma } => (1.0, sigma),
+                Leakage::EModification { kappa } => (2.0, kappa),
+                _ => (0.0, log_middle(LEAKAGE_RANGE)),
+            };
+            out.extend([
+                (Free::Robust, kind),
+                (Free::Phi, phi),
+                (Free::Leakage, leak),
+                (Free::LeakageGain, gain),
+                (
+                    Free::ParamBound,
+                    o.param_bound.unwrap_or(PARAM_BOUND_RANGE.1),
+                ),
+            ]);
+        }
         out
     }
 
     /// The free parameters of `controller` (those the paper leaves
     /// unstated) and their current values.
     pub(crate) fn free_parameters(&self, controller: &str) -> (Vec<Axis>, Vec<f64>) {
+        self.free_parameters_for(controller, false)
+    }
+
+    /// [`Setup::free_parameters`], with the robust modifications
+    /// ([`Free::Robust`] … [`Free::ParamBound`]) appended when `robust`.
+    pub(crate) fn free_parameters_for(
+        &self,
+        controller: &str,
+        robust: bool,
+    ) -> (Vec<Axis>, Vec<f64>) {
         let Some(spec) = self.spec(controller) else {
             return (Vec::new(), Vec::new());
         };
@@ -309,7 +444,7 @@ impl Setup {
             &spec.approximator,
             Some(ApproximatorSpec::Rbf(a)) if matches!(a.centres, RbfCentres::Grid { .. })
         );
-        Self::free_of(spec)
+        Self::free_of(spec, robust)
             .into_iter()
             .map(|(f, v)| {
                 let axis = match f {
@@ -325,6 +460,13 @@ impl Setup {
                     // A grid has points^n_i centres: keep it small.
                     Free::Centres if grid => Axis::int(f.name(), 2, 3),
                     Free::Centres => Axis::int(f.name(), CENTRES_RANGE.0, CENTRES_RANGE.1),
+                    Free::Robust => Axis::categorical(f.name(), &ROBUST_TERMS),
+                    Free::Phi => Axis::log(f.name(), PHI_RANGE.0, PHI_RANGE.1),
+                    Free::Leakage => Axis::categorical(f.name(), &LEAKAGES),
+                    Free::LeakageGain => Axis::log(f.name(), LEAKAGE_RANGE.0, LEAKAGE_RANGE.1),
+                    Free::ParamBound => {
+                        Axis::log(f.name(), PARAM_BOUND_RANGE.0, PARAM_BOUND_RANGE.1)
+                    }
                 };
                 (axis, v)
             })
@@ -338,6 +480,17 @@ impl Setup {
         controller: &str,
         values: &[f64],
     ) -> Result<Self, Error> {
+        self.with_free_parameters_for(controller, values, false)
+    }
+
+    /// [`Setup::with_free_parameters`] for the axes of
+    /// [`Setup::free_parameters_for`]`(controller, robust)`.
+    pub(crate) fn with_free_parameters_for(
+        &self,
+        controller: &str,
+        values: &[f64],
+        robust: bool,
+    ) -> Result<Self, Error> {
         let mut s = self.scenario.spec().clone();
         let dof = s.dof();
         let Some(spec) = s.controllers.iter_mut().find(|c| c.name == controller) else {
@@ -346,8 +499,28 @@ impl Setup {
                 available: self.controllers(),
             }));
         };
-        let free = Self::free_of(spec);
+        let free = Self::free_of(spec, robust);
         assert_eq!(free.len(), values.len(), "one value per free parameter");
+        let value_of = |want: Free| free.iter().zip(values).find(|((f, _), _)| *f == want);
+        if robust && let Some((_, &kind)) = value_of(Free::Robust) {
+            use adaptive_control::{Leakage, RobustTerm};
+            let phi = value_of(Free::Phi).map_or(log_middle(PHI_RANGE), |(_, v)| *v);
+            let gain = value_of(Free::LeakageGain).map_or(log_middle(LEAKAGE_RANGE), |(_, v)| *v);
+            let leak = value_of(Free::Leakage).map_or(0.0, |(_, v)| *v);
+            let bound = value_of(Free::ParamBound).map_or(PARAM_BOUND_RANGE.1, |(_, v)| *v);
+            let o = &mut spec.options;
+            o.robust = if kind.round() >= 1.0 {
+                RobustTerm::BoundaryLayer { phi }
+            } else {
+                RobustTerm::Sign
+            };
+            o.leakage = match leak.round() as i64 {
+                1 => Leakage::Sigma { sigma: gain },
+                2 => Leakage::EModification { kappa: gain },
+                _ => Leakage::None,
+            };
+            o.param_bound = (bound < PARAM_BOUND_RANGE.1).then_some(bound);
+        }
         for ((f, _), &v) in free.iter().zip(values) {
             if *f == Free::Input {
                 let k = (v.round().max(0.0) as usize).min(INPUTS.len() - 1);

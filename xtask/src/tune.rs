@@ -114,13 +114,39 @@ pub(crate) struct Candidate {
     pub(crate) rmse_q: Option<[f64; 2]>,
     /// Why the run failed, if it did.
     pub(crate) failure: Option<String>,
+    /// The robust objective's score (`--objective robust` only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) robust: Option<RobustScore>,
+}
+
+/// How a candidate did on the robust set (`crate::tune_robust`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct RobustScore {
+    /// The worst ratio over the runs of the set of `RMSE(q₁) + RMSE(q₂)`
+    /// to the exact-model computed torque's on the same run.
+    pub(crate) worst: f64,
+    /// The run that gave it.
+    pub(crate) worst_run: String,
+    /// The median of that ratio over the runs, for the report.
+    pub(crate) median: f64,
+    /// Peak `|τ_j|` of the nominal run (N·m).
+    pub(crate) peak_tau: Vec<f64>,
+    /// Samples at which any run's commanded torque was clipped.
+    pub(crate) saturated: usize,
 }
 
 impl Candidate {
-    /// The objective: the sum of the two joints' position RMSE (rad);
-    /// infinite for a failed run.
+    /// The objective: the sum of the two joints' position RMSE (rad), or
+    /// under the robust objective its worst value over the robust set;
+    /// infinite for an infeasible candidate (a failed run).
     pub(crate) fn objective(&self) -> f64 {
-        self.rmse_q.map_or(f64::INFINITY, |r| r[0] + r[1])
+        if self.failure.is_some() {
+            return f64::INFINITY;
+        }
+        match &self.robust {
+            Some(r) => r.worst,
+            None => self.rmse_q.map_or(f64::INFINITY, |r| r[0] + r[1]),
+        }
     }
 }
 
@@ -252,19 +278,32 @@ pub(crate) fn search(
                 values,
                 rmse_q: Some(r),
                 failure: None,
+                robust: None,
             },
             Ok(_) => Candidate {
                 values,
                 rmse_q: None,
                 failure: Some("non-finite RMSE".to_owned()),
+                robust: None,
             },
             Err(why) => Candidate {
                 values,
                 rmse_q: None,
                 failure: Some(why),
+                robust: None,
             },
         })
         .collect();
+    from_candidates(controller, axes, candidates)
+}
+
+/// The search of `controller` over already evaluated `candidates` (in the
+/// design's order): the lowest objective wins, the earliest on a tie.
+pub(crate) fn from_candidates(
+    controller: &str,
+    axes: Vec<Axis>,
+    candidates: Vec<Candidate>,
+) -> Search {
     let best = best_index(&candidates);
     Search {
         controller: controller.to_owned(),

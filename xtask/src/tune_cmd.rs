@@ -325,6 +325,7 @@ mod tests {
                     values: vec![(i % 2) as f64],
                     rmse_q: Some(*r),
                     failure: None,
+                    robust: None,
                 })
                 .collect(),
             best: 0,
@@ -400,6 +401,7 @@ mod file_tests {
                     values,
                     rmse_q: Some([0.0, 0.0]),
                     failure: None,
+                    robust: None,
                 }],
                 best: 0,
             });

@@ -77,7 +77,9 @@ impl Checks {
             .collect();
         let expected_file = files::expected_path(root);
         if bless {
-            let e = ExpectedResults::from_results(&table).with_errata(&errata_tables);
+            let e = ExpectedResults::from_results(&table)
+                .with_errata(&errata_tables)
+                .with_robust(&runs.robust_table());
             let json = serde_json::to_string_pretty(&e).expect("expected results serialise");
             files::write(&expected_file, &(json + "\n"))?;
             println!("blessed {}", expected_file.display());
@@ -88,6 +90,7 @@ impl Checks {
                 let changes = check::verdict_changes(&expected, &table);
                 let mut failures = check::regression(&expected, &table);
                 failures.extend(check::errata_regression(&expected, &errata_tables));
+                failures.extend(check::robust_regression(&expected, &runs.robust_table()));
                 Regression {
                     expected,
                     failures,

@@ -9,6 +9,7 @@ use sim::plot::{self, Labelled};
 use crate::error::Error;
 use crate::paper;
 use crate::setup::Outcome;
+use crate::tune::TuningRecord;
 
 /// A figure to draw: file stem, caption, and the drawing routine.
 type FigureJob<'a> = (
@@ -143,4 +144,47 @@ pub(crate) fn draw(outcomes: &[Outcome], dir: &Path) -> Result<Vec<Figure>, Erro
             svg: dir.join(format!("{stem}.svg")),
         })
         .collect())
+}
+
+/// The stem of the robust search's Pareto figure (SVG only).
+pub(crate) const PARETO_STEM: &str = "pareto-robust";
+
+/// The Pareto figure of the robust search `record`: per scheme, every
+/// feasible candidate's robust score against its nominal peak torque, the
+/// chosen one marked.
+pub(crate) fn pareto(record: &TuningRecord, dir: &Path) -> Result<Figure, Error> {
+    let panels: Vec<plot::pareto::ParetoPanel> = record
+        .searches
+        .iter()
+        .map(|s| {
+            let point = |c: &crate::tune::Candidate| {
+                c.robust
+                    .as_ref()
+                    .filter(|_| c.failure.is_none())
+                    .map(|r| (r.peak_tau.iter().copied().fold(0.0, f64::max), r.worst))
+            };
+            plot::pareto::ParetoPanel {
+                label: paper::label(&s.controller).to_owned(),
+                points: s.candidates.iter().filter_map(point).collect(),
+                chosen: point(s.chosen()),
+                infeasible: s.candidates.iter().filter(|c| c.failure.is_some()).count(),
+            }
+        })
+        .collect();
+    let svg = dir.join(format!("{PARETO_STEM}.svg"));
+    plot::pareto::pareto_figure(
+        &panels,
+        "peak |τ| of the nominal run (N·m)",
+        "worst RMSE ÷ computed torque's",
+        &svg,
+    )?;
+    Ok(Figure {
+        caption: "Robust tuning, every feasible candidate of each scheme: the robust score \
+                  (worst over the 19 runs of the RMSE sum divided by the exact-model computed \
+                  torque's, log scale) against the peak torque of the nominal run; the line is \
+                  the Pareto front, the red cross the chosen candidate."
+            .to_owned(),
+        stem: PARETO_STEM.to_owned(),
+        svg,
+    })
 }

@@ -29,15 +29,27 @@ pub(crate) fn reproduce(
 ) -> Result<bool, Error> {
     let start = Instant::now();
     let setup = Setup::load(root)?;
-    let batch = runs::Batch::run(&setup)?;
+    let robust_path = root.join(crate::tune_robust::ROBUST_SCENARIO);
+    let robust = if robust_path.exists() {
+        Some(Setup::load_file(&robust_path)?)
+    } else {
+        None
+    };
+    let batch = runs::Batch::run(&setup, robust)?;
     eprintln!("runs: {:.2} s", start.elapsed().as_secs_f64());
     let runs = batch.collect(&setup)?;
     let checks = checks::Checks::judge(root, &setup, &runs, bless)?;
     let tuning: Option<TuningRecord> =
         files::read_json_if_present(&files::tuning_record_path(root))?;
+    let robust_tuning: Option<TuningRecord> =
+        files::read_json_if_present(&root.join(crate::tune_robust::ROBUST_RECORD))?;
 
     let drawing = Instant::now();
     let figures = figures::draw(&runs.outcomes, &out.join("figures"))?;
+    let pareto = robust_tuning
+        .as_ref()
+        .map(|r| figures::pareto(r, &out.join("figures")))
+        .transpose()?;
     eprintln!("figures: {:.2} s", drawing.elapsed().as_secs_f64());
 
     report::write(
@@ -47,6 +59,8 @@ pub(crate) fn reproduce(
             runs: &runs,
             checks: &checks,
             tuning: tuning.as_ref(),
+            robust_tuning: robust_tuning.as_ref(),
+            pareto: pareto.as_ref(),
             figures: &figures,
         },
     )?;

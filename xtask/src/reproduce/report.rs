@@ -30,6 +30,10 @@ pub(crate) struct Input<'a> {
     pub(crate) checks: &'a Checks,
     /// The committed tuning record, if any.
     pub(crate) tuning: Option<&'a TuningRecord>,
+    /// The committed robust tuning record, if any.
+    pub(crate) robust_tuning: Option<&'a TuningRecord>,
+    /// The robust search's Pareto figure (with the record).
+    pub(crate) pareto: Option<&'a Figure>,
     /// The figures drawn.
     pub(crate) figures: &'a [Figure],
 }
@@ -53,6 +57,15 @@ fn blocks(r: &Input<'_>) -> Result<Vec<Block>, Error> {
     table1(&mut b, table, &r.runs.outcomes);
     effort(&mut b, &r.runs.outcomes);
     verdicts(&mut b, r.checks);
+    robust_table(&mut b, r.runs, r.robust_tuning);
+    if let Some(fig) = r.pareto.filter(|_| !r.runs.robust.is_empty()) {
+        b.push(Block::Figure {
+            caption: fig.caption.clone(),
+            png: format!("figures/{}.svg", fig.stem),
+            svg: format!("figures/{}.svg", fig.stem),
+            svg_text: files::read(&fig.svg)?,
+        });
+    }
     figures(&mut b, r.figures)?;
     b.extend(collapsed(|s| parameters(s, r.setup))?);
     b.extend(collapsed(|s| {
@@ -181,6 +194,136 @@ fn effort(b: &mut Vec<Block>, outcomes: &[Outcome]) {
         ]),
         rows: outcomes.iter().map(effort_row).collect(),
     });
+}
+
+/// Peak `|τ_j|` of `o` per joint.
+fn peak_tau(o: &Outcome) -> Vec<f64> {
+    let tr = &o.trace;
+    (0..tr.dof)
+        .map(|j| tr.joint(&tr.tau, j).fold(0.0f64, |p, v| p.max(v.abs())))
+        .collect()
+}
+
+/// `a / b` N·m cells.
+fn torque_cell(t: &[f64]) -> String {
+    t.iter()
+        .map(|v| format!("{v:.0}"))
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
+/// The robust-set score of candidate `k` of `s`: the worst RMSE sum, or
+/// why it is infeasible.
+fn robust_cell(s: Option<&Search>, k: Option<usize>) -> String {
+    let Some(c) = s.and_then(|s| s.candidates.get(k.unwrap_or(s.best))) else {
+        return "—".to_owned();
+    };
+    match (&c.failure, &c.robust) {
+        (None, Some(r)) => format!("{:.2}× ({})", r.worst, r.worst_run),
+        (Some(why), _) => {
+            let run = why.split(':').next().unwrap_or("a run");
+            if why.contains("actuator limit") {
+                format!("infeasible: {run} saturates")
+            } else {
+                format!("infeasible: {run} fails")
+            }
+        }
+        _ => "—".to_owned(),
+    }
+}
+
+/// Table 1 under the nominal and the robust tuning, side by side
+/// (`paper-robust.toml`, `xtask/tuning-record-robust.json`).
+fn robust_table(b: &mut Vec<Block>, runs: &Runs, record: Option<&TuningRecord>) {
+    if runs.robust.is_empty() {
+        return;
+    }
+    b.push(heading(2, "Table 1 under robust tuning"));
+    b.push(para(
+        "The same four schemes tuned by `cargo xtask tune --objective robust`: the same design \
+         and budget for every scheme, each candidate scored on 19 runs (the nominal run, 16 \
+         draws of masses ±20 %, disturbance 0–0.6 N·m and `q(0)` within ±0.2 rad, a 2-sample \
+         measurement delay and measurement noise; `crates/sim/scenarios/tune-robust.toml`) \
+         under an actuator limit of 150 / 250 N·m (twice what the exact-model computed torque \
+         needs on the nominal run), infeasible if any run fails or the nominal run reaches the \
+         limit, and ranked by the worst over the 19 runs of its RMSE sum divided by the \
+         exact-model computed torque's on the same run (so that a hard start and an easy one \
+         count on the same scale). The robust-tuned \
+         controllers are `crates/sim/scenarios/paper-robust.toml`; below, both tunings run \
+         the paper scenario (no limit, no perturbation). The robust-set score is read from \
+         the committed search records, not rerun: for the nominal tuning it is candidate 0 \
+         of the robust search, which is the nominal tuning's point.",
+    ));
+    let search = |name: &str| record.and_then(|r| r.searches.iter().find(|s| s.controller == name));
+    let mut rows = Vec::new();
+    for (name, label) in paper::SCHEMES {
+        let nominal = runs.outcomes.iter().find(|o| o.controller == *name);
+        let robust = runs.robust.iter().find(|o| o.controller == *name);
+        let (Some(n), Some(r)) = (nominal, robust) else {
+            continue;
+        };
+        rows.push(vec![
+            (*label).to_owned(),
+            format!("{} / {}", fmt_rmse(n.rmse_q[0]), fmt_rmse(n.rmse_q[1])),
+            format!("{} / {}", fmt_rmse(r.rmse_q[0]), fmt_rmse(r.rmse_q[1])),
+            torque_cell(&peak_tau(n)),
+            torque_cell(&peak_tau(r)),
+            robust_cell(search(name), Some(0)),
+            robust_cell(search(name), None),
+        ]);
+    }
+    b.push(Block::Table {
+        header: header(&[
+            "Scheme",
+            "RMSE j1 / j2, nominal tuning (rad)",
+            "RMSE j1 / j2, robust tuning (rad)",
+            "peak |τ| nominal tuning (N·m)",
+            "peak |τ| robust tuning (N·m)",
+            "robust-set worst ÷ computed torque, nominal tuning",
+            "robust-set worst ÷ computed torque, robust tuning",
+        ]),
+        rows,
+    });
+    let lead = |table: &RmseTable| -> String {
+        table
+            .iter()
+            .filter(|(n, _)| paper::SCHEMES.iter().any(|(s, _)| s == n))
+            .min_by(|a, b| (a.1[0] + a.1[1]).total_cmp(&(b.1[0] + b.1[1])))
+            .map_or("—".to_owned(), |(n, _)| paper::label(n).to_owned())
+    };
+    let robust_lead = record
+        .and_then(|r| {
+            r.searches
+                .iter()
+                .filter(|s| s.chosen().failure.is_none())
+                .min_by(|a, b| a.chosen().objective().total_cmp(&b.chosen().objective()))
+        })
+        .map_or("—", |s| paper::label(&s.controller));
+    let infeasible: Vec<&str> = record
+        .map(|r| {
+            r.searches
+                .iter()
+                .filter(|s| s.chosen().failure.is_some())
+                .map(|s| paper::label(&s.controller))
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut v = format!(
+        "**Who leads.** On the nominal objective (the paper run's RMSE sum) {} leads under the \
+         nominal tuning and {} under the robust tuning; on the robust objective (the worst of \
+         the 19 runs) {} leads. Ranking of the robust-tuned schemes on the paper run: {}.",
+        lead(&runs.table()),
+        lead(&runs.robust_table()),
+        robust_lead,
+        ranking_sentence(&check::ranking(&runs.robust_table()))
+    );
+    if !infeasible.is_empty() {
+        v.push_str(&format!(
+            " No candidate of {} was feasible: it keeps its nominal tuning.",
+            infeasible.join(", ")
+        ));
+    }
+    b.push(para(&v));
 }
 
 fn verdicts(b: &mut Vec<Block>, c: &Checks) {

@@ -35,6 +35,8 @@ enum Job {
     Affine,
     /// A controller on the plant of `errata::VARIANTS[.0]`.
     Errata(usize, &'static str),
+    /// A scheme of the robust-tuned scenario on the paper run.
+    Robust(&'static str),
 }
 
 /// The runs of one printed-Eq. (29) variant (the errata diagnostic).
@@ -87,6 +89,9 @@ pub(crate) struct Runs {
     pub(crate) prefix_check: Vec<String>,
     /// RMSE of TFCMAC with an affine consequent (`None`: the run failed).
     pub(crate) affine: Option<[f64; 2]>,
+    /// The robust-tuned schemes on the paper run (`paper-robust.toml`;
+    /// empty when the file is absent).
+    pub(crate) robust: Vec<Outcome>,
     /// The errata diagnostic, one entry per variant (none for a plant that
     /// is not the two-link arm).
     pub(crate) errata: Vec<ErrataRun>,
@@ -96,6 +101,14 @@ impl Runs {
     /// The RMSE of the main runs (Table 1 and the references).
     pub(crate) fn table(&self) -> RmseTable {
         self.outcomes
+            .iter()
+            .map(|o| (o.controller.clone(), o.rmse_q))
+            .collect()
+    }
+
+    /// The RMSE of the robust-tuned schemes on the paper run.
+    pub(crate) fn robust_table(&self) -> RmseTable {
+        self.robust
             .iter()
             .map(|o| (o.controller.clone(), o.rmse_q))
             .collect()
@@ -152,7 +165,7 @@ impl Batch {
     /// sensitivity variations, the affine diagnostic and every controller on
     /// each printed-Eq. (29) plant (skipped for a plant that is not the
     /// two-link arm, which the stated-settings guard reports anyway).
-    pub(crate) fn run(setup: &Setup) -> Result<Self, Error> {
+    pub(crate) fn run(setup: &Setup, robust: Option<Setup>) -> Result<Self, Error> {
         let names = all_controllers();
         let available = setup.controllers();
         if let Some(missing) = names.iter().find(|n| !available.iter().any(|a| a == *n)) {
@@ -179,6 +192,9 @@ impl Batch {
         for k in 0..errata_variants {
             jobs.extend(names.iter().map(|&n| Job::Errata(k, n)));
         }
+        if robust.is_some() {
+            jobs.extend(schemes().into_iter().map(Job::Robust));
+        }
         let results = jobs
             .par_iter()
             .map(|job| match *job {
@@ -193,6 +209,10 @@ impl Batch {
                     };
                     setup.run_on_body(name, body)
                 }
+                Job::Robust(name) => robust
+                    .as_ref()
+                    .expect("robust jobs only with the robust scenario")
+                    .run(name),
             })
             .collect();
         Ok(Self {
@@ -219,6 +239,7 @@ impl Batch {
         let mut per_variation: Vec<Vec<Result<Outcome, String>>> =
             vec![Vec::new(); variations.len()];
         let mut affine = None;
+        let mut robust = Vec::new();
         let mut errata_runs: Vec<ErrataRun> = errata::VARIANTS
             .iter()
             .take(errata_variants)
@@ -251,6 +272,15 @@ impl Batch {
                     Err(e) => errata_runs[k]
                         .failures
                         .push(format!("{}: {e}", paper::label(name))),
+                },
+                Job::Robust(name) => match r {
+                    Ok(o) => robust.push(o.clone()),
+                    Err(e) => {
+                        return Err(Error::RunFailed {
+                            controller: format!("{name} (paper-robust.toml)"),
+                            reason: e.to_string(),
+                        });
+                    }
                 },
             }
         }
@@ -292,6 +322,7 @@ impl Batch {
             sensitivity,
             prefix_check,
             affine,
+            robust,
             errata: errata_runs,
         })
     }

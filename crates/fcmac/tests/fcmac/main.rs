@@ -9,6 +9,7 @@ mod common;
 mod derivatives;
 mod errors;
 mod no_alloc;
+mod outside_ranges;
 mod reference;
 mod serialisation;
 mod workspace;

@@ -63,6 +63,7 @@ pub mod boxplot;
 mod draw;
 mod fonts;
 mod input;
+pub mod pareto;
 mod style;
 mod text;
 

@@ -761,9 +761,12 @@ mod compose {
                 "{name}"
             );
             let s = Scenario::load(&path).unwrap();
-            assert_eq!(s.controllers, Scenario::paper().controllers, "{name}");
+            // The robust-tuned controllers are the one deliberate difference.
+            if name != "paper-robust.toml" {
+                assert_eq!(s.controllers, Scenario::paper().controllers, "{name}");
+            }
         }
-        assert_eq!(seen, 8);
+        assert_eq!(seen, 10);
     }
 
     #[test]

@@ -93,8 +93,12 @@ fn a_wrong_type_anywhere_names_its_exact_key() {
             checked += 1;
             match parse(f, &edited) {
                 Err(SimError::ScenarioParse { key: Some(k), .. }) if k == path => {}
-                // `extends` is read before the scenario's types.
-                Err(SimError::InvalidScenario { key: k, .. }) if k == path && k == "extends" => {}
+                // `extends` and the `name` by which an extending file's
+                // controllers merge are read before the scenario's types.
+                Err(SimError::InvalidScenario { key: k, .. })
+                    if k == path
+                        && (k == "extends"
+                            || (k.starts_with("controllers[") && k.ends_with("].name"))) => {}
                 other => wrong.push(format!(
                     "{}: {path} = {bad}: {}",
                     f.file_name().unwrap().to_string_lossy(),
