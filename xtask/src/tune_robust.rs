@@ -251,11 +251,7 @@ fn designs(set: &RobustSet, budget: usize) -> Vec<Design> {
 
 /// Evaluates the jobs in `range` of the whole list (scheme-major), in
 /// parallel, with a progress line on stderr.
-fn evaluate(
-    set: &RobustSet,
-    designs: &[Design],
-    range: std::ops::Range<usize>,
-) -> Vec<Job> {
+fn evaluate(set: &RobustSet, designs: &[Design], range: std::ops::Range<usize>) -> Vec<Job> {
     let all: Vec<(usize, usize)> = designs
         .iter()
         .enumerate()
@@ -390,10 +386,7 @@ fn merge(paths: &[PathBuf], budget: usize, total: usize) -> Result<Vec<Job>, Err
 
 /// The searches from evaluated jobs, refusing a missing, duplicated or
 /// foreign job.
-fn assemble(
-    designs: &[Design],
-    jobs: Vec<Job>,
-) -> Result<Vec<Search>, Error> {
+fn assemble(designs: &[Design], jobs: Vec<Job>) -> Result<Vec<Search>, Error> {
     let mut slots: Vec<Vec<Option<Candidate>>> =
         designs.iter().map(|d| vec![None; d.2.len()]).collect();
     for j in jobs {
@@ -662,6 +655,28 @@ mod tests {
         // A key the tuned value drops cannot be written as an override.
         let mut out = Vec::new();
         assert!(diff("", &new, &base, &mut out).is_err());
+    }
+
+    #[test]
+    fn shards_merge_into_the_unsharded_searches() {
+        let set = RobustSet::load(&crate::project_root()).unwrap();
+        assert_eq!(set.len(), SAMPLES + 3);
+        let designs = designs(&set, 1);
+        let whole = assemble(&designs, evaluate(&set, &designs, 0..4)).unwrap();
+        let mut parts = evaluate(&set, &designs, 1..4);
+        parts.extend(evaluate(&set, &designs, 0..1));
+        assert_eq!(assemble(&designs, parts).unwrap(), whole);
+        // Candidate 0 of each scheme is the nominal tuning's point, and a
+        // scored candidate carries the robust score.
+        for s in &whole {
+            assert_eq!(
+                s.candidates[0].values,
+                set.nominal().free_parameters_for(&s.controller, true).1
+            );
+            for c in &s.candidates {
+                assert_eq!(c.failure.is_none(), c.robust.is_some(), "{c:?}");
+            }
+        }
     }
 
     #[test]
