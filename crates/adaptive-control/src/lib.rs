@@ -29,7 +29,7 @@ pub type RcmacController = NeuralController<fcmac::RecurrentCmac>;
 /// The RBF baseline (Lewis et al. 1995): build with
 /// [`NeuralController::rbf_lewis`] (`Ŵ̇ = F φ αᵀ − κ‖α‖ F Ŵ`, fixed centres).
 pub type RbfController = NeuralController<fcmac::Rbf>;
-pub use reference::{SineReference, Sliding};
+pub use reference::{MinJerkReference, SineReference, Sliding};
 /// Re-exported from `robot-dynamics`: `F(q̇) = 0`, the default friction of [`ComputedTorque`].
 pub use robot_dynamics::NoFriction;
 

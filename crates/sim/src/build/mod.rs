@@ -186,6 +186,14 @@ impl BodySource for ScenarioModel {
                 after: None,
                 model: chain,
             }),
+            ModelSpec::Urdf(urdf) => {
+                let chain = &urdf.chain().chain;
+                v.visit(Bodies {
+                    plant: chain,
+                    after: None,
+                    model: chain,
+                })
+            }
         }
     }
 }

@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
 use super::parse::{entries, key_path_at_exact, line_column, parse_error};
-use super::{Scenario, ScenarioSpec};
+use super::{Scenario, ScenarioSpec, file_dir, with_urdf_dir};
 use crate::SimError;
 
 /// Tables of the schema that hold an externally tagged enum (their one key
@@ -94,10 +94,17 @@ impl Composed {
 
     /// Parses and checks the composed scenario; errors name the file and
     /// key that set the offending value.
+    ///
+    /// A relative `plant.model.urdf.path` is read from the directory of the
+    /// file that set it.
     pub(super) fn scenario(&self) -> Result<Scenario, SimError> {
         let text = toml::to_string(&self.table)?;
-        let spec: ScenarioSpec =
-            toml::from_str(&text).map_err(|e| self.relocate(parse_error(&text, &e)))?;
+        let urdf_dir = self
+            .origins
+            .get("plant.model.urdf.path")
+            .map(|o| file_dir(&self.sources[o.source].path));
+        let spec: ScenarioSpec = with_urdf_dir(urdf_dir, || toml::from_str(&text))
+            .map_err(|e| self.relocate(parse_error(&text, &e)))?;
         Scenario::new(spec).map_err(|e| self.relocate(e))
     }
 
@@ -237,9 +244,7 @@ impl Composed {
 
 /// `relative` read from the directory of the file `path`.
 fn relative_to(path: &Path, relative: &str) -> PathBuf {
-    path.parent()
-        .unwrap_or_else(|| Path::new(""))
-        .join(relative)
+    file_dir(path).join(relative)
 }
 
 /// A key's path in the composed table, in the file that sets it, and in

@@ -21,10 +21,10 @@
 //! | `integrator.method` | `"rk4"` or `"dormand-prince"` | required in the table |
 //! | `integrator.substeps` | RK4 steps per `T_s` (≥ 1) | required with `"rk4"` |
 //! | `integrator.rtol`, `.atol`, `.max_steps` | Dormand–Prince tolerances (> 0) and step cap (≥ 1) | required with `"dormand-prince"` |
-//! | `plant.model` | `{ two_link = { l1, l2, m1, m2, g } }` or `{ chain = { joints, links, gravity } }` (`robot_dynamics::ChainSpec`) | required |
+//! | `plant.model` | `{ two_link = { l1, l2, m1, m2, g } }`, `{ chain = { joints, links, gravity } }` (`robot_dynamics::ChainSpec`) or `{ urdf = { path, base, tip, locked, gravity, project_inertia } }` (a URDF file, [`UrdfModel`]) | required |
 //! | `plant.friction` | `robot_dynamics::FrictionModel`: `"none"`, `{ coulomb = { c = [...] } }`, `{ viscous = { b = [...] } }`, `{ smooth_coulomb = {...} }`, `{ sum = [...] }` | `"none"` |
 //! | `plant.disturbance` | `"none"` or `{ sine = { amplitude, frequency, phase?, offset? } }` | `"none"` |
-//! | `reference` | `{ sine = { amplitude, frequency, phase, offset } }` (`adaptive_control::SineReference`) | required |
+//! | `reference` | `{ sine = { amplitude, frequency, phase, offset } }` (`adaptive_control::SineReference`) or `{ min_jerk = { waypoints = [[...], ...], durations = [...] } }` (`adaptive_control::MinJerkReference`) | required |
 //! | `initial_state.q`, `.dq` | plant's `q(0)`, `q̇(0)` | required |
 //! | `metrics.settling_time` | start of the max-error window (s) | `1.0` |
 //! | `metrics.band` | convergence band on `max_j |e_j|` (rad) | `0.005` |
@@ -69,11 +69,16 @@
 //! scenarios all extend `paper.toml`, so they run the controllers of
 //! Table 1.
 
+use std::cell::RefCell;
+use std::collections::BTreeMap;
 use std::ops::Deref;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use adaptive_control::{ReferenceTrajectory, SineReference};
-use robot_dynamics::{FrictionModel, Model, RigidBody, SerialChain, TwoLinkArm};
+use adaptive_control::{MinJerkReference, ReferenceTrajectory, SineReference};
+use robot_dynamics::{
+    FrictionModel, JointLimits, Model, RigidBody, SerialChain, TwoLinkArm, UrdfChain, UrdfError,
+    UrdfOptions,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::SimError;
@@ -173,6 +178,170 @@ pub enum ModelSpec {
     /// A generic serial chain (`robot_dynamics::ChainSpec`: `joints`,
     /// `links`, `gravity`), validated when parsed.
     Chain(SerialChain),
+    /// A serial chain loaded from a URDF file when parsed (see
+    /// [`UrdfModel`]).
+    Urdf(UrdfModel),
+}
+
+/// `plant.model.urdf`: a serial chain loaded from a URDF file by
+/// `robot_dynamics::SerialChain::from_urdf_file`, with the joint limits the
+/// file gives.
+///
+/// | key | meaning | default |
+/// |---|---|---|
+/// | `path` | the URDF file, relative to the scenario file that sets the key ([`Scenario::load`]; for [`Scenario::from_toml_str`], relative to the current directory) | required |
+/// | `base` | the link fixed to the ground | the single root link |
+/// | `tip` | the last link of the chain | the end of the chain, when the tree below the base has one |
+/// | `locked` | `{ joint = position, … }`: joints held at a position (rad or m); joints off the base→tip path are always locked, at 0 unless given here | none |
+/// | `gravity` | gravity in the base frame (m/s²) | `[0, 0, -9.81]` |
+/// | `project_inertia` | project non-physical link inertias to the nearest physical ones instead of refusing the file | `false` |
+///
+/// The file is read when the scenario is parsed, so a `UrdfModel` always
+/// holds its chain; an error names the key (`plant.model.urdf.tip`) and
+/// says what the URDF loader found (the URDF file and the element). A
+/// scenario written back ([`ScenarioSpec::to_toml_string`]) keeps this
+/// table, not the chain, with `path` the file that was read (relative to the
+/// current directory unless the scenario's own path was absolute), which is
+/// how [`Scenario::from_toml_str`] reads it back.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "UrdfTable", into = "UrdfTable")]
+pub struct UrdfModel {
+    /// The file read: `path` joined to the directory of the scenario file.
+    file: PathBuf,
+    options: UrdfOptions,
+    loaded: UrdfChain,
+}
+
+/// The `plant.model.urdf` table as written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UrdfTable {
+    path: PathBuf,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    base: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    tip: Option<String>,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    locked: BTreeMap<String, f64>,
+    #[serde(default = "default_gravity", skip_serializing_if = "is_default_gravity")]
+    gravity: [f64; 3],
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    project_inertia: bool,
+}
+
+fn default_gravity() -> [f64; 3] {
+    UrdfOptions::default().gravity
+}
+fn is_default_gravity(g: &[f64; 3]) -> bool {
+    *g == default_gravity()
+}
+
+impl UrdfModel {
+    /// Loads `file` with `options` (what parsing `plant.model.urdf` does,
+    /// for code that builds a scenario, e.g. in [`Scenario::edit`]).
+    pub fn load(file: impl Into<PathBuf>, options: UrdfOptions) -> Result<Self, UrdfError> {
+        let file = file.into();
+        let loaded = SerialChain::from_urdf_file(&file, &options)?;
+        Ok(Self {
+            file,
+            options,
+            loaded,
+        })
+    }
+
+    /// The URDF file that was read.
+    pub fn file(&self) -> &Path {
+        &self.file
+    }
+
+    /// The loading options (`base`, `tip`, `locked`, `gravity`,
+    /// `project_inertia`).
+    pub fn options(&self) -> &UrdfOptions {
+        &self.options
+    }
+
+    /// The loaded chain with its joint and link names, limits and the
+    /// loader's notes.
+    pub fn chain(&self) -> &UrdfChain {
+        &self.loaded
+    }
+
+    /// The key under `plant.model.urdf` that a loading error is about.
+    fn key_of(e: &UrdfError) -> &'static str {
+        match e {
+            UrdfError::UnknownLink { element, .. } if element == "options.base" => "base",
+            UrdfError::UnknownLink { element, .. } if element == "options.tip" => "tip",
+            UrdfError::MultipleRoots { .. } => "base",
+            UrdfError::AmbiguousTip { .. }
+            | UrdfError::TipNotBelowBase { .. }
+            | UrdfError::NoMovingJoint { .. } => "tip",
+            UrdfError::UnknownJoint { .. } => "locked",
+            UrdfError::InvalidOption { option, .. } if option.starts_with("gravity") => "gravity",
+            UrdfError::InvalidOption { .. } => "locked",
+            _ => "path",
+        }
+    }
+}
+
+thread_local! {
+    /// The directory relative `plant.model.urdf.path`s are read from while
+    /// a scenario file is parsed (`None`: the current directory).
+    static URDF_DIR: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
+}
+
+/// Runs `parse` with relative URDF paths read from `dir` (the directory of
+/// the scenario file being parsed), restoring the previous directory after.
+pub(super) fn with_urdf_dir<T>(dir: Option<&Path>, parse: impl FnOnce() -> T) -> T {
+    struct Restore(Option<PathBuf>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            URDF_DIR.with(|d| *d.borrow_mut() = self.0.take());
+        }
+    }
+    let previous = URDF_DIR.with(|d| d.replace(dir.map(Path::to_path_buf)));
+    let _restore = Restore(previous);
+    parse()
+}
+
+impl TryFrom<UrdfTable> for UrdfModel {
+    type Error = String;
+
+    /// Reads the file; the message starts with the key it is about in
+    /// backquotes (`` `tip`: … ``), which the parse-error locator uses.
+    fn try_from(t: UrdfTable) -> Result<Self, String> {
+        let file = URDF_DIR.with(|d| match &*d.borrow() {
+            Some(dir) => dir.join(&t.path),
+            None => t.path.clone(),
+        });
+        let options = UrdfOptions {
+            base: t.base,
+            tip: t.tip,
+            locked: t.locked,
+            gravity: t.gravity,
+            project_inertia: t.project_inertia,
+        };
+        Self::load(file, options).map_err(|e| format!("`{}`: {e}", Self::key_of(&e)))
+    }
+}
+
+impl From<UrdfModel> for UrdfTable {
+    fn from(m: UrdfModel) -> Self {
+        let UrdfOptions {
+            base,
+            tip,
+            locked,
+            gravity,
+            project_inertia,
+        } = m.options;
+        Self {
+            path: m.file,
+            base,
+            tip,
+            locked,
+            gravity,
+            project_inertia,
+        }
+    }
 }
 
 /// Something to do with the concrete rigid body of a [`ModelSpec`]
@@ -195,6 +364,7 @@ impl ModelSpec {
         match self {
             Self::TwoLink(a) => a.dof(),
             Self::Chain(c) => c.dof(),
+            Self::Urdf(u) => u.loaded.chain.dof(),
         }
     }
 
@@ -203,6 +373,7 @@ impl ModelSpec {
         match self {
             Self::TwoLink(a) => v.visit(a),
             Self::Chain(c) => v.visit(c),
+            Self::Urdf(u) => v.visit(&u.loaded.chain),
         }
     }
 
@@ -210,8 +381,23 @@ impl ModelSpec {
     pub fn two_link(&self) -> Option<&TwoLinkArm> {
         match self {
             Self::TwoLink(a) => Some(a),
-            Self::Chain(_) => None,
+            Self::Chain(_) | Self::Urdf(_) => None,
         }
+    }
+
+    /// The URDF model, when the model is one.
+    pub fn urdf(&self) -> Option<&UrdfModel> {
+        match self {
+            Self::Urdf(u) => Some(u),
+            Self::TwoLink(_) | Self::Chain(_) => None,
+        }
+    }
+
+    /// The joint limits (position, velocity, effort, damping, friction) the
+    /// model's description gives, one per joint: those of the URDF file;
+    /// `None` for the models that state none.
+    pub fn joint_limits(&self) -> Option<&[JointLimits]> {
+        self.urdf().map(|u| u.loaded.limits.as_slice())
     }
 
     /// The key of the model's table (`plant.model.two_link`).
@@ -219,14 +405,16 @@ impl ModelSpec {
         match self {
             Self::TwoLink(_) => "plant.model.two_link",
             Self::Chain(_) => "plant.model.chain",
+            Self::Urdf(_) => "plant.model.urdf",
         }
     }
 
-    /// Checks the model's parameters (a chain is checked when parsed).
+    /// Checks the model's parameters (a chain and a URDF model are checked
+    /// when parsed).
     fn check(&self) -> Result<(), SimError> {
         match self {
             Self::TwoLink(arm) => arm.validate().map_err(|e| dynamics_key(self.key(), e)),
-            Self::Chain(_) => Ok(()),
+            Self::Chain(_) | Self::Urdf(_) => Ok(()),
         }
     }
 }
@@ -238,6 +426,9 @@ impl ModelSpec {
 pub enum ReferenceSpec {
     /// Sinusoid per joint, Eqs. (32)–(33).
     Sine(SineReference),
+    /// Minimum-jerk moves through `waypoints` in `durations`, at rest at
+    /// every waypoint (`adaptive_control::MinJerkReference`).
+    MinJerk(MinJerkReference),
 }
 
 impl ReferenceSpec {
@@ -245,6 +436,7 @@ impl ReferenceSpec {
     pub fn trajectory(&self) -> &(dyn ReferenceTrajectory + Sync) {
         match self {
             Self::Sine(r) => r,
+            Self::MinJerk(r) => r,
         }
     }
 
@@ -259,6 +451,20 @@ impl ReferenceSpec {
                         format!(
                             "needs {n} entries (one per joint), got {}",
                             r.amplitude.len()
+                        ),
+                    ));
+                }
+                Ok(())
+            }
+            Self::MinJerk(r) => {
+                r.validate()
+                    .map_err(|e| control_key("reference.min_jerk", e))?;
+                if r.dof() != n {
+                    return Err(SimError::invalid(
+                        "reference.min_jerk.waypoints",
+                        format!(
+                            "each waypoint needs {n} entries (one per joint), got {}",
+                            r.dof()
                         ),
                     ));
                 }
@@ -338,7 +544,14 @@ impl Scenario {
                  `Scenario::load` (or `sim` on the file)",
             ));
         }
-        let spec: ScenarioSpec = toml::from_str(text).map_err(|e| parse::parse_error(text, &e))?;
+        Self::parse(text, None)
+    }
+
+    /// Parses and checks `text`, reading relative URDF paths from `dir`
+    /// (`None`: the current directory).
+    fn parse(text: &str, dir: Option<&Path>) -> Result<Self, SimError> {
+        let spec: ScenarioSpec = with_urdf_dir(dir, || toml::from_str(text))
+            .map_err(|e| parse::parse_error(text, &e))?;
         Self::new(spec)
     }
 
@@ -365,7 +578,7 @@ impl Scenario {
         if compose::has_extends(&text) {
             return compose::Composed::load(path, text)?.scenario();
         }
-        Self::from_toml_str(&text).map_err(|e| e.in_file(path))
+        Self::parse(&text, Some(file_dir(path))).map_err(|e| e.in_file(path))
     }
 
     /// The paper's scenario, `scenarios/paper.toml` as shipped with this
@@ -600,6 +813,12 @@ fn friction_lengths(f: &FrictionModel, key: &str, n: usize) -> Result<(), SimErr
         // `None`, and any model added upstream later: checked by evaluation.
         _ => Ok(()),
     }
+}
+
+/// The directory of the file `path` (relative paths in it are read from
+/// there).
+pub(super) fn file_dir(path: &Path) -> &Path {
+    path.parent().unwrap_or_else(|| Path::new(""))
 }
 
 fn positive_finite(key: &str, v: f64) -> Result<(), SimError> {
