@@ -1,6 +1,7 @@
 //! The `sim` crate's integration tests, one binary: each module tests one
 //! part of the library through its public API.
 
+mod arms;
 mod entry_points;
 mod key_paths;
 mod layering;
