@@ -234,6 +234,75 @@ fn bad_values_name_key_and_reason() {
     }
 }
 
+/// The paper scenario with `reference.min_jerk` in place of the sine.
+fn paper_with_min_jerk(waypoints: &str, durations: &str) -> String {
+    let start = PAPER.find("[reference.sine]").unwrap();
+    let end = PAPER[start..].find("\n\n").unwrap() + start;
+    format!(
+        "{}[reference.min_jerk]\nwaypoints = {waypoints}\ndurations = {durations}{}",
+        &PAPER[..start],
+        &PAPER[end..]
+    )
+}
+
+#[test]
+fn min_jerk_references_parse_and_bad_ones_name_their_key() {
+    let ok = paper_with_min_jerk("[[0.09, -0.09], [0.3, 0.2], [0.0, 0.0]]", "[4.0, 6.0]");
+    let s = Scenario::from_toml_str(&ok).unwrap();
+    let ReferenceSpec::MinJerk(r) = &s.reference else {
+        panic!("min_jerk expected")
+    };
+    assert_eq!((r.waypoints.len(), r.durations.as_slice()), (3, &[4.0, 6.0][..]));
+    let back = Scenario::from_toml_str(&s.to_toml_string().unwrap()).unwrap();
+    assert_eq!(back, s);
+    let cases = [
+        ("[[0.0, 0.0], [0.3, 0.2]]", "[0.0]", "reference.min_jerk.durations[0]", "positive"),
+        ("[[0.0, 0.0], [0.3, 0.2]]", "[1.0, 1.0]", "reference.min_jerk.durations", "needs 1 entries"),
+        ("[[0.0, 0.0], [0.3]]", "[1.0]", "reference.min_jerk.waypoints[1]", "as many entries"),
+        ("[[0.0, 0.0], [0.3, nan]]", "[1.0]", "reference.min_jerk.waypoints[1][1]", "finite"),
+        ("[[0.0, 0.0]]", "[]", "reference.min_jerk.waypoints", "needs 2 entries"),
+        ("[[0.0], [0.3]]", "[1.0]", "reference.min_jerk.waypoints", "needs 2 entries (one per joint), got 1"),
+    ];
+    for (w, d, key, reason) in cases {
+        assert_rejected(&paper_with_min_jerk(w, d), key, reason);
+    }
+    assert_rejected(
+        &ok.replace("durations = [4.0, 6.0]", "durations = [4.0, 6.0]\nholds = 1"),
+        "reference.min_jerk.holds",
+        "unknown field",
+    );
+}
+
+#[test]
+fn a_urdf_model_in_text_is_read_from_the_current_directory_or_an_absolute_path() {
+    let robots = concat!(env!("CARGO_MANIFEST_DIR"), "/../robot-dynamics/robots");
+    let model = |path: &str| {
+        let start = PAPER.find("[plant.model.two_link]").unwrap();
+        let end = PAPER[start..].find("\n\n").unwrap() + start;
+        format!(
+            "{}[plant.model.urdf]\npath = \"{path}\"\n{}",
+            &PAPER[..start],
+            &PAPER[end..]
+        )
+    };
+    // The paper's friction has two coefficients: the 6-joint UR5 loads (an
+    // absolute path), then the rest of the scenario is refused for its size.
+    let e = parse_err(&model(&format!("{robots}/ur5.urdf")));
+    let SimError::InvalidScenario { key, reason, .. } = &e else {
+        panic!("{e:?}")
+    };
+    assert_eq!(key, "plant.friction.coulomb.c");
+    assert!(reason.contains("needs 6 entries"), "{reason}");
+    // `cargo test` runs in the crate's directory.
+    assert_rejected(
+        &model("no/such/dir/ur5.urdf"),
+        "plant.model.urdf.path",
+        "no/such/dir/ur5.urdf: cannot read the URDF file",
+    );
+    let e = parse_err(&model("no/such/dir/ur5.urdf"));
+    assert!(matches!(e, SimError::ScenarioParse { line, .. } if line > 30), "{e:?}");
+}
+
 #[test]
 fn bad_controller_values_name_key_and_reason() {
     let s = Scenario::from_toml_str(PAPER).unwrap();
@@ -733,6 +802,9 @@ mod compose {
         dir
     }
 
+    /// The scenarios of real arms (URDF plants), which extend nothing.
+    const ARM_SCENARIOS: [&str; 2] = ["ur5.toml", "panda.toml"];
+
     fn shipped(name: &str) -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("scenarios")
@@ -740,17 +812,23 @@ mod compose {
     }
 
     #[test]
-    fn every_shipped_scenario_but_the_paper_extends_it_and_repeats_nothing() {
+    fn every_shipped_scenario_but_the_paper_and_the_arms_extends_it_and_repeats_nothing() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-        let mut seen = 0;
+        let (mut seen, mut arms) = (0, 0);
         for entry in std::fs::read_dir(&dir).unwrap() {
             let path = entry.unwrap().path();
             let name = path.file_name().unwrap().to_string_lossy().into_owned();
             if !name.ends_with(".toml") || name == "paper.toml" {
                 continue;
             }
-            seen += 1;
             let text = std::fs::read_to_string(&path).unwrap();
+            if ARM_SCENARIOS.contains(&name.as_str()) {
+                // Another plant, reference and controllers: nothing to inherit.
+                assert!(!super::super::compose::has_extends(&text), "{name}");
+                arms += 1;
+                continue;
+            }
+            seen += 1;
             assert!(
                 text.contains("\nextends = \"paper.toml\"\n"),
                 "{name} does not extend paper.toml"
@@ -763,7 +841,7 @@ mod compose {
             let s = Scenario::load(&path).unwrap();
             assert_eq!(s.controllers, Scenario::paper().controllers, "{name}");
         }
-        assert_eq!(seen, 8);
+        assert_eq!((seen, arms), (8, ARM_SCENARIOS.len()));
     }
 
     #[test]

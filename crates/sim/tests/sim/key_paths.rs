@@ -45,11 +45,27 @@ fn leaves(text: &str) -> Vec<(String, std::ops::Range<usize>, bool)> {
     out
 }
 
+/// `text` with a relative `path = "…"` (a URDF file, relative to the
+/// scenario file `f`) made absolute, for [`Scenario::from_toml_str`], which
+/// reads it from the current directory.
+fn urdf_paths_from(f: &Path, text: &str) -> String {
+    let dir = f.parent().unwrap();
+    text.lines()
+        .map(|line| match line.strip_prefix("path = \"") {
+            Some(rest) if !rest.starts_with('/') => {
+                format!("path = \"{}/{rest}", dir.display())
+            }
+            _ => line.to_owned(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 /// Parses `text`, the content of the shipped file `f` (edited): from text,
 /// or, for a file that extends `paper.toml`, as a file beside a copy of it.
 fn parse(f: &Path, text: &str) -> Result<Scenario, SimError> {
     if !text.contains("\nextends = ") {
-        return Scenario::from_toml_str(text);
+        return Scenario::from_toml_str(&urdf_paths_from(f, text));
     }
     let dir = std::env::temp_dir().join(format!(
         "sim-key-paths-{}-{:?}",
