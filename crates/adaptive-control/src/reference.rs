@@ -466,12 +466,18 @@ mod tests {
             }
         }
         for t in [-1.0, f64::NAN] {
-            assert_eq!(sample(&r, t), [vec![0.0, 1.0, -0.5], vec![0.0; 3], vec![0.0; 3]]);
+            assert_eq!(
+                sample(&r, t),
+                [vec![0.0, 1.0, -0.5], vec![0.0; 3], vec![0.0; 3]]
+            );
         }
         for t in [4.0, 7.5, f64::INFINITY] {
-            assert_eq!(sample(&r, t), [vec![-0.4, -1.0, 0.5], vec![0.0; 3], vec![0.0; 3]]);
+            assert_eq!(
+                sample(&r, t),
+                [vec![-0.4, -1.0, 0.5], vec![0.0; 3], vec![0.0; 3]]
+            );
         }
-        assert_eq!(r.end_time(), 4.0);
+        assert_relative_eq!(r.end_time(), 4.0);
     }
 
     /// The closed-form values inside a segment: the midpoint with the peak
@@ -509,7 +515,10 @@ mod tests {
             let t = f64::from(j) * 1e-3;
             let [_, qd, qdd] = sample(&r, t);
             for i in 0..3 {
-                let vmax = segs.iter().map(|(d, tk)| 1.875 * d[i] / tk).fold(0.0, f64::max);
+                let vmax = segs
+                    .iter()
+                    .map(|(d, tk)| 1.875 * d[i] / tk)
+                    .fold(0.0, f64::max);
                 let amax = segs
                     .iter()
                     .map(|(d, tk)| 10.0 / 3f64.sqrt() * d[i] / (tk * tk))

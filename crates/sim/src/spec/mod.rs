@@ -73,6 +73,7 @@ use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::ops::Deref;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use adaptive_control::{MinJerkReference, ReferenceTrajectory, SineReference};
 use robot_dynamics::{
@@ -206,6 +207,13 @@ pub enum ModelSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "UrdfTable", into = "UrdfTable")]
 pub struct UrdfModel {
+    /// Shared: scenarios are cloned for every run of a sweep.
+    inner: Arc<LoadedUrdf>,
+}
+
+/// What a [`UrdfModel`] holds.
+#[derive(Debug, PartialEq)]
+struct LoadedUrdf {
     /// The file read: `path` joined to the directory of the scenario file.
     file: PathBuf,
     options: UrdfOptions,
@@ -223,7 +231,10 @@ struct UrdfTable {
     tip: Option<String>,
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     locked: BTreeMap<String, f64>,
-    #[serde(default = "default_gravity", skip_serializing_if = "is_default_gravity")]
+    #[serde(
+        default = "default_gravity",
+        skip_serializing_if = "is_default_gravity"
+    )]
     gravity: [f64; 3],
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     project_inertia: bool,
@@ -233,7 +244,9 @@ fn default_gravity() -> [f64; 3] {
     UrdfOptions::default().gravity
 }
 fn is_default_gravity(g: &[f64; 3]) -> bool {
-    *g == default_gravity()
+    g.iter()
+        .zip(default_gravity())
+        .all(|(a, b)| a.to_bits() == b.to_bits())
 }
 
 impl UrdfModel {
@@ -243,27 +256,29 @@ impl UrdfModel {
         let file = file.into();
         let loaded = SerialChain::from_urdf_file(&file, &options)?;
         Ok(Self {
-            file,
-            options,
-            loaded,
+            inner: Arc::new(LoadedUrdf {
+                file,
+                options,
+                loaded,
+            }),
         })
     }
 
     /// The URDF file that was read.
     pub fn file(&self) -> &Path {
-        &self.file
+        &self.inner.file
     }
 
     /// The loading options (`base`, `tip`, `locked`, `gravity`,
     /// `project_inertia`).
     pub fn options(&self) -> &UrdfOptions {
-        &self.options
+        &self.inner.options
     }
 
     /// The loaded chain with its joint and link names, limits and the
     /// loader's notes.
     pub fn chain(&self) -> &UrdfChain {
-        &self.loaded
+        &self.inner.loaded
     }
 
     /// The key under `plant.model.urdf` that a loading error is about.
@@ -332,9 +347,9 @@ impl From<UrdfModel> for UrdfTable {
             locked,
             gravity,
             project_inertia,
-        } = m.options;
+        } = m.inner.options.clone();
         Self {
-            path: m.file,
+            path: m.inner.file.clone(),
             base,
             tip,
             locked,
@@ -364,7 +379,7 @@ impl ModelSpec {
         match self {
             Self::TwoLink(a) => a.dof(),
             Self::Chain(c) => c.dof(),
-            Self::Urdf(u) => u.loaded.chain.dof(),
+            Self::Urdf(u) => u.chain().chain.dof(),
         }
     }
 
@@ -373,7 +388,7 @@ impl ModelSpec {
         match self {
             Self::TwoLink(a) => v.visit(a),
             Self::Chain(c) => v.visit(c),
-            Self::Urdf(u) => v.visit(&u.loaded.chain),
+            Self::Urdf(u) => v.visit(&u.chain().chain),
         }
     }
 
@@ -397,7 +412,7 @@ impl ModelSpec {
     /// model's description gives, one per joint: those of the URDF file;
     /// `None` for the models that state none.
     pub fn joint_limits(&self) -> Option<&[JointLimits]> {
-        self.urdf().map(|u| u.loaded.limits.as_slice())
+        self.urdf().map(|u| u.chain().limits.as_slice())
     }
 
     /// The key of the model's table (`plant.model.two_link`).

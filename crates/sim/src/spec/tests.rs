@@ -252,22 +252,58 @@ fn min_jerk_references_parse_and_bad_ones_name_their_key() {
     let ReferenceSpec::MinJerk(r) = &s.reference else {
         panic!("min_jerk expected")
     };
-    assert_eq!((r.waypoints.len(), r.durations.as_slice()), (3, &[4.0, 6.0][..]));
+    assert_eq!(
+        (r.waypoints.len(), r.durations.as_slice()),
+        (3, &[4.0, 6.0][..])
+    );
     let back = Scenario::from_toml_str(&s.to_toml_string().unwrap()).unwrap();
     assert_eq!(back, s);
     let cases = [
-        ("[[0.0, 0.0], [0.3, 0.2]]", "[0.0]", "reference.min_jerk.durations[0]", "positive"),
-        ("[[0.0, 0.0], [0.3, 0.2]]", "[1.0, 1.0]", "reference.min_jerk.durations", "needs 1 entries"),
-        ("[[0.0, 0.0], [0.3]]", "[1.0]", "reference.min_jerk.waypoints[1]", "as many entries"),
-        ("[[0.0, 0.0], [0.3, nan]]", "[1.0]", "reference.min_jerk.waypoints[1][1]", "finite"),
-        ("[[0.0, 0.0]]", "[]", "reference.min_jerk.waypoints", "needs 2 entries"),
-        ("[[0.0], [0.3]]", "[1.0]", "reference.min_jerk.waypoints", "needs 2 entries (one per joint), got 1"),
+        (
+            "[[0.0, 0.0], [0.3, 0.2]]",
+            "[0.0]",
+            "reference.min_jerk.durations[0]",
+            "positive",
+        ),
+        (
+            "[[0.0, 0.0], [0.3, 0.2]]",
+            "[1.0, 1.0]",
+            "reference.min_jerk.durations",
+            "needs 1 entries",
+        ),
+        (
+            "[[0.0, 0.0], [0.3]]",
+            "[1.0]",
+            "reference.min_jerk.waypoints[1]",
+            "as many entries",
+        ),
+        (
+            "[[0.0, 0.0], [0.3, nan]]",
+            "[1.0]",
+            "reference.min_jerk.waypoints[1][1]",
+            "finite",
+        ),
+        (
+            "[[0.0, 0.0]]",
+            "[]",
+            "reference.min_jerk.waypoints",
+            "needs 2 entries",
+        ),
+        (
+            "[[0.0], [0.3]]",
+            "[1.0]",
+            "reference.min_jerk.waypoints",
+            "needs 2 entries (one per joint), got 1",
+        ),
     ];
     for (w, d, key, reason) in cases {
         assert_rejected(&paper_with_min_jerk(w, d), key, reason);
     }
     assert_rejected(
-        &ok.replace("durations = [4.0, 6.0]", "durations = [4.0, 6.0]\nholds = 1"),
+        &ok.replace(
+            "durations = [4.0, 6.0]",
+            "durations = [4.0, 6.0]\nholds = 1",
+        ),
         "reference.min_jerk.holds",
         "unknown field",
     );
@@ -300,7 +336,10 @@ fn a_urdf_model_in_text_is_read_from_the_current_directory_or_an_absolute_path()
         "no/such/dir/ur5.urdf: cannot read the URDF file",
     );
     let e = parse_err(&model("no/such/dir/ur5.urdf"));
-    assert!(matches!(e, SimError::ScenarioParse { line, .. } if line > 30), "{e:?}");
+    assert!(
+        matches!(e, SimError::ScenarioParse { line, .. } if line > 30),
+        "{e:?}"
+    );
 }
 
 #[test]

@@ -3,6 +3,11 @@
 //! derived by the rules their comments state, every controller running, and
 //! the typed errors of a bad `plant.model.urdf`.
 
+#![allow(
+    clippy::float_cmp,
+    reason = "the scenario files state exact values (Λ = 40, μ = 0.3, the waypoints)"
+)]
+
 use std::path::{Path, PathBuf};
 
 use robot_dynamics::{FrictionModel, Inertia, UrdfOptions};
@@ -161,8 +166,14 @@ fn the_reference_moves_every_joint_inside_the_urdf_limits() {
         .unwrap();
     let problems = reference_problems(&wrong);
     assert_eq!(problems.len(), 3, "{problems:?}");
-    assert!(problems[0].starts_with("joint 0: q_d in [-1.2, 6.2]"), "{problems:?}");
-    assert!(problems[1].starts_with("joint 0: |q̇_d| up to 5.5"), "{problems:?}");
+    assert!(
+        problems[0].starts_with("joint 0: q_d in [-1.2, 6.2]"),
+        "{problems:?}"
+    );
+    assert!(
+        problems[1].starts_with("joint 0: |q̇_d| up to 5.5"),
+        "{problems:?}"
+    );
     assert_eq!(problems[2], "the plant does not start on the reference");
 }
 
@@ -182,7 +193,10 @@ fn actuators_and_friction_come_from_the_urdf() {
             assert_eq!(s.plant.friction, FrictionModel::None, "{name}");
         } else {
             let FrictionModel::Viscous(v) = &s.plant.friction else {
-                panic!("{name}: viscous friction expected, got {:?}", s.plant.friction)
+                panic!(
+                    "{name}: viscous friction expected, got {:?}",
+                    s.plant.friction
+                )
             };
             assert_eq!(v.coefficients(), damping.as_slice(), "{name}");
         }
@@ -222,7 +236,10 @@ fn rule_problems(s: &Scenario) -> Vec<String> {
         let state: Vec<[f64; 2]> = q
             .iter()
             .map(|v| widened(v, 0.1))
-            .chain(dq.iter().map(|v| [-(1.2 * half(v) + 0.5), 1.2 * half(v) + 0.5]))
+            .chain(
+                dq.iter()
+                    .map(|v| [-(1.2 * half(v) + 0.5), 1.2 * half(v) + 0.5]),
+            )
             .collect();
         for c in &s.controllers {
             for (j, (&kv, &mj)) in c.gains.kv.iter().zip(&mjj).enumerate() {
@@ -287,7 +304,10 @@ fn gains_rates_and_input_ranges_follow_the_stated_rules() {
     let problems = rule_problems(&wrong);
     assert_eq!(problems.len(), 2, "{problems:?}");
     assert!(problems[0].starts_with("pd kv[1] = 62"), "{problems:?}");
-    assert!(problems[1].starts_with("tfcmac ranges[14] = [-0.12, 0.12]"), "{problems:?}");
+    assert!(
+        problems[1].starts_with("tfcmac ranges[14] = [-0.12, 0.12]"),
+        "{problems:?}"
+    );
 }
 
 /// Every controller runs the first second of each arm to the end; the
@@ -382,7 +402,11 @@ fn key_file_message(e: &SimError) -> (String, Option<PathBuf>, String) {
     match e {
         SimError::ScenarioParse {
             key, file, message, ..
-        } => (key.clone().unwrap_or_default(), file.clone(), message.clone()),
+        } => (
+            key.clone().unwrap_or_default(),
+            file.clone(),
+            message.clone(),
+        ),
         SimError::InvalidScenario { key, file, reason } => {
             (key.clone(), file.clone(), reason.clone())
         }
@@ -433,7 +457,10 @@ fn bad_urdf_tables_name_the_key_and_the_files() {
         message.contains("robots/ur5.urdf: unknown link `no_such_link` (named by options.tip)"),
         "{message}"
     );
-    assert!(matches!(e, SimError::ScenarioParse { line: 3, .. }), "{e:?}");
+    assert!(
+        matches!(e, SimError::ScenarioParse { line: 3, .. }),
+        "{e:?}"
+    );
 
     let typo = write("typo.toml", "tipp = \"wrist_3_link\"");
     let e = Scenario::load(&typo).unwrap_err();
