@@ -68,6 +68,8 @@
 //! there, and says which file inherited it. The shipped fault and sweep
 //! scenarios all extend `paper.toml`, so they run the controllers of
 //! Table 1.
+//! The arm scenarios (`ur5.toml`, `panda.toml`: a URDF plant, see
+//! [`UrdfModel`] and `docs/robots.md`) stand alone.
 
 use std::cell::RefCell;
 use std::collections::BTreeMap;
