@@ -120,6 +120,87 @@ struct Link {
     inertia: M3<f64>,
 }
 
+/// Joint `i` and link `i` in the *aligned* frame of link `i`, the link frame
+/// turned by a constant rotation `Q_i` whose `z` axis is the joint axis
+/// (`Q_i e_z = axis_i`), so that every joint moves about or along `z`: the
+/// link frame's rotation is `R_i = R'_i Q_iᵀ` with
+/// `R'_i = R'_{i−1} rot Rz(q_i)` (revolute) or `R'_{i−1} rot` (prismatic).
+/// `Q_i` is a signed permutation for an axis along a coordinate axis, so
+/// that those constants are exact.
+#[derive(Debug, Clone, Copy)]
+struct Aligned {
+    kind: JointKind,
+    /// `Q_{i−1}ᵀ R_origin Q_i` (`Q_{−1} = 1`).
+    rot: M3<f64>,
+    /// `Q_{i−1}ᵀ xyz`.
+    pos: V3<f64>,
+    mass: f64,
+    /// `Q_iᵀ com`.
+    com: V3<f64>,
+    /// `Q_iᵀ I Q_i` (about the centre of mass).
+    inertia: M3<f64>,
+}
+
+/// A rotation `Q` with `Q e_z = a` for the unit vector `a`: columns
+/// `(x', a × x', a)`, `x'` the unit part of the coordinate axis least aligned
+/// with `a` orthogonal to `a` (for `a = ±e_k`, `x' = e_{k+1}` exactly).
+fn z_to_axis(a: &V3<f64>) -> M3<f64> {
+    let k = (0..3)
+        .min_by(|&i, &j| a[i].abs().total_cmp(&a[j].abs()))
+        .unwrap_or(0);
+    let aligned = (0..3).find(|&i| a[i].abs() == 1.0 && a[(i + 1) % 3] == 0.0 && a[(i + 2) % 3] == 0.0);
+    let x = match aligned {
+        Some(i) => {
+            let mut e = [0.0; 3];
+            e[(i + 1) % 3] = 1.0;
+            e
+        }
+        None => {
+            let mut e = [0.0; 3];
+            e[k] = 1.0;
+            let x = sub(&e, &a.map(|c| c * a[k]));
+            let norm = dot(&x, &x).sqrt();
+            x.map(|c| c / norm)
+        }
+    };
+    let y = cross(a, &x);
+    std::array::from_fn(|r| [x[r], y[r], a[r]])
+}
+
+/// `Aᵀ B`.
+fn mtm(a: &M3<f64>, b: &M3<f64>) -> M3<f64> {
+    std::array::from_fn(|r| {
+        std::array::from_fn(|c| a[0][r] * b[0][c] + a[1][r] * b[1][c] + a[2][r] * b[2][c])
+    })
+}
+
+/// `Aᵀ v`.
+fn mtv(a: &M3<f64>, v: &V3<f64>) -> V3<f64> {
+    std::array::from_fn(|r| a[0][r] * v[0] + a[1][r] * v[1] + a[2][r] * v[2])
+}
+
+fn aligned_frames(joints: &[Joint], links: &[Link]) -> Vec<Aligned> {
+    let id = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut prev = id;
+    joints
+        .iter()
+        .zip(links)
+        .map(|(j, l)| {
+            let qi = z_to_axis(&j.axis);
+            let a = Aligned {
+                kind: j.kind,
+                rot: mm(&mtm(&prev, &j.rot), &qi),
+                pos: mtv(&prev, &j.pos),
+                mass: l.mass,
+                com: mtv(&qi, &l.com),
+                inertia: mm(&mtm(&qi, &l.inertia), &qi),
+            };
+            prev = qi;
+            a
+        })
+        .collect()
+}
+
 /// An n-link serial chain of revolute and prismatic joints.
 ///
 /// The model terms are recursive rigid-body algorithms on base-frame
@@ -160,6 +241,7 @@ pub struct SerialChain {
     spec: ChainSpec,
     joints: Vec<Joint>,
     links: Vec<Link>,
+    aligned: Vec<Aligned>,
 }
 
 /// Two chains are equal when built from equal specs (the rest is derived).
@@ -346,10 +428,12 @@ impl SerialChain {
                 "this link and all links after it are massless, so M would be singular",
             ));
         }
+        let aligned = aligned_frames(&joints, &links);
         Ok(Self {
             spec,
             joints,
             links,
+            aligned,
         })
     }
 
@@ -647,27 +731,54 @@ impl Model for SerialChain {
 
 impl SerialChain {
     /// Base-frame joint axes `s_i` and body inertias `Y_i` at `q` into
-    /// `ws.bodies` (one forward-kinematics pass).
-    fn load_bodies(&self, ws: &mut ChainWorkspace, q: &[f64]) {
-        self.kinematics(q, &mut ws.kin_f);
-        for (i, (k, (j, l))) in ws
-            .kin_f
-            .iter()
-            .zip(self.joints.iter().zip(&self.links))
-            .enumerate()
-        {
-            ws.bodies.s[i] = match j.kind {
-                // The axis through the joint origin p: (z, p × z).
-                JointKind::Revolute => Motion {
-                    w: k.z,
-                    v: cross(&k.p, &k.z),
-                },
-                JointKind::Prismatic => Motion {
-                    w: [0.0; 3],
-                    v: k.z,
-                },
-            };
-            ws.bodies.y[i] = BodyInertia::from_com(l.mass, &k.c, &k.iw);
+    /// `ws.bodies` (one forward-kinematics pass in the aligned frames, see
+    /// [`Aligned`]). With `first_moments_only`, the rotational inertias of
+    /// `Y_i` are left as they are (what [`recursive::gravity`] reads is the
+    /// masses and first moments).
+    fn load_bodies(&self, ws: &mut ChainWorkspace, q: &[f64], first_moments_only: bool) {
+        let b = &mut ws.bodies;
+        let mut rot = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut pos = [0.0; 3];
+        for (i, j) in self.aligned.iter().enumerate() {
+            let pj = add(&pos, &mv(&rot, &j.pos));
+            let a = mm(&rot, &j.rot);
+            let z = [a[0][2], a[1][2], a[2][2]];
+            match j.kind {
+                JointKind::Revolute => {
+                    let (sn, cs) = q[i].sin_cos();
+                    // a Rz(q): columns (a₀ c + a₁ s, a₁ c − a₀ s, a₂).
+                    rot = a.map(|r| [r[0] * cs + r[1] * sn, r[1] * cs - r[0] * sn, r[2]]);
+                    pos = pj;
+                    // The axis through the joint origin p: (z, p × z).
+                    b.s[i] = Motion {
+                        w: z,
+                        v: cross(&pj, &z),
+                    };
+                }
+                JointKind::Prismatic => {
+                    rot = a;
+                    pos = add(&pj, &z.map(|c| c * q[i]));
+                    b.s[i] = Motion { w: [0.0; 3], v: z };
+                }
+            }
+            let c = add(&pos, &mv(&rot, &j.com));
+            let y = &mut b.y[i];
+            if first_moments_only {
+                y.m = j.mass;
+                y.h = c.map(|x| x * j.mass);
+            } else {
+                // R I Rᵀ, symmetric: the upper triangle, mirrored.
+                let ri = mm(&rot, &j.inertia);
+                let mut iw = [[0.0; 3]; 3];
+                for r in 0..3 {
+                    for k in r..3 {
+                        let x = dot(&ri[r], &rot[k]);
+                        iw[r][k] = x;
+                        iw[k][r] = x;
+                    }
+                }
+                *y = BodyInertia::from_com(j.mass, &c, &iw);
+            }
         }
     }
 
@@ -701,7 +812,7 @@ impl SerialChain {
         check_vector("qdd", qdd, n)?;
         check_len("tau", tau, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q);
+        self.load_bodies(ws, q, false);
         recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd, Some(qdd), tau);
         Ok(())
     }
@@ -719,7 +830,7 @@ impl SerialChain {
         check_vector("qd", qd, n)?;
         check_len("nle", out, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q);
+        self.load_bodies(ws, q, false);
         recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd, None, out);
         Ok(())
     }
@@ -744,7 +855,7 @@ impl SerialChain {
         check_len("qdd_r", qdd_r, n)?;
         check_len("f_star", out, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q);
+        self.load_bodies(ws, q, false);
         recursive::passivity(
             &mut ws.bodies,
             &self.spec.gravity,
@@ -777,7 +888,7 @@ impl SerialChain {
         check_vector("tau", tau, n)?;
         check_len("qdd", qdd, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q);
+        self.load_bodies(ws, q, false);
         recursive::aba(&mut ws.bodies, &self.spec.gravity, qd, tau, qdd)?;
         if qdd.iter().any(|a| !a.is_finite()) {
             return Err(DynamicsError::NonFiniteResult { what: "qdd" });
@@ -864,7 +975,7 @@ impl Inertia for SerialChain {
         check_vector("q", q, n)?;
         Self::check_matrix("M", m, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q);
+        self.load_bodies(ws, q, false);
         recursive::crba(&ws.bodies, m.as_mut_slice());
         Ok(())
     }
@@ -904,7 +1015,7 @@ impl Coriolis for SerialChain {
         check_vector("qd", qd, n)?;
         Self::check_matrix("V", v, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q);
+        self.load_bodies(ws, q, false);
         recursive::coriolis(&mut ws.bodies, qd, v.as_mut_slice());
         Ok(())
     }
@@ -936,7 +1047,7 @@ impl Coriolis for SerialChain {
         check_len("f_star", out, n)?;
         Self::check_ws(ws, n)?;
         dense.check_dof(n)?;
-        self.load_bodies(ws, q);
+        self.load_bodies(ws, q, false);
         recursive::passivity(
             &mut ws.bodies,
             &self.spec.gravity,
@@ -985,7 +1096,7 @@ impl Coriolis for SerialChain {
         check_len("qdd", qdd, n)?;
         Self::check_ws(ws, n)?;
         dense.check_dof(n)?;
-        self.load_bodies(ws, q);
+        self.load_bodies(ws, q, false);
         recursive::crba(&ws.bodies, dense.inertia_mut().as_mut_slice());
         let rhs = dense.rhs_mut();
         recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd, None, rhs);
@@ -1012,8 +1123,8 @@ impl Gravity for SerialChain {
         check_vector("q", q, n)?;
         check_len("G", g, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q);
-        recursive::gravity(&mut ws.bodies, &self.spec.gravity, g);
+        self.load_bodies(ws, q, true);
+        recursive::gravity(&ws.bodies, &self.spec.gravity, g);
         Ok(())
     }
 }

@@ -20,8 +20,7 @@
 //! Nothing here allocates: every buffer is in [`Bodies`], sized once.
 
 use crate::spatial::{
-    BodyInertia, Force, M6, Motion, V3, add6_assign, coriolis_body_apply, coriolis_body_matrix,
-    m6_apply, m6_apply_transpose,
+    BodyInertia, Force, M6, Motion, V3, add6_assign, coriolis_body_apply, cross3, m6_apply,
 };
 use crate::{DynamicsError, SINGULAR_PIVOT_RATIO};
 
@@ -36,7 +35,6 @@ pub(crate) struct Bodies {
     v: Vec<Motion>,
     sdot: Vec<Motion>,
     f: Vec<Force>,
-    bc: Vec<M6>,
     ia: Vec<M6>,
     pa: Vec<Force>,
     u: Vec<Force>,
@@ -52,7 +50,6 @@ impl Bodies {
             v: vec![Motion::default(); n],
             sdot: vec![Motion::default(); n],
             f: vec![Force::default(); n],
-            bc: vec![[[0.0; 6]; 6]; n],
             ia: vec![[[0.0; 6]; 6]; n],
             pa: vec![Force::default(); n],
             u: vec![Force::default(); n],
@@ -130,13 +127,23 @@ pub(crate) fn passivity(
     project_forces(b, tau);
 }
 
-/// `G(q)` into `g`: the body forces `Y_i (0, −g)` projected.
-pub(crate) fn gravity(b: &mut Bodies, gravity: &V3, g: &mut [f64]) {
-    let a0 = base_acceleration(gravity);
-    for i in 0..b.dof() {
-        b.f[i] = b.y[i].apply(&a0);
+/// `G(q)` into `g`: the body forces `Y_i (0, −g) = (−h_i × g, −m_i g)`
+/// projected, `G_i = s_i · (−hc_i × g, −mc_i g)` with the suffix sums
+/// `hc_i = Σ_{j≥i} h_j`, `mc_i = Σ_{j≥i} m_j`. Reads only the masses and first
+/// moments of `b.y` (see `load_bodies`' `first_moments_only`).
+pub(crate) fn gravity(b: &Bodies, gravity: &V3, g: &mut [f64]) {
+    let mut mc = 0.0;
+    let mut hc = [0.0; 3];
+    for i in (0..b.dof()).rev() {
+        let y = &b.y[i];
+        mc += y.m;
+        hc = [hc[0] + y.h[0], hc[1] + y.h[1], hc[2] + y.h[2]];
+        let f = Force {
+            n: cross3(gravity, &hc),
+            f: [-mc * gravity[0], -mc * gravity[1], -mc * gravity[2]],
+        };
+        g[i] = b.s[i].dot(&f);
     }
-    project_forces(b, g);
 }
 
 /// `M(q)` into the column-major `n×n` slice `m` (CRBA).
@@ -155,29 +162,34 @@ pub(crate) fn crba(b: &Bodies, m: &mut [f64]) {
 }
 
 /// The Christoffel `V(q, q̇)` into the column-major `n×n` slice `c`.
+///
+/// `Bc_m = Σ_{i≥m} B(Y_i, v_i)` is applied without forming it:
+/// `B(Y, v) x = ½ (Ẏ x + x ×* (Y v))` with `Ẏ = v ×* Y − Y v×`
+/// ([`BodyInertia::rate`], an inertia itself), so `Bc_m x = ½ (Ẏc_m x + x ×*
+/// hc_m)` and `Bc_mᵀ x = ½ (Ẏc_m x − x ×* hc_m)` with the suffix sums
+/// `Ẏc_m = Σ_{i≥m} Ẏ_i` and `hc_m = Σ_{i≥m} Y_i v_i`.
 pub(crate) fn coriolis(b: &mut Bodies, qd: &[f64], c: &mut [f64]) {
     let n = b.dof();
     velocities(b, qd);
-    for i in 0..n {
-        b.bc[i] = coriolis_body_matrix(&b.y[i], &b.v[i]);
-    }
     let mut yc = BodyInertia::default();
+    let mut ydc = BodyInertia::default();
+    let mut hc = Force::default();
     for m in (0..n).rev() {
-        yc = yc + b.y[m];
-        if m + 1 < n {
-            let (head, tail) = b.bc.split_at_mut(m + 1);
-            add6_assign(&mut head[m], &tail[0]);
-        }
-        let bc = &b.bc[m];
+        let (y, v) = (&b.y[m], &b.v[m]);
+        yc = yc + *y;
+        ydc = ydc + y.rate(v);
+        hc += y.apply(v);
         let (s, sdot) = (b.s[m], b.sdot[m]);
+        let ys = ydc.apply(&s);
+        let xs = s.cross_force(&hc);
         // Column m, rows j ≤ m: s_j · (Yc_m ṡ_m + Bc_m s_m).
-        let col = yc.apply(&sdot) + m6_apply(bc, &s);
+        let col = yc.apply(&sdot) + (ys + xs).scale(0.5);
         for j in 0..=m {
             c[j + m * n] = b.s[j].dot(&col);
         }
         // Row m, columns k < m: ṡ_k · Yc_m s_m + s_k · Bc_mᵀ s_m.
         let g1 = yc.apply(&s);
-        let g2 = m6_apply_transpose(bc, &s);
+        let g2 = (ys - xs).scale(0.5);
         for k in 0..m {
             c[m + k * n] = b.sdot[k].dot(&g1) + b.s[k].dot(&g2);
         }

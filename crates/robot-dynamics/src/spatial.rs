@@ -235,6 +235,32 @@ impl BodyInertia {
         }
     }
 
+    /// The rate of change `Ẏ = v ×* Y − Y v×` of this inertia, fixed in a
+    /// body moving with velocity `v`, in the same (fixed) frame: an inertia
+    /// of mass `0` with first moment `ḣ = ω × h + m v` and rotational part
+    /// `[ω×] io − io [ω×] − h vᵀ − v hᵀ + 2 (v·h) 1` (with `v` the linear
+    /// part of the motion).
+    #[inline]
+    pub(crate) fn rate(&self, x: &Motion) -> BodyInertia {
+        let (w, u, h) = (&x.w, &x.v, &self.h);
+        // P = [ω×] io, column by column; [ω×] io − io [ω×] = P + Pᵀ.
+        let cols: [V3; 3] = std::array::from_fn(|k| {
+            cross3(w, &[self.io[0][k], self.io[1][k], self.io[2][k]])
+        });
+        let uh2 = 2.0 * dot3(u, h);
+        let io = std::array::from_fn(|r| {
+            std::array::from_fn(|k| {
+                let id = if r == k { uh2 } else { 0.0 };
+                cols[k][r] + cols[r][k] - h[r] * u[k] - u[r] * h[k] + id
+            })
+        });
+        BodyInertia {
+            m: 0.0,
+            h: add3(&cross3(w, h), &scale3(u, self.m)),
+            io,
+        }
+    }
+
     /// The dense 6×6 matrix of [`BodyInertia::apply`].
     pub(crate) fn matrix(&self) -> M6 {
         let mut out = [[0.0; 6]; 6];
@@ -278,7 +304,9 @@ pub(crate) fn coriolis_body_apply(
     (a - b + c).scale(0.5)
 }
 
-/// The dense 6×6 matrix of [`coriolis_body_apply`].
+/// The dense 6×6 matrix of [`coriolis_body_apply`] (tests only: the
+/// recursions apply `B` through [`BodyInertia::rate`]).
+#[cfg(test)]
 pub(crate) fn coriolis_body_matrix(inertia: &BodyInertia, v: &Motion) -> M6 {
     let iv = inertia.apply(v);
     let mut out = [[0.0; 6]; 6];
@@ -310,8 +338,8 @@ pub(crate) fn m6_apply(a: &M6, x: &Motion) -> Force {
     }))
 }
 
-/// `Aᵀ x` as a force.
-#[inline]
+/// `Aᵀ x` as a force (tests only).
+#[cfg(test)]
 pub(crate) fn m6_apply_transpose(a: &M6, x: &Motion) -> Force {
     let x = x.to_array();
     Force::from_array(&std::array::from_fn(|k| {
@@ -378,5 +406,36 @@ mod tests {
         // The transpose: yᵀ (Bᵀ x) = xᵀ (B y).
         let t = y.dot(&m6_apply_transpose(&bm, &x)) - x.dot(&m6_apply(&bm, &y));
         assert!(t.abs() < 1e-13);
+    }
+
+    #[test]
+    fn inertia_rate_is_the_derivative_and_gives_the_coriolis_body_term() {
+        let i = body();
+        let v = motion(1.0);
+        let rate = i.rate(&v);
+        assert_eq!(rate.m, 0.0);
+        let iv = i.apply(&v);
+        for s in [2.0, -0.5, 0.0, 3.0] {
+            let x = motion(s);
+            // Ẏ x = v ×* (Y x) − Y (v × x).
+            let want = v.cross_force(&i.apply(&x)) - i.apply(&v.cross(&x));
+            let got = rate.apply(&x);
+            for (a, b) in got.to_array().iter().zip(want.to_array()) {
+                assert!((a - b).abs() < 1e-13, "{a} {b}");
+            }
+            // B(Y, v) x = ½ (Ẏ x + x ×* (Y v)).
+            let b = coriolis_body_apply(&i, &v, &iv, &x);
+            let half = (got + x.cross_force(&iv)).scale(0.5);
+            for (a, b) in half.to_array().iter().zip(b.to_array()) {
+                assert!((a - b).abs() < 1e-13, "{a} {b}");
+            }
+        }
+        // Ẏ is symmetric (io part) and not vacuous.
+        for r in 0..3 {
+            for k in 0..3 {
+                assert!((rate.io[r][k] - rate.io[k][r]).abs() < 1e-15);
+            }
+        }
+        assert!(rate.io.iter().flatten().any(|x| x.abs() > 1e-2));
     }
 }
