@@ -5,6 +5,7 @@ mod entry_points;
 mod key_paths;
 mod layering;
 mod no_alloc;
+mod no_alloc_chain;
 mod parser_fuzz;
 mod properties;
 mod robustness;
