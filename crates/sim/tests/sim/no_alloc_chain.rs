@@ -30,8 +30,10 @@ fn panda() -> SerialChain {
     arm.chain
 }
 
+/// Gains small enough for the Panda's light wrist at 1 kHz (`K_v` acts
+/// through `M⁻¹`, whose largest eigenvalue is a few hundred per kg·m²).
 fn gains() -> Gains {
-    Gains::new(vec![20.0; N], vec![40.0; N], 0.3).unwrap()
+    Gains::new(vec![1.0; N], vec![5.0; N], 0.1).unwrap()
 }
 
 fn ratfc() -> NeuralController<Tfcmac> {
@@ -72,7 +74,7 @@ fn allocations<C: Controller>(controller: &mut C, duration: f64) -> u64 {
         },
     };
     let reference = SineReference::new(
-        vec![0.2; N],
+        vec![0.1; N],
         (0..N).map(|j| 0.5 + 0.1 * j as f64).collect(),
         vec![0.0; N],
         HOME.to_vec(),
@@ -84,7 +86,7 @@ fn allocations<C: Controller>(controller: &mut C, duration: f64) -> u64 {
         integrator: Integrator::Rk4 { substeps: 2 },
         q0: HOME.to_vec(),
         dq0: vec![0.0; N],
-        lambda: vec![40.0; N],
+        lambda: vec![5.0; N],
     };
     let info = allocation_counter::measure(|| {
         let trace =
