@@ -87,8 +87,17 @@ fn bench_arm(c: &mut Criterion, name: &str, file: &str) {
         sums[1] += m.sum();
         chain.gravity_into(&mut ws, &s.q, &mut out).unwrap();
         sums[2] += out.iter().sum::<f64>();
-        forward_dynamics_into(chain, &NoFriction, &mut dws, &s.q, &s.v, &s.tau, None, &mut out)
-            .unwrap();
+        forward_dynamics_into(
+            chain,
+            &NoFriction,
+            &mut dws,
+            &s.q,
+            &s.v,
+            &s.tau,
+            None,
+            &mut out,
+        )
+        .unwrap();
         sums[3] += out.iter().sum::<f64>();
         inverse_dynamics_into(chain, &NoFriction, &mut dws, &s.q, &s.v, &s.a, &mut out).unwrap();
         sums[4] += out.iter().sum::<f64>();
@@ -109,7 +118,9 @@ fn bench_arm(c: &mut Criterion, name: &str, file: &str) {
     group.bench_function("M", |b| {
         b.iter(|| {
             let s = next();
-            chain.inertia_into(&mut ws, black_box(&s.q), &mut m).unwrap()
+            chain
+                .inertia_into(&mut ws, black_box(&s.q), &mut m)
+                .unwrap()
         })
     });
     group.bench_function("V", |b| {

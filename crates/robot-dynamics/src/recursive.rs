@@ -146,17 +146,29 @@ pub(crate) fn gravity(b: &Bodies, gravity: &V3, g: &mut [f64]) {
     }
 }
 
-/// `M(q)` into the column-major `n×n` slice `m` (CRBA).
+/// `M(q)` into the column-major `n×n` slice `m` (CRBA): column `k`'s upper
+/// part `M_jk = s_j · Yc_k s_k` (`j ≤ k`), then the lower triangle mirrored.
 pub(crate) fn crba(b: &Bodies, m: &mut [f64]) {
     let n = b.dof();
+    let m = &mut m[..n * n];
     let mut yc = BodyInertia::default();
     for k in (0..n).rev() {
         yc = yc + b.y[k];
         let f = yc.apply(&b.s[k]);
-        for j in 0..=k {
-            let x = b.s[j].dot(&f);
-            m[j + k * n] = x;
-            m[k + j * n] = x;
+        let col = &mut m[k * n..k * n + k + 1];
+        for (x, s) in col.iter_mut().zip(&b.s[..=k]) {
+            *x = s.dot(&f);
+        }
+    }
+    mirror_upper(m, n);
+}
+
+/// Copies the upper triangle of the column-major `n×n` slice `m` into its
+/// lower triangle.
+fn mirror_upper(m: &mut [f64], n: usize) {
+    for k in 1..n {
+        for j in 0..k {
+            m[k + j * n] = m[j + k * n];
         }
     }
 }

@@ -244,9 +244,8 @@ impl BodyInertia {
     pub(crate) fn rate(&self, x: &Motion) -> BodyInertia {
         let (w, u, h) = (&x.w, &x.v, &self.h);
         // P = [ω×] io, column by column; [ω×] io − io [ω×] = P + Pᵀ.
-        let cols: [V3; 3] = std::array::from_fn(|k| {
-            cross3(w, &[self.io[0][k], self.io[1][k], self.io[2][k]])
-        });
+        let cols: [V3; 3] =
+            std::array::from_fn(|k| cross3(w, &[self.io[0][k], self.io[1][k], self.io[2][k]]));
         let uh2 = 2.0 * dot3(u, h);
         let io = std::array::from_fn(|r| {
             std::array::from_fn(|k| {

@@ -23,8 +23,8 @@ const N: usize = 7;
 const HOME: [f64; N] = [0.0, -0.3, 0.0, -1.8, 0.0, 1.5, 0.7];
 
 fn panda() -> SerialChain {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../robot-dynamics/robots/panda.urdf");
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../robot-dynamics/robots/panda.urdf");
     let arm = SerialChain::from_urdf_file(path, &UrdfOptions::default()).unwrap();
     assert_eq!(arm.chain.dof(), N);
     arm.chain
@@ -102,7 +102,10 @@ fn computed_torque_on_the_panda_does_not_allocate_per_sample() {
     let short = allocations(&mut make(), 0.1);
     let long = allocations(&mut make(), 1.0);
     assert_eq!(short, long);
-    assert!(short > 0, "the trace is allocated, so the counter must see it");
+    assert!(
+        short > 0,
+        "the trace is allocated, so the counter must see it"
+    );
 }
 
 #[test]
