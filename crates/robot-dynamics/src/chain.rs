@@ -148,6 +148,8 @@ fn z_to_axis(a: &V3<f64>) -> M3<f64> {
     let k = (0..3)
         .min_by(|&i, &j| a[i].abs().total_cmp(&a[j].abs()))
         .unwrap_or(0);
+    // Exactly a signed coordinate axis (then Q is a signed permutation).
+    #[allow(clippy::float_cmp)]
     let aligned =
         (0..3).find(|&i| a[i].abs() == 1.0 && a[(i + 1) % 3] == 0.0 && a[(i + 2) % 3] == 0.0);
     let x = match aligned {

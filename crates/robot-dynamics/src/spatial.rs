@@ -412,7 +412,7 @@ mod tests {
         let i = body();
         let v = motion(1.0);
         let rate = i.rate(&v);
-        assert_eq!(rate.m, 0.0);
+        assert!(rate.m.abs() < f64::MIN_POSITIVE, "massless");
         let iv = i.apply(&v);
         for s in [2.0, -0.5, 0.0, 3.0] {
             let x = motion(s);
