@@ -82,15 +82,6 @@ fn velocities(b: &mut Bodies, qd: &[f64]) {
     }
 }
 
-/// `τ_i = s_i · Σ_{j≥i} f_j` from the body forces in `b.f`.
-fn project_forces(b: &Bodies, tau: &mut [f64]) {
-    let mut acc = Force::default();
-    for i in (0..b.dof()).rev() {
-        acc += b.f[i];
-        tau[i] = b.s[i].dot(&acc);
-    }
-}
-
 /// `M q̈_r + V(q, q̇) q̇_r + G` into `tau` (Pinocchio's `passivityRNEA`;
 /// `qdd_r = None` for `q̈_r = 0`);
 /// with `qd_r` equal to `qd` the RNEA `M q̈ + V q̇ + G` (the same bits: the
@@ -103,28 +94,46 @@ pub(crate) fn passivity(
     qdd_r: Option<&[f64]>,
     tau: &mut [f64],
 ) {
-    let plain = qd_r == qd;
+    let n = b.dof();
+    // Reslicing to `n` lets the compiler drop the bounds checks below.
+    let (qd, qd_r, tau) = (&qd[..n], &qd_r[..n], &mut tau[..n]);
+    let qdd_r = qdd_r.map(|a| &a[..n]);
+    let (axes, inertias, forces) = (&b.s[..n], &b.y[..n], &mut b.f[..n]);
     let mut vp = Motion::default();
-    let mut vrp = Motion::default();
     let mut arp = base_acceleration(gravity);
-    for i in 0..b.dof() {
-        let s = b.s[i];
-        let sdot = vp.cross(&s);
-        let v = vp + s.scale(qd[i]);
-        let ar = arp + s.scale(qdd_r.map_or(0.0, |a| a[i])) + sdot.scale(qd_r[i]);
-        let y = &b.y[i];
-        let yv = y.apply(&v);
-        b.f[i] = if plain {
-            y.apply(&ar) + v.cross_force(&yv)
-        } else {
+    if qd_r == qd {
+        // The RNEA: f_i = Y_i a_i + v_i ×* Y_i v_i.
+        for i in 0..n {
+            let s = axes[i];
+            let sdot = vp.cross(&s);
+            let v = vp + s.scale(qd[i]);
+            let ar = arp + s.scale(qdd_r.map_or(0.0, |a| a[i])) + sdot.scale(qd[i]);
+            let y = &inertias[i];
+            forces[i] = y.apply(&ar) + v.cross_force(&y.apply(&v));
+            vp = v;
+            arp = ar;
+        }
+    } else {
+        let mut vrp = Motion::default();
+        for i in 0..n {
+            let s = axes[i];
+            let sdot = vp.cross(&s);
+            let v = vp + s.scale(qd[i]);
+            let ar = arp + s.scale(qdd_r.map_or(0.0, |a| a[i])) + sdot.scale(qd_r[i]);
             let vr = vrp + s.scale(qd_r[i]);
+            let y = &inertias[i];
+            let yv = y.apply(&v);
+            forces[i] = y.apply(&ar) + coriolis_body_apply(y, &v, &yv, &vr);
+            vp = v;
             vrp = vr;
-            y.apply(&ar) + coriolis_body_apply(y, &v, &yv, &vr)
-        };
-        vp = v;
-        arp = ar;
+            arp = ar;
+        }
     }
-    project_forces(b, tau);
+    let mut acc = Force::default();
+    for i in (0..n).rev() {
+        acc += forces[i];
+        tau[i] = axes[i].dot(&acc);
+    }
 }
 
 /// `G(q)` into `g`: the body forces `Y_i (0, −g) = (−h_i × g, −m_i g)`
