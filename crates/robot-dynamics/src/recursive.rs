@@ -20,8 +20,7 @@
 //! Nothing here allocates: every buffer is in [`Bodies`], sized once.
 
 use crate::spatial::{
-    BodyInertia, Force, M6, Motion, V3, add6_assign, coriolis_body_apply, coriolis_body_matrix,
-    m6_apply, m6_apply_transpose,
+    BodyInertia, Force, M6, Motion, V3, add6_assign, coriolis_body_apply, cross3, m6_apply,
 };
 use crate::{DynamicsError, SINGULAR_PIVOT_RATIO};
 
@@ -36,7 +35,6 @@ pub(crate) struct Bodies {
     v: Vec<Motion>,
     sdot: Vec<Motion>,
     f: Vec<Force>,
-    bc: Vec<M6>,
     ia: Vec<M6>,
     pa: Vec<Force>,
     u: Vec<Force>,
@@ -52,7 +50,6 @@ impl Bodies {
             v: vec![Motion::default(); n],
             sdot: vec![Motion::default(); n],
             f: vec![Force::default(); n],
-            bc: vec![[[0.0; 6]; 6]; n],
             ia: vec![[[0.0; 6]; 6]; n],
             pa: vec![Force::default(); n],
             u: vec![Force::default(); n],
@@ -85,15 +82,6 @@ fn velocities(b: &mut Bodies, qd: &[f64]) {
     }
 }
 
-/// `τ_i = s_i · Σ_{j≥i} f_j` from the body forces in `b.f`.
-fn project_forces(b: &Bodies, tau: &mut [f64]) {
-    let mut acc = Force::default();
-    for i in (0..b.dof()).rev() {
-        acc += b.f[i];
-        tau[i] = b.s[i].dot(&acc);
-    }
-}
-
 /// `M q̈_r + V(q, q̇) q̇_r + G` into `tau` (Pinocchio's `passivityRNEA`;
 /// `qdd_r = None` for `q̈_r = 0`);
 /// with `qd_r` equal to `qd` the RNEA `M q̈ + V q̇ + G` (the same bits: the
@@ -106,78 +94,123 @@ pub(crate) fn passivity(
     qdd_r: Option<&[f64]>,
     tau: &mut [f64],
 ) {
-    let plain = qd_r == qd;
+    let n = b.dof();
+    // Reslicing to `n` lets the compiler drop the bounds checks below.
+    let (qd, qd_r, tau) = (&qd[..n], &qd_r[..n], &mut tau[..n]);
+    let qdd_r = qdd_r.map(|a| &a[..n]);
+    let (axes, inertias, forces) = (&b.s[..n], &b.y[..n], &mut b.f[..n]);
     let mut vp = Motion::default();
-    let mut vrp = Motion::default();
     let mut arp = base_acceleration(gravity);
-    for i in 0..b.dof() {
-        let s = b.s[i];
-        let sdot = vp.cross(&s);
-        let v = vp + s.scale(qd[i]);
-        let ar = arp + s.scale(qdd_r.map_or(0.0, |a| a[i])) + sdot.scale(qd_r[i]);
-        let y = &b.y[i];
-        let yv = y.apply(&v);
-        b.f[i] = if plain {
-            y.apply(&ar) + v.cross_force(&yv)
-        } else {
+    if qd_r == qd {
+        // The RNEA: f_i = Y_i a_i + v_i ×* Y_i v_i.
+        for i in 0..n {
+            let s = axes[i];
+            let sdot = vp.cross(&s);
+            let v = vp + s.scale(qd[i]);
+            let ar = arp + s.scale(qdd_r.map_or(0.0, |a| a[i])) + sdot.scale(qd[i]);
+            let y = &inertias[i];
+            forces[i] = y.apply(&ar) + v.cross_force(&y.apply(&v));
+            vp = v;
+            arp = ar;
+        }
+    } else {
+        let mut vrp = Motion::default();
+        for i in 0..n {
+            let s = axes[i];
+            let sdot = vp.cross(&s);
+            let v = vp + s.scale(qd[i]);
+            let ar = arp + s.scale(qdd_r.map_or(0.0, |a| a[i])) + sdot.scale(qd_r[i]);
             let vr = vrp + s.scale(qd_r[i]);
+            let y = &inertias[i];
+            let yv = y.apply(&v);
+            forces[i] = y.apply(&ar) + coriolis_body_apply(y, &v, &yv, &vr);
+            vp = v;
             vrp = vr;
-            y.apply(&ar) + coriolis_body_apply(y, &v, &yv, &vr)
+            arp = ar;
+        }
+    }
+    let mut acc = Force::default();
+    for i in (0..n).rev() {
+        acc += forces[i];
+        tau[i] = axes[i].dot(&acc);
+    }
+}
+
+/// `G(q)` into `g`: the body forces `Y_i (0, −g) = (−h_i × g, −m_i g)`
+/// projected, `G_i = s_i · (−hc_i × g, −mc_i g)` with the suffix sums
+/// `hc_i = Σ_{j≥i} h_j`, `mc_i = Σ_{j≥i} m_j`. Reads only the masses and first
+/// moments of `b.y` (see `load_bodies`' `first_moments_only`).
+pub(crate) fn gravity(b: &Bodies, gravity: &V3, g: &mut [f64]) {
+    let mut mc = 0.0;
+    let mut hc = [0.0; 3];
+    for i in (0..b.dof()).rev() {
+        let y = &b.y[i];
+        mc += y.m;
+        hc = [hc[0] + y.h[0], hc[1] + y.h[1], hc[2] + y.h[2]];
+        let f = Force {
+            n: cross3(gravity, &hc),
+            f: [-mc * gravity[0], -mc * gravity[1], -mc * gravity[2]],
         };
-        vp = v;
-        arp = ar;
+        g[i] = b.s[i].dot(&f);
     }
-    project_forces(b, tau);
 }
 
-/// `G(q)` into `g`: the body forces `Y_i (0, −g)` projected.
-pub(crate) fn gravity(b: &mut Bodies, gravity: &V3, g: &mut [f64]) {
-    let a0 = base_acceleration(gravity);
-    for i in 0..b.dof() {
-        b.f[i] = b.y[i].apply(&a0);
-    }
-    project_forces(b, g);
-}
-
-/// `M(q)` into the column-major `n×n` slice `m` (CRBA).
+/// `M(q)` into the column-major `n×n` slice `m` (CRBA): column `k`'s upper
+/// part `M_jk = s_j · Yc_k s_k` (`j ≤ k`), then the lower triangle mirrored.
 pub(crate) fn crba(b: &Bodies, m: &mut [f64]) {
     let n = b.dof();
+    let m = &mut m[..n * n];
     let mut yc = BodyInertia::default();
     for k in (0..n).rev() {
         yc = yc + b.y[k];
         let f = yc.apply(&b.s[k]);
-        for j in 0..=k {
-            let x = b.s[j].dot(&f);
-            m[j + k * n] = x;
-            m[k + j * n] = x;
+        let col = &mut m[k * n..k * n + k + 1];
+        for (x, s) in col.iter_mut().zip(&b.s[..=k]) {
+            *x = s.dot(&f);
+        }
+    }
+    mirror_upper(m, n);
+}
+
+/// Copies the upper triangle of the column-major `n×n` slice `m` into its
+/// lower triangle.
+fn mirror_upper(m: &mut [f64], n: usize) {
+    for k in 1..n {
+        for j in 0..k {
+            m[k + j * n] = m[j + k * n];
         }
     }
 }
 
 /// The Christoffel `V(q, q̇)` into the column-major `n×n` slice `c`.
+///
+/// `Bc_m = Σ_{i≥m} B(Y_i, v_i)` is applied without forming it:
+/// `B(Y, v) x = ½ (Ẏ x + x ×* (Y v))` with `Ẏ = v ×* Y − Y v×`
+/// ([`BodyInertia::rate`], an inertia itself), so `Bc_m x = ½ (Ẏc_m x + x ×*
+/// hc_m)` and `Bc_mᵀ x = ½ (Ẏc_m x − x ×* hc_m)` with the suffix sums
+/// `Ẏc_m = Σ_{i≥m} Ẏ_i` and `hc_m = Σ_{i≥m} Y_i v_i`.
 pub(crate) fn coriolis(b: &mut Bodies, qd: &[f64], c: &mut [f64]) {
     let n = b.dof();
     velocities(b, qd);
-    for i in 0..n {
-        b.bc[i] = coriolis_body_matrix(&b.y[i], &b.v[i]);
-    }
     let mut yc = BodyInertia::default();
+    let mut ydc = BodyInertia::default();
+    let mut hc = Force::default();
     for m in (0..n).rev() {
-        yc = yc + b.y[m];
-        if m + 1 < n {
-            let (head, tail) = b.bc.split_at_mut(m + 1);
-            add6_assign(&mut head[m], &tail[0]);
-        }
-        let bc = &b.bc[m];
+        let (y, v) = (&b.y[m], &b.v[m]);
+        yc = yc + *y;
+        ydc = ydc + y.rate(v);
+        hc += y.apply(v);
         let (s, sdot) = (b.s[m], b.sdot[m]);
+        let ys = ydc.apply(&s);
+        let xs = s.cross_force(&hc);
         // Column m, rows j ≤ m: s_j · (Yc_m ṡ_m + Bc_m s_m).
-        let col = yc.apply(&sdot) + m6_apply(bc, &s);
+        let col = yc.apply(&sdot) + (ys + xs).scale(0.5);
         for j in 0..=m {
             c[j + m * n] = b.s[j].dot(&col);
         }
         // Row m, columns k < m: ṡ_k · Yc_m s_m + s_k · Bc_mᵀ s_m.
         let g1 = yc.apply(&s);
-        let g2 = m6_apply_transpose(bc, &s);
+        let g2 = (ys - xs).scale(0.5);
         for k in 0..m {
             c[m + k * n] = b.sdot[k].dot(&g1) + b.s[k].dot(&g2);
         }
