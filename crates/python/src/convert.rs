@@ -1,0 +1,124 @@
+//! Arguments in, arrays out: every float vector argument is checked here
+//! (dtype, shape, length, finiteness) and errors name the argument.
+
+use nalgebra::DMatrix;
+use numpy::ndarray::Array2;
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyString};
+
+use crate::errors::bad_input;
+
+/// A checked float vector argument: a view of a contiguous `float64` numpy
+/// array (no copy), or the values converted from any other sequence.
+pub(crate) enum Floats<'py> {
+    /// A contiguous `float64` array, borrowed.
+    View(PyReadonlyArray1<'py, f64>),
+    /// Converted values.
+    Owned(Vec<f64>),
+}
+
+impl Floats<'_> {
+    /// The values.
+    pub(crate) fn as_slice(&self) -> &[f64] {
+        match self {
+            Self::View(a) => a.as_slice().expect("checked contiguous"),
+            Self::Owned(v) => v,
+        }
+    }
+}
+
+/// Reads argument `name` as `n` finite floats: a 1-D numpy array (any real
+/// dtype, `float64` contiguous without a copy) or a sequence of numbers.
+pub(crate) fn floats<'py>(obj: &Bound<'py, PyAny>, name: &str, n: usize) -> PyResult<Floats<'py>> {
+    let values = read(obj, name)?;
+    let x = values.as_slice();
+    if x.len() != n {
+        return Err(bad_input(format!(
+            "argument `{name}`: expected {n} values, got {}",
+            x.len()
+        )));
+    }
+    finite(name, x)?;
+    Ok(values)
+}
+
+/// Errors unless every entry of `x` is finite, naming `name` and the index.
+pub(crate) fn finite(name: &str, x: &[f64]) -> PyResult<()> {
+    match x.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(bad_input(format!(
+            "argument `{name}`: non-finite value at index {i}: {}",
+            x[i]
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Errors unless the scalar `x` is finite.
+pub(crate) fn finite_scalar(name: &str, x: f64) -> PyResult<()> {
+    if x.is_finite() {
+        Ok(())
+    } else {
+        Err(bad_input(format!("argument `{name}`: non-finite value {x}")))
+    }
+}
+
+fn read<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Floats<'py>> {
+    if let Ok(a) = obj.cast::<PyArray1<f64>>() {
+        let view = a.try_readonly().map_err(|e| {
+            bad_input(format!("argument `{name}`: cannot read the array: {e}"))
+        })?;
+        return Ok(if view.as_slice().is_ok() {
+            Floats::View(view)
+        } else {
+            Floats::Owned(view.as_array().to_vec())
+        });
+    }
+    if let Ok(a) = obj.cast::<PyUntypedArray>()
+        && a.ndim() != 1
+    {
+        return Err(bad_input(format!(
+            "argument `{name}`: expected a 1-D array, got shape {:?}",
+            a.shape()
+        )));
+    }
+    let type_name = || {
+        obj.get_type()
+            .name()
+            .map_or_else(|_| "?".to_owned(), |n| n.to_string())
+    };
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
+        return Err(bad_input(format!(
+            "argument `{name}`: expected a sequence of floats, got {}",
+            type_name()
+        )));
+    }
+    obj.extract::<Vec<f64>>().map(Floats::Owned).map_err(|e| {
+        bad_input(format!(
+            "argument `{name}`: expected a sequence of floats, got {} ({e})",
+            type_name()
+        ))
+    })
+}
+
+/// A vector as a new 1-D `float64` array (the vector's memory, no copy).
+pub(crate) fn vector(py: Python<'_>, v: Vec<f64>) -> Bound<'_, PyArray1<f64>> {
+    PyArray1::from_vec(py, v)
+}
+
+/// A matrix as a new 2-D `float64` array, row-major (`a[i, j] = m[(i, j)]`).
+pub(crate) fn matrix<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]).into_pyarray(py)
+}
+
+/// A sample-major signal (`k * dof + j`) as a `(samples, dof)` array (the
+/// vector's memory, no copy).
+pub(crate) fn signal(py: Python<'_>, v: Vec<f64>, dof: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let rows = if dof == 0 { 0 } else { v.len() / dof };
+    Array2::from_shape_vec((rows, dof), v)
+        .map(|a| a.into_pyarray(py))
+        .map_err(|e| crate::errors::InternalError::new_err(format!("trace layout: {e}")))
+}

@@ -1,0 +1,50 @@
+//! `ratfc`: the Python module (PyO3). A thin binding of the workspace's
+//! crates: `Chain` (robot-dynamics), `Controller` (a scenario's controller,
+//! adaptive-control through sim), `run` and `controller_names` (sim).
+//! Every argument is checked in [`convert`] before a Rust call, every Rust
+//! error becomes a Python exception with the same message ([`errors`]),
+//! and every call runs under [`errors::guard`], so no panic reaches Python.
+
+mod controller;
+mod convert;
+mod dynamics;
+mod errors;
+mod simulate;
+
+use pyo3::prelude::*;
+
+/// Raises `InternalError` through a deliberate panic inside the guard: the
+/// tests' check that no panic crosses into Python.
+#[pyfunction]
+fn _panic_for_tests() -> PyResult<()> {
+    errors::guard(|| panic!("deliberate panic for the tests"))
+}
+
+/// The RATFC controller of Guan, Lin et al. (IEEE Access 2018), its
+/// baselines, the manipulator dynamics and the closed-loop simulator, from
+/// Python.
+///
+/// - `Chain`: a serial chain from URDF or the paper's two-link arm; M, V,
+///   G, forward and inverse dynamics as numpy arrays.
+/// - `Controller`: a scenario's controller for a loop of your own.
+/// - `run`: a scenario's runs, their traces and metrics.
+/// - `RatfcError` (a `ValueError`): bad input; `RunFailed`: a run that
+///   stopped early; `InternalError`: a bug caught at the boundary.
+///
+/// Example:
+///     >>> import ratfc
+///     >>> r = ratfc.run("crates/sim/scenarios/paper.toml", "tfcmac")
+///     >>> r["metrics"]["rmse_q"]
+#[pymodule]
+fn ratfc(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<dynamics::Chain>()?;
+    m.add_class::<controller::Controller>()?;
+    m.add_function(wrap_pyfunction!(simulate::run, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::controller_names, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
+    m.add("RatfcError", py.get_type::<errors::RatfcError>())?;
+    m.add("RunFailed", py.get_type::<errors::RunFailed>())?;
+    m.add("InternalError", py.get_type::<errors::InternalError>())?;
+    Ok(())
+}
