@@ -80,9 +80,11 @@ fn read<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Floats<'py>> {
     if let Ok(a) = obj.cast::<PyUntypedArray>()
         && a.ndim() != 1
     {
+        let dims: Vec<String> = a.shape().iter().map(ToString::to_string).collect();
+        let comma = if dims.len() == 1 { "," } else { "" };
         return Err(bad_input(format!(
-            "argument `{name}`: expected a 1-D array, got shape {:?}",
-            a.shape()
+            "argument `{name}`: expected a 1-D array, got shape ({}{comma})",
+            dims.join(", ")
         )));
     }
     let type_name = || {
