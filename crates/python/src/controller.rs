@@ -190,9 +190,7 @@ impl Controller {
     fn __repr__(&self) -> String {
         format!(
             "Controller(name={:?}, dof={}, sample_time={})",
-            self.name,
-            self.dof,
-            self.sample_time
+            self.name, self.dof, self.sample_time
         )
     }
 }

@@ -62,15 +62,17 @@ pub(crate) fn finite_scalar(name: &str, x: f64) -> PyResult<()> {
     if x.is_finite() {
         Ok(())
     } else {
-        Err(bad_input(format!("argument `{name}`: non-finite value {x}")))
+        Err(bad_input(format!(
+            "argument `{name}`: non-finite value {x}"
+        )))
     }
 }
 
 fn read<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Floats<'py>> {
     if let Ok(a) = obj.cast::<PyArray1<f64>>() {
-        let view = a.try_readonly().map_err(|e| {
-            bad_input(format!("argument `{name}`: cannot read the array: {e}"))
-        })?;
+        let view = a
+            .try_readonly()
+            .map_err(|e| bad_input(format!("argument `{name}`: cannot read the array: {e}")))?;
         return Ok(if view.as_slice().is_ok() {
             Floats::View(view)
         } else {
@@ -118,8 +120,12 @@ pub(crate) fn matrix<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArr
 
 /// A sample-major signal (`k * dof + j`) as a `(samples, dof)` array (the
 /// vector's memory, no copy).
-pub(crate) fn signal(py: Python<'_>, v: Vec<f64>, dof: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
-    let rows = if dof == 0 { 0 } else { v.len() / dof };
+pub(crate) fn signal(
+    py: Python<'_>,
+    v: Vec<f64>,
+    dof: usize,
+) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let rows = v.len().checked_div(dof).unwrap_or(0);
     Array2::from_shape_vec((rows, dof), v)
         .map(|a| a.into_pyarray(py))
         .map_err(|e| crate::errors::InternalError::new_err(format!("trace layout: {e}")))

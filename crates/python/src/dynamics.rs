@@ -79,8 +79,8 @@ impl Chain {
             options.locked = locked;
         }
         guard(|| {
-            let loaded = SerialChain::from_urdf_file(&path, &options)
-                .map_err(|e| urdf_error(&e, &path))?;
+            let loaded =
+                SerialChain::from_urdf_file(&path, &options).map_err(|e| urdf_error(&e, &path))?;
             Ok(Self {
                 joint_names: Some(loaded.joint_names.clone()),
                 chain: loaded.chain,
@@ -144,7 +144,7 @@ impl Chain {
     ///
     /// Example:
     ///     >>> v = ratfc.Chain.paper_arm().coriolis([0.0, 1.5707963267948966], [1.0, 0.0])
-    ///     >>> round(v[1, 0], 12)
+    ///     >>> float(round(v[1, 0], 12))
     ///     2.3
     fn coriolis<'py>(
         &self,
@@ -195,7 +195,11 @@ impl Chain {
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.chain.dof();
-        let (q, qd, tau) = (floats(q, "q", n)?, floats(qd, "qd", n)?, floats(tau, "tau", n)?);
+        let (q, qd, tau) = (
+            floats(q, "q", n)?,
+            floats(qd, "qd", n)?,
+            floats(tau, "tau", n)?,
+        );
         let qdd = guard(|| {
             forward_dynamics(
                 &self.chain,
@@ -223,7 +227,11 @@ impl Chain {
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.chain.dof();
-        let (q, qd, qdd) = (floats(q, "q", n)?, floats(qd, "qd", n)?, floats(qdd, "qdd", n)?);
+        let (q, qd, qdd) = (
+            floats(q, "q", n)?,
+            floats(qd, "qd", n)?,
+            floats(qdd, "qdd", n)?,
+        );
         let tau = guard(|| {
             inverse_dynamics(
                 &self.chain,

@@ -33,8 +33,9 @@ fn _panic_for_tests() -> PyResult<()> {
 ///
 /// Example:
 ///     >>> import ratfc
-///     >>> r = ratfc.run("crates/sim/scenarios/paper.toml", "tfcmac")
-///     >>> r["metrics"]["rmse_q"]
+///     >>> arm = ratfc.Chain.paper_arm()
+///     >>> arm.inverse_dynamics([0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+///     array([52.92, 22.54])
 #[pymodule]
 fn ratfc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();

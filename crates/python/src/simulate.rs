@@ -48,10 +48,7 @@ pub(crate) fn run<'py>(
             let scenario = Scenario::load(&path).map_err(|e| sim_error(&e))?;
             let experiment = Experiment::new(&scenario);
             let runs = match &controller {
-                Some(name) => vec![(
-                    name.clone(),
-                    experiment.run(name, RunOptions::new()),
-                )],
+                Some(name) => vec![(name.clone(), experiment.run(name, RunOptions::new()))],
                 None => experiment.run_all(),
             };
             runs.into_iter()
@@ -95,10 +92,7 @@ pub(crate) fn controller_names(py: Python<'_>, path: PathBuf) -> PyResult<Vec<St
 /// The completed run with its per-joint saturated-sample counts, or the
 /// error: an unknown controller as the scenario error, a run that stopped
 /// early as [`RunFailed`] naming the controller.
-fn completed(
-    name: &str,
-    run: Result<sim::Run, SimError>,
-) -> PyResult<(RunOutput, Vec<usize>)> {
+fn completed(name: &str, run: Result<sim::Run, SimError>) -> PyResult<(RunOutput, Vec<usize>)> {
     let run = run.map_err(|e| sim_error(&e))?;
     let saturated = run.saturated_samples.clone();
     let output = run.completed().map_err(|e| match e {
