@@ -5,6 +5,7 @@ import json
 import os
 import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -49,9 +50,10 @@ def test_all_controllers(short_paper):
 
 
 def sim_command():
-    """How to run the `sim` command: $RATFC_SIM (a built `sim` binary), or cargo."""
+    """How to run the `sim` command: $RATFC_SIM (a built `sim` binary, e.g.
+    target/debug/sim after `cargo test --workspace`), or `cargo run`."""
     if os.environ.get("RATFC_SIM"):
-        return [os.environ["RATFC_SIM"]]
+        return [str(Path(os.environ["RATFC_SIM"]).resolve())]
     if shutil.which("cargo") is None:
         pytest.skip("neither RATFC_SIM nor cargo: cannot run the `sim` command")
     return ["cargo", "run", "--quiet", "-p", "sim-cli", "--"]
