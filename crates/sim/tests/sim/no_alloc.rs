@@ -54,11 +54,25 @@ fn pd_loop_allocations_do_not_grow_with_the_number_of_samples() {
     }
 }
 
-/// A controller that allocates at every update: the check must catch it.
-struct Leaky(Vec<Vec<f64>>);
+/// A controller of `dof` joints that allocates at every update: the
+/// allocation checks of this module and of `no_alloc_chain` must catch it.
+pub(crate) struct Leaky {
+    dof: usize,
+    kept: Vec<Vec<f64>>,
+}
+
+impl Leaky {
+    pub(crate) fn new(dof: usize) -> Self {
+        Self {
+            dof,
+            kept: Vec::new(),
+        }
+    }
+}
+
 impl Controller for Leaky {
     fn dof(&self) -> usize {
-        2
+        self.dof
     }
     fn update(
         &mut self,
@@ -68,7 +82,7 @@ impl Controller for Leaky {
         _r: ReferenceSample<'_>,
         tau: &mut [f64],
     ) -> Result<(), ControlError> {
-        self.0.push(vec![0.0; 4]);
+        self.kept.push(vec![0.0; 4]);
         tau.fill(0.0);
         Ok(())
     }
@@ -78,8 +92,8 @@ impl Controller for Leaky {
 #[test]
 fn the_check_detects_a_per_sample_allocation() {
     let rk4 = Integrator::Rk4 { substeps: 1 };
-    let short = allocations(&mut Leaky(Vec::new()), 0.1, rk4);
-    let long = allocations(&mut Leaky(Vec::new()), 2.0, rk4);
+    let short = allocations(&mut Leaky::new(2), 0.1, rk4);
+    let long = allocations(&mut Leaky::new(2), 2.0, rk4);
     assert!(long > short + 1000, "{short} vs {long}");
 }
 

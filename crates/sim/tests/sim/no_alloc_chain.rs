@@ -8,8 +8,8 @@
 use std::path::PathBuf;
 
 use adaptive_control::{
-    AdaptOptions, ComputedTorque, ControlError, Controller, Gains, InputVector, LearningRates,
-    Measurement, NeuralController, ReferenceSample, SineReference,
+    AdaptOptions, ComputedTorque, Controller, Gains, InputVector, LearningRates, NeuralController,
+    SineReference,
 };
 use fcmac::{ConsequentForm, Init, Tfcmac, TfcmacSpec};
 use robot_dynamics::{Model, NoFriction, SerialChain, UrdfOptions};
@@ -115,31 +115,10 @@ fn ratfc_on_the_panda_does_not_allocate_per_sample() {
     assert_eq!(short, long);
 }
 
-/// A 7-joint controller that allocates at every update: the check must
-/// catch it.
-struct Leaky(Vec<Vec<f64>>);
-impl Controller for Leaky {
-    fn dof(&self) -> usize {
-        N
-    }
-    fn update(
-        &mut self,
-        _t: f64,
-        _p: f64,
-        _m: Measurement<'_>,
-        _r: ReferenceSample<'_>,
-        tau: &mut [f64],
-    ) -> Result<(), ControlError> {
-        self.0.push(vec![0.0; 4]);
-        tau.fill(0.0);
-        Ok(())
-    }
-    fn reset(&mut self) {}
-}
-
 #[test]
 fn the_check_detects_a_per_sample_allocation_at_seven_joints() {
-    let short = allocations(&mut Leaky(Vec::new()), 0.1);
-    let long = allocations(&mut Leaky(Vec::new()), 1.0);
+    // The leaky controller of `no_alloc`, at seven joints.
+    let short = allocations(&mut crate::no_alloc::Leaky::new(N), 0.1);
+    let long = allocations(&mut crate::no_alloc::Leaky::new(N), 1.0);
     assert!(long > short + 800, "{short} vs {long}");
 }
