@@ -197,11 +197,6 @@ impl Setup {
         Self { scenario }
     }
 
-    /// The same setup with the scenario changed by `change` (and checked).
-    pub(crate) fn edit(&self, change: impl FnOnce(&mut ScenarioSpec)) -> Result<Self, Error> {
-        self.edited(change)
-    }
-
     /// Runs `controller` with the scenario's faults; a run that stops early
     /// (error bound, non-finite state or torque) is `Err` with the reason.
     pub(crate) fn trial(&self, controller: &str) -> Result<Trial, String> {
@@ -312,7 +307,7 @@ impl Setup {
     }
 
     /// The same setup with the scenario changed by `change` (and checked).
-    fn edited(&self, change: impl FnOnce(&mut ScenarioSpec)) -> Result<Self, Error> {
+    pub(crate) fn edited(&self, change: impl FnOnce(&mut ScenarioSpec)) -> Result<Self, Error> {
         Ok(Self {
             scenario: self.scenario.edit(change)?,
         })

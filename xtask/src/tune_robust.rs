@@ -93,7 +93,7 @@ impl RobustSet {
             .sweep
             .clone()
             .ok_or_else(|| Error::Invalid(format!("{ROBUST_SET} has no [sweep] table")))?;
-        let nominal = set.edit(|s| s.sweep = None)?;
+        let nominal = set.edited(|s| s.sweep = None)?;
         let fault_of = |file: &str| -> Result<sim::spec::FaultSpec, Error> {
             let s = Setup::load_file(&root.join("crates/sim/scenarios").join(file))?;
             s.scenario()
@@ -109,7 +109,7 @@ impl RobustSet {
             runs.push((format!("sample {i}"), Setup::of(drawn)));
         }
         let with_faults = |change: &dyn Fn(&mut sim::spec::FaultSpec)| {
-            nominal.edit(|s| {
+            nominal.edited(|s| {
                 if let Some(f) = &mut s.faults {
                     change(f);
                 }
