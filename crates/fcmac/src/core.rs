@@ -57,6 +57,9 @@ struct Layout {
     n_theta: usize,
     /// Adaptive widths in θ (`n_l · n_i`) or none (`0`).
     n_cand_inv: usize,
+    /// Part workspaces of a composite network ([`crate::PerOutput`]); `0`
+    /// for a network of its own.
+    parts: usize,
 }
 
 /// Which state of which network a workspace's contents belong to: the
@@ -131,6 +134,61 @@ pub struct ApproxWorkspace {
     /// ([`NO_STAMP`]: none): what [`Core::advance`] may move into the
     /// recurrent memory.
     last_run: Stamp,
+    /// One workspace per part of a composite network ([`crate::PerOutput`]);
+    /// empty otherwise.
+    parts: Vec<ApproxWorkspace>,
+}
+
+impl ApproxWorkspace {
+    /// The workspace of a composite network: one workspace per part, and
+    /// `n_theta` entries of scratch (in `cand`) for gathering a part's share
+    /// of a flat vector. No network of its own accepts it.
+    pub(crate) fn of_parts(parts: Vec<ApproxWorkspace>, n_theta: usize) -> Self {
+        let first = parts.first().map(|p| p.layout).unwrap_or(Layout {
+            n_i: 0,
+            n_o: 0,
+            n_l: 0,
+            n_t: 0,
+            n_theta: 0,
+            n_cand_inv: 0,
+            parts: 0,
+        });
+        Self {
+            layout: Layout {
+                n_o: parts.len(),
+                n_theta,
+                parts: parts.len(),
+                ..first
+            },
+            f: Vec::new(),
+            r: Vec::new(),
+            phi: Vec::new(),
+            cand: vec![0.0; n_theta],
+            cand_inv: Vec::new(),
+            gs: Vec::new(),
+            x: Vec::new(),
+            fwd: NO_STAMP,
+            w: Vec::new(),
+            w_ok: false,
+            last_run: NO_STAMP,
+            parts,
+        }
+    }
+
+    /// The part workspaces and the scratch of a composite workspace
+    /// ([`ApproxWorkspace::of_parts`]; both empty for any other).
+    pub(crate) fn parts_and_scratch(&mut self) -> (&mut [ApproxWorkspace], &mut [f64]) {
+        if self.layout.parts == 0 {
+            (&mut [], &mut [])
+        } else {
+            (&mut self.parts, &mut self.cand)
+        }
+    }
+
+    /// The part workspaces of a composite workspace (empty for any other).
+    pub(crate) fn parts(&self) -> &[ApproxWorkspace] {
+        &self.parts
+    }
 }
 
 /// Numeric core: the generic Gaussian receptive-field network (the model:
@@ -343,6 +401,7 @@ impl Core {
                 n_t,
                 n_theta,
                 n_cand_inv,
+                parts: 0,
             },
         };
         core.refresh_inv();
@@ -358,6 +417,7 @@ impl Core {
             n_t,
             n_theta,
             n_cand_inv,
+            parts: _,
         } = self.layout;
         ApproxWorkspace {
             layout: self.layout,
@@ -372,6 +432,7 @@ impl Core {
             w: vec![0.0; n_o * n_l],
             w_ok: false,
             last_run: NO_STAMP,
+            parts: Vec::new(),
         }
     }
 
@@ -398,6 +459,7 @@ impl Core {
             (a.n_t, b.n_t),
             (a.n_theta, b.n_theta),
             (a.n_cand_inv, b.n_cand_inv),
+            (a.parts, b.parts),
         ]
         .into_iter()
         .find(|(e, g)| e != g)

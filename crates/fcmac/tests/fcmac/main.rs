@@ -10,6 +10,7 @@ mod derivatives;
 mod errors;
 mod no_alloc;
 mod outside_ranges;
+mod per_output;
 mod reference;
 mod serialisation;
 mod workspace;

@@ -3,12 +3,31 @@
 //! allocator in this test binary only; see `main.rs`).
 
 use fcmac::{
-    Approximator, Cmac, CmacSpec, ConsequentForm, Init, Rbf, RbfCentres, RbfSpec, RecurrentCmac,
-    RecurrentCmacSpec, Tfcmac, TfcmacSpec,
+    Approximator, Cmac, CmacSpec, ConsequentForm, Init, PerOutput, Rbf, RbfCentres, RbfSpec,
+    RecurrentCmac, RecurrentCmacSpec, Tfcmac, TfcmacSpec,
 };
 
 fn nets() -> Vec<Box<dyn Approximator>> {
     let ranges = vec![[-1.0, 1.0]; 10];
+    let part = |seed| {
+        RecurrentCmac::from_spec(&RecurrentCmacSpec {
+            ranges: ranges.clone(),
+            layers: 4,
+            blocks: 5,
+            n_outputs: 1,
+            width_scale: 1.0,
+            init: Init::Uniform {
+                amplitude: 0.1,
+                seed,
+            },
+            recurrent_init: Init::Uniform {
+                amplitude: 0.1,
+                seed: seed + 1,
+            },
+        })
+        .unwrap()
+    };
+    let per_output = PerOutput::new(vec![part(1), part(3)]).unwrap();
     vec![
         Box::new(
             Tfcmac::from_spec(&TfcmacSpec {
@@ -86,6 +105,7 @@ fn nets() -> Vec<Box<dyn Approximator>> {
             })
             .unwrap(),
         ),
+        Box::new(per_output),
     ]
 }
 
