@@ -42,6 +42,12 @@ pub(crate) struct ExpectedResults {
     /// before robust tuning was recorded (refused while it runs: bless it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) robust: Option<RmseTable>,
+    /// RMSE of the multi-output diagnostic (each scheme with a complete
+    /// network per joint), per tuning, guarded with the same tolerances.
+    /// `None` in a file blessed before the diagnostic existed (refused while
+    /// it runs: bless it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) per_joint: Option<ErrataTables>,
 }
 
 /// The two scientific verdicts of a run, as recorded by `--bless`.
@@ -88,6 +94,7 @@ impl ExpectedResults {
             verdicts: Some(Verdicts::of(rmse_q)),
             errata: None,
             robust: None,
+            per_joint: None,
         }
     }
 
@@ -95,6 +102,13 @@ impl ExpectedResults {
     /// when empty).
     pub(crate) fn with_robust(mut self, robust: &RmseTable) -> Self {
         self.robust = (!robust.is_empty()).then(|| robust.clone());
+        self
+    }
+
+    /// The same file, also recording the multi-output diagnostic (none when
+    /// empty).
+    pub(crate) fn with_per_joint(mut self, per_joint: &ErrataTables) -> Self {
+        self.per_joint = (!per_joint.is_empty()).then(|| per_joint.clone());
         self
     }
 
@@ -170,6 +184,9 @@ pub(crate) enum Failure {
     /// The robust-tuned controllers ran, but the expected-results file
     /// records no values for them.
     RobustNotRecorded,
+    /// The multi-output diagnostic ran, but the expected-results file
+    /// records no values for it.
+    PerJointNotRecorded,
     /// A stated parameter in the scenario differs from the paper's.
     NotPaperSetting {
         /// Which parameter.
@@ -249,6 +266,11 @@ impl std::fmt::Display for Failure {
                 f,
                 "regression: the expected results record no robust-tuned table (bless the file)"
             ),
+            Failure::PerJointNotRecorded => write!(
+                f,
+                "regression: the expected results record no multi-output diagnostic (bless the \
+                 file)"
+            ),
             Failure::NotPaperSetting {
                 parameter,
                 found,
@@ -283,11 +305,42 @@ pub(crate) fn regression(expected: &ExpectedResults, actual: &RmseTable) -> Vec<
 /// empty `actual` (the diagnostic did not run) passes only when the file
 /// records none.
 pub(crate) fn errata_regression(expected: &ExpectedResults, actual: &ErrataTables) -> Vec<Failure> {
-    let Some(recorded) = &expected.errata else {
+    tables_regression(
+        expected,
+        expected.errata.as_ref(),
+        actual,
+        Failure::ErrataNotRecorded,
+    )
+}
+
+/// The regression guard of the multi-output diagnostic, as
+/// [`errata_regression`] with the tuning (`nominal`, `robust`) in place of
+/// the variant.
+pub(crate) fn per_joint_regression(
+    expected: &ExpectedResults,
+    actual: &ErrataTables,
+) -> Vec<Failure> {
+    tables_regression(
+        expected,
+        expected.per_joint.as_ref(),
+        actual,
+        Failure::PerJointNotRecorded,
+    )
+}
+
+/// Tables keyed by a label against the `recorded` ones (`missing` when
+/// nothing is recorded but `actual` holds some).
+fn tables_regression(
+    expected: &ExpectedResults,
+    recorded: Option<&ErrataTables>,
+    actual: &ErrataTables,
+    missing: Failure,
+) -> Vec<Failure> {
+    let Some(recorded) = recorded else {
         return if actual.is_empty() {
             Vec::new()
         } else {
-            vec![Failure::ErrataNotRecorded]
+            vec![missing]
         };
     };
     let mut failures = Vec::new();
@@ -793,6 +846,41 @@ mod tests {
         let back: ExpectedResults =
             serde_json::from_str(&serde_json::to_string_pretty(&e).unwrap()).unwrap();
         assert_eq!(back, e);
+    }
+
+    #[test]
+    fn the_per_joint_diagnostic_is_guarded_and_must_be_recorded() {
+        let mut tables = ErrataTables::new();
+        tables.insert(
+            "nominal tuning, per joint".to_owned(),
+            table(&[("cmac", [0.2, 0.06]), ("tfcmac", [0.0056, 0.0044])]),
+        );
+        let e = ExpectedResults::from_results(&paper_like()).with_per_joint(&tables);
+        assert_eq!(per_joint_regression(&e, &tables), vec![]);
+        let mut moved = tables.clone();
+        moved
+            .get_mut("nominal tuning, per joint")
+            .unwrap()
+            .get_mut("cmac")
+            .unwrap()[0] = 0.25;
+        let f = per_joint_regression(&e, &moved);
+        assert!(
+            matches!(&f[..], [Failure::Regression { controller, joint: 1, .. }] if controller == "nominal tuning, per joint / cmac"),
+            "{f:?}"
+        );
+        // A run that failed is missing from the table: a regression too.
+        let mut failed = tables.clone();
+        failed
+            .get_mut("nominal tuning, per joint")
+            .unwrap()
+            .remove("tfcmac");
+        assert!(!per_joint_regression(&e, &failed).is_empty());
+        let old = ExpectedResults::from_results(&paper_like());
+        assert_eq!(
+            per_joint_regression(&old, &tables),
+            vec![Failure::PerJointNotRecorded]
+        );
+        assert_eq!(per_joint_regression(&old, &ErrataTables::new()), vec![]);
     }
 
     #[test]

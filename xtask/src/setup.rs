@@ -8,7 +8,7 @@ use adaptive_control::InputVector;
 use fcmac::RbfCentres;
 use robot_dynamics::{RigidBody, TwoLinkArm};
 use sim::engine::DisturbanceModel;
-use sim::spec::{ApproximatorSpec, ControllerKind, ControllerSpec};
+use sim::spec::{ApproximatorSpec, ControllerKind, ControllerSpec, MultiOutput};
 use sim::spec::{ModelSpec, ReferenceSpec};
 use sim::{Experiment, RunOptions, Scenario, ScenarioSpec, SimError, Trace};
 
@@ -710,6 +710,18 @@ impl Setup {
             for c in &mut s.controllers {
                 if let Some(ApproximatorSpec::Tfcmac(a)) = &mut c.approximator {
                     a.consequent = fcmac::ConsequentForm::Affine;
+                }
+            }
+        })
+    }
+
+    /// The same scenario with every neural controller's approximator read
+    /// as `multi_output` (`sim::spec::MultiOutput`).
+    pub(crate) fn with_multi_output(&self, multi_output: MultiOutput) -> Result<Self, Error> {
+        self.edited(|s| {
+            for c in &mut s.controllers {
+                if c.approximator.is_some() {
+                    c.multi_output = multi_output;
                 }
             }
         })

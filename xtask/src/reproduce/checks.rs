@@ -79,7 +79,8 @@ impl Checks {
         if bless {
             let e = ExpectedResults::from_results(&table)
                 .with_errata(&errata_tables)
-                .with_robust(&runs.robust_table());
+                .with_robust(&runs.robust_table())
+                .with_per_joint(&runs.per_joint_tables());
             let json = serde_json::to_string_pretty(&e).expect("expected results serialise");
             files::write(&expected_file, &(json + "\n"))?;
             println!("blessed {}", expected_file.display());
@@ -91,6 +92,10 @@ impl Checks {
                 let mut failures = check::regression(&expected, &table);
                 failures.extend(check::errata_regression(&expected, &errata_tables));
                 failures.extend(check::robust_regression(&expected, &runs.robust_table()));
+                failures.extend(check::per_joint_regression(
+                    &expected,
+                    &runs.per_joint_tables(),
+                ));
                 Regression {
                     expected,
                     failures,

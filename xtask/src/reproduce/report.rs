@@ -82,6 +82,10 @@ fn blocks(r: &Input<'_>) -> Result<Vec<Block>, Error> {
         Ok(())
     })?);
     b.extend(collapsed(|s| {
+        per_joint(s, r.runs);
+        Ok(())
+    })?);
+    b.extend(collapsed(|s| {
         errata_report::section(s, table, &r.runs.errata);
         Ok(())
     })?);
@@ -544,6 +548,84 @@ fn affine(b: &mut Vec<Block>, affine: Option<[f64; 2]>, table: &RmseTable) {
         header: header(&["Run", "RMSE joint 1", "RMSE joint 2"]),
         rows,
     });
+}
+
+/// The multi-output diagnostic: each scheme as shipped (one network,
+/// receptive fields shared by the joints) against a complete network per
+/// joint, with the same tuned values.
+fn per_joint(b: &mut Vec<Block>, runs: &Runs) {
+    b.push(heading(
+        2,
+        "Diagnostic: the multi-output reading (a network per joint)",
+    ));
+    b.push(para(
+        "Eqs. (17) and (22)–(24) are written for one output. The library reads them for two \
+         joints as one network whose receptive fields (means and widths) are shared by both \
+         joints, with one consequent set per joint (`multi_output = \"shared\"`, the default \
+         and Table 1). The other reading is a complete single-output network per joint, each \
+         with its own means, widths and consequents (`multi_output = \"per-joint\"`, \
+         `fcmac::PerOutput`): twice the means and widths, and each joint's fields adapt to \
+         its own error only. Below, every scheme runs the paper scenario under both readings \
+         with everything else (rates, ranges, gains) as tuned for the shared reading; the \
+         ratio is per-joint ÷ shared.",
+    ));
+    let mut rows = Vec::new();
+    for robust in [false, true] {
+        let shipped = if robust { &runs.robust } else { &runs.outcomes };
+        for (name, label) in paper::SCHEMES {
+            let Some(run) = runs
+                .per_joint
+                .iter()
+                .find(|p| p.robust == robust && p.controller == name)
+            else {
+                continue;
+            };
+            let Some(shared) = shipped.iter().find(|o| o.controller == *name) else {
+                continue;
+            };
+            let tuning = if robust { "robust" } else { "nominal" };
+            let rmse = |x: [f64; 2]| format!("{} / {}", fmt_rmse(x[0]), fmt_rmse(x[1]));
+            let mut row = vec![
+                (*label).to_owned(),
+                tuning.to_owned(),
+                rmse(shared.rmse_q),
+                torque_cell(&peak_tau(shared)),
+            ];
+            match &run.outcome {
+                Ok(o) => row.extend([
+                    rmse(o.rmse_q),
+                    torque_cell(&peak_tau(o)),
+                    format!(
+                        "×{:.2} / ×{:.2}",
+                        o.rmse_q[0] / shared.rmse_q[0],
+                        o.rmse_q[1] / shared.rmse_q[1]
+                    ),
+                ]),
+                Err(e) => row.extend([format!("failed: {e}"), "—".into(), "—".into()]),
+            }
+            rows.push(row);
+        }
+    }
+    b.push(Block::Table {
+        header: header(&[
+            "Scheme",
+            "tuning",
+            "RMSE j1 / j2, shared (rad)",
+            "peak |τ|, shared (N·m)",
+            "RMSE j1 / j2, per joint (rad)",
+            "peak |τ|, per joint (N·m)",
+            "RMSE ratio j1 / j2",
+        ]),
+        rows,
+    });
+    b.push(para(
+        "The per-joint reading is a measured alternative, not Table 1: the tuned values were \
+         chosen for the shared reading, so a large ratio says that those values do not carry \
+         over, not that the reading is worse at its own best tuning. The RBF network as \
+         shipped adapts its output weights only (fixed centres and widths), so its two \
+         readings are the same function with the same adaptation and must give the same \
+         numbers: a check of the composite network.",
+    ));
 }
 
 fn tuning(b: &mut Vec<Block>, tuning: Option<&TuningRecord>) {

@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use crate::check::RmseTable;
+use crate::check::{ErrataTables, RmseTable};
 use crate::errata;
 use crate::error::Error;
 use crate::paper;
@@ -37,6 +37,9 @@ enum Job {
     Errata(usize, &'static str),
     /// A scheme of the robust-tuned scenario on the paper run.
     Robust(&'static str),
+    /// A scheme with a complete network per joint, under the nominal
+    /// (`false`) or the robust tuning (`true`).
+    PerJoint(bool, &'static str),
 }
 
 /// The runs of one printed-Eq. (29) variant (the errata diagnostic).
@@ -95,6 +98,21 @@ pub(crate) struct Runs {
     /// The errata diagnostic, one entry per variant (none for a plant that
     /// is not the two-link arm).
     pub(crate) errata: Vec<ErrataRun>,
+    /// The multi-output diagnostic: each scheme with a complete network per
+    /// joint, the nominal tuning then the robust one (`Err`: why the run
+    /// failed).
+    pub(crate) per_joint: Vec<PerJointRun>,
+}
+
+/// One run of the multi-output diagnostic.
+#[derive(Debug, Clone)]
+pub(crate) struct PerJointRun {
+    /// The scheme.
+    pub(crate) controller: &'static str,
+    /// Under the robust tuning (`paper-robust.toml`) or the nominal one.
+    pub(crate) robust: bool,
+    /// The run, or why it failed.
+    pub(crate) outcome: Result<Outcome, String>,
 }
 
 impl Runs {
@@ -104,6 +122,26 @@ impl Runs {
             .iter()
             .map(|o| (o.controller.clone(), o.rmse_q))
             .collect()
+    }
+
+    /// The RMSE of the multi-output diagnostic's runs that succeeded, keyed
+    /// `nominal tuning, per joint` and `robust tuning, per joint`.
+    pub(crate) fn per_joint_tables(&self) -> ErrataTables {
+        let mut tables = ErrataTables::new();
+        for p in &self.per_joint {
+            if let Ok(o) = &p.outcome {
+                let key = if p.robust {
+                    "robust tuning, per joint"
+                } else {
+                    "nominal tuning, per joint"
+                };
+                tables
+                    .entry(key.to_owned())
+                    .or_default()
+                    .insert(o.controller.clone(), o.rmse_q);
+            }
+        }
+        tables
     }
 
     /// The RMSE of the robust-tuned schemes on the paper run.
@@ -183,6 +221,18 @@ impl Batch {
         }
         let affine_setup = setup.with_affine_tfcmac()?;
         jobs.push(Job::Affine);
+        let per_joint = [
+            Some(setup.with_multi_output(sim::spec::MultiOutput::PerJoint)?),
+            robust
+                .as_ref()
+                .map(|r| r.with_multi_output(sim::spec::MultiOutput::PerJoint))
+                .transpose()?,
+        ];
+        for (k, s) in per_joint.iter().enumerate() {
+            if s.is_some() {
+                jobs.extend(schemes().into_iter().map(|n| Job::PerJoint(k == 1, n)));
+            }
+        }
         let arm = setup.two_link_arm();
         let errata_variants = if arm.is_some() {
             errata::VARIANTS.len()
@@ -213,6 +263,10 @@ impl Batch {
                     .as_ref()
                     .expect("robust jobs only with the robust scenario")
                     .run(name),
+                Job::PerJoint(r, name) => per_joint[usize::from(r)]
+                    .as_ref()
+                    .expect("per-joint jobs only for a loaded tuning")
+                    .run(name),
             })
             .collect();
         Ok(Self {
@@ -240,6 +294,7 @@ impl Batch {
             vec![Vec::new(); variations.len()];
         let mut affine = None;
         let mut robust = Vec::new();
+        let mut per_joint = Vec::new();
         let mut errata_runs: Vec<ErrataRun> = errata::VARIANTS
             .iter()
             .take(errata_variants)
@@ -273,6 +328,11 @@ impl Batch {
                         .failures
                         .push(format!("{}: {e}", paper::label(name))),
                 },
+                Job::PerJoint(robust, controller) => per_joint.push(PerJointRun {
+                    controller,
+                    robust,
+                    outcome: r.as_ref().map_err(ToString::to_string).cloned(),
+                }),
                 Job::Robust(name) => match r {
                     Ok(o) => robust.push(o.clone()),
                     Err(e) => {
@@ -324,6 +384,7 @@ impl Batch {
             affine,
             robust,
             errata: errata_runs,
+            per_joint,
         })
     }
 }

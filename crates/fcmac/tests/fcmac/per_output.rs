@@ -1,6 +1,8 @@
 //! `PerOutput`, one complete network per output: the composite is exactly
 //! its parts side by side (evaluation, VJP, steps, recurrent memory), in the
 //! documented group-by-group layout, and refuses mismatched parts.
+// Bit-for-bit equality is the claim: the composite does the parts' arithmetic.
+#![allow(clippy::float_cmp)]
 
 use fcmac::{
     Approximator, Cmac, CmacSpec, ConsequentForm, FcmacError, Init, ParamKind, PerOutput,

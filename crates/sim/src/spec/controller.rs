@@ -6,8 +6,8 @@ use adaptive_control::{
     Pd,
 };
 use fcmac::{
-    Approximator, Cmac, CmacSpec, Rbf, RbfSpec, RecurrentCmac, RecurrentCmacSpec, Tfcmac,
-    TfcmacSpec,
+    Approximator, Cmac, CmacSpec, FcmacError, PerOutput, Rbf, RbfSpec, RecurrentCmac,
+    RecurrentCmacSpec, Tfcmac, TfcmacSpec,
 };
 use robot_dynamics::{FrictionModel, RigidBody};
 use serde::{Deserialize, Serialize};
@@ -44,6 +44,28 @@ pub enum ApproximatorSpec {
     Rbf(RbfSpec),
 }
 
+/// How one approximator serves `n` joints: the paper writes Eqs. (17) and
+/// (22)–(24) for one output and leaves the multi-output case open.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MultiOutput {
+    /// One network: the receptive fields (means, widths) are shared by the
+    /// joints, each joint has its own consequents (the default, and the
+    /// reading of Table 1).
+    #[default]
+    Shared,
+    /// A complete single-output network per joint, each with its own means,
+    /// widths and consequents ([`fcmac::PerOutput`]), all built from the
+    /// same spec (so they start equal and differ as they adapt).
+    PerJoint,
+}
+
+impl MultiOutput {
+    fn is_shared(&self) -> bool {
+        *self == Self::Shared
+    }
+}
+
 /// One controller of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -66,6 +88,9 @@ pub struct ControllerSpec {
     /// The approximator (`neural` only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub approximator: Option<ApproximatorSpec>,
+    /// How the approximator serves the joints (`neural` only).
+    #[serde(default, skip_serializing_if = "MultiOutput::is_shared")]
+    pub multi_output: MultiOutput,
 }
 
 impl ApproximatorSpec {
@@ -119,13 +144,54 @@ impl ApproximatorSpec {
     ) -> Result<Box<dyn Controller + Send>, SimError> {
         let akey = format!("{key}.approximator.{}", self.tag());
         let e = |e| approximator_key(&akey, e);
+        let per_joint = spec.multi_output == MultiOutput::PerJoint;
         match self {
+            Self::Tfcmac(s) if per_joint => {
+                let one = TfcmacSpec {
+                    n_outputs: 1,
+                    ..s.clone()
+                };
+                let net = parts(s.n_outputs, || Tfcmac::from_spec(&one)).map_err(e)?;
+                neural(net, input, spec, key)
+            }
+            Self::Cmac(s) if per_joint => {
+                let one = CmacSpec {
+                    n_outputs: 1,
+                    ..s.clone()
+                };
+                let net = parts(s.n_outputs, || Cmac::from_spec(&one)).map_err(e)?;
+                neural(net, input, spec, key)
+            }
+            Self::Rcmac(s) if per_joint => {
+                let one = RecurrentCmacSpec {
+                    n_outputs: 1,
+                    ..s.clone()
+                };
+                let net = parts(s.n_outputs, || RecurrentCmac::from_spec(&one)).map_err(e)?;
+                neural(net, input, spec, key)
+            }
+            Self::Rbf(s) if per_joint => {
+                let one = RbfSpec {
+                    n_outputs: 1,
+                    ..s.clone()
+                };
+                let net = parts(s.n_outputs, || Rbf::from_spec(&one)).map_err(e)?;
+                neural(net, input, spec, key)
+            }
             Self::Tfcmac(s) => neural(Tfcmac::from_spec(s).map_err(e)?, input, spec, key),
             Self::Cmac(s) => neural(Cmac::from_spec(s).map_err(e)?, input, spec, key),
             Self::Rcmac(s) => neural(RecurrentCmac::from_spec(s).map_err(e)?, input, spec, key),
             Self::Rbf(s) => neural(Rbf::from_spec(s).map_err(e)?, input, spec, key),
         }
     }
+}
+
+/// `n` single-output networks from `part`, as one [`PerOutput`].
+fn parts<A: Approximator>(
+    n: usize,
+    part: impl Fn() -> Result<A, FcmacError>,
+) -> Result<PerOutput<A>, FcmacError> {
+    PerOutput::new((0..n).map(|_| part()).collect::<Result<Vec<_>, _>>()?)
 }
 
 fn neural<A: Approximator + Send + 'static>(
@@ -202,6 +268,7 @@ impl ControllerSpec {
                 only_neural("input", self.input.is_some())?;
                 only_neural("rates", self.rates.is_some())?;
                 only_neural("approximator", self.approximator.is_some())?;
+                only_neural("multi_output", !self.multi_output.is_shared())?;
             }
             ControllerKind::Neural => {}
         }

@@ -37,6 +37,7 @@
 //! | `faults` | faults and uncertainty: payload change, model mismatch, disturbance steps and bursts, noise, delay, torque limits, error bound (table in [`faults`]) | none (nominal run) |
 //! | `sweep` | Monte Carlo distributions for `sim sweep` (see [`sweep`]) | none |
 //! | `controllers[i].approximator` | `{ tfcmac = {...} }`, `{ cmac = {...} }`, `{ rcmac = {...} }`, `{ rbf = {...} }` (the `fcmac` specs); `neural` only | required for `neural` |
+//! | `controllers[i].multi_output` | how the approximator serves `n` joints: `"shared"` (one network, receptive fields shared by the joints, a consequent set per joint) or `"per-joint"` (a complete network per joint, `fcmac::PerOutput`); `neural` only | `"shared"` |
 //!
 //! The `computed-torque` controller uses the exact plant model (rigid body
 //! and friction, not the disturbance): it is the upper bracket of the
@@ -96,7 +97,7 @@ pub mod sweep;
 #[cfg(test)]
 mod tests;
 
-pub use controller::{ApproximatorSpec, ControllerKind, ControllerSpec};
+pub use controller::{ApproximatorSpec, ControllerKind, ControllerSpec, MultiOutput};
 pub use faults::{FaultSpec, ModelScale, PayloadChange};
 pub use sweep::{Distribution, SweepParam, SweepSpec};
 

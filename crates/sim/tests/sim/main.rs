@@ -5,6 +5,7 @@ mod arms;
 mod entry_points;
 mod key_paths;
 mod layering;
+mod multi_output;
 mod no_alloc;
 mod no_alloc_chain;
 mod parser_fuzz;
