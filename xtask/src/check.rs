@@ -187,6 +187,15 @@ pub(crate) enum Failure {
     /// The multi-output diagnostic ran, but the expected-results file
     /// records no values for it.
     PerJointNotRecorded,
+    /// A rerun prefix of an arm run does not match `xtask/arms-record.json`.
+    ArmsStale {
+        /// The arm's scenario stem.
+        arm: String,
+        /// The controller.
+        controller: String,
+        /// What differs.
+        detail: String,
+    },
     /// A stated parameter in the scenario differs from the paper's.
     NotPaperSetting {
         /// Which parameter.
@@ -265,6 +274,15 @@ impl std::fmt::Display for Failure {
             Failure::RobustNotRecorded => write!(
                 f,
                 "regression: the expected results record no robust-tuned table (bless the file)"
+            ),
+            Failure::ArmsStale {
+                arm,
+                controller,
+                detail,
+            } => write!(
+                f,
+                "regression: {arm} / {controller}: {detail}; the arms record is stale (rerun \
+                 `cargo xtask arms`)"
             ),
             Failure::PerJointNotRecorded => write!(
                 f,

@@ -21,6 +21,7 @@
 //!   and `xtask/tuning-record-robust.json`, and can be split with
 //!   `--shard i/n --shard-out FILE` and finished with `--merge FILE…`.
 
+mod arms;
 mod check;
 mod doc;
 mod errata;
@@ -86,6 +87,20 @@ enum Command {
         /// Output directory (default `target/reproduce-paper`).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Tune the four schemes on the shipped 6- and 7-joint arms (the same
+    /// budget each), run every controller there, and write the record, the
+    /// tuned scenarios and the figures that `reproduce-paper` reports.
+    Arms {
+        /// Candidates per scheme and arm.
+        #[arg(long, default_value_t = arms::DEFAULT_BUDGET)]
+        budget: usize,
+        /// Search and run, but write nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Only redraw the figures from the committed tuned scenarios.
+        #[arg(long, conflicts_with_all = ["dry_run", "budget"])]
+        figures_only: bool,
     },
     /// Run the fault scenarios, the Monte Carlo sweep and its
     /// one-factor-at-a-time variants, and write `docs/robustness.md`.
@@ -189,6 +204,17 @@ fn main() -> ExitCode {
                 })
             }
         },
+        Command::Arms {
+            budget,
+            dry_run,
+            figures_only,
+        } => {
+            if figures_only {
+                arms::figures_only(&root)
+            } else {
+                arms::arms(&root, budget, dry_run)
+            }
+        }
         Command::Robustness {
             samples,
             factor_samples,

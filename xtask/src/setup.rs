@@ -262,6 +262,12 @@ impl Setup {
         Ok(outcome(run.completed()?))
     }
 
+    /// The RMSE of every joint of `outcome` (`Outcome::rmse_q` keeps two),
+    /// by `sim::Metrics` with this scenario's metrics settings.
+    pub(crate) fn rmse_per_joint(&self, outcome: &Outcome) -> Vec<f64> {
+        sim::Metrics::from_trace(&outcome.trace, &self.scenario.metrics).rmse_q
+    }
+
     /// The simulated duration (s).
     pub(crate) fn duration(&self) -> f64 {
         self.scenario.duration

@@ -499,7 +499,12 @@ fn finish(
         println!("--dry-run: nothing written");
         return Ok(true);
     }
-    let text = scenario_text(&paper_setup, &tuned, &record.searches)?;
+    let names: Vec<&str> = record
+        .searches
+        .iter()
+        .map(|s| s.controller.as_str())
+        .collect();
+    let text = scenario_text(ROBUST_HEADER, &paper_setup, &tuned, &names)?;
     let path = root.join(ROBUST_SCENARIO);
     let tmp = path.with_extension("toml.tmp");
     files::write(&tmp, &text)?;
@@ -528,22 +533,30 @@ fn finish(
     Ok(true)
 }
 
-/// `paper-robust.toml`: `paper.toml` extended with only the values of each
-/// tuned controller that differ from it.
-fn scenario_text(paper: &Setup, tuned: &Setup, searches: &[Search]) -> Result<String, Error> {
-    let mut out = String::from(
-        "# The paper scenario with the robust-tuned controllers: written by\n\
-         # `cargo xtask tune --objective robust` (the search and its objective are in\n\
-         # xtask/tuning-record-robust.json and the `tune_robust` module docs). Each\n\
-         # controller block holds only the values that differ from paper.toml; rerun the\n\
-         # command to retune.\n\n\
-         extends = \"paper.toml\"\n\
-         description = \"paper scenario, controllers tuned for the robust objective\"\n",
-    );
+/// The head of `paper-robust.toml`.
+const ROBUST_HEADER: &str = "# The paper scenario with the robust-tuned controllers: written by\n\
+     # `cargo xtask tune --objective robust` (the search and its objective are in\n\
+     # xtask/tuning-record-robust.json and the `tune_robust` module docs). Each\n\
+     # controller block holds only the values that differ from paper.toml; rerun the\n\
+     # command to retune.\n\n\
+     extends = \"paper.toml\"\n\
+     description = \"paper scenario, controllers tuned for the robust objective\"\n";
+
+/// A scenario file that starts with `header` (comments, `extends` and a
+/// description) and holds, for each controller of `names`, only the values of
+/// `tuned` that differ from `base` (`paper-robust.toml`, the arms' tuned
+/// scenarios).
+pub(crate) fn scenario_text(
+    header: &str,
+    base: &Setup,
+    tuned: &Setup,
+    names: &[&str],
+) -> Result<String, Error> {
+    let mut out = header.to_owned();
     let value = |s: &Setup| {
         toml::Value::try_from(s.scenario().spec()).map_err(|e| Error::Invalid(e.to_string()))
     };
-    let (base, new) = (value(paper)?, value(tuned)?);
+    let (base, new) = (value(base)?, value(tuned)?);
     let controllers = |v: &toml::Value| {
         v.get("controllers")
             .and_then(|c| c.as_array())
@@ -551,10 +564,10 @@ fn scenario_text(paper: &Setup, tuned: &Setup, searches: &[Search]) -> Result<St
             .unwrap_or_default()
     };
     let (base, new) = (controllers(&base), controllers(&new));
-    for s in searches {
+    for name in names {
         let find = |list: &[toml::Value]| {
             list.iter()
-                .find(|c| c.get("name").and_then(|n| n.as_str()) == Some(s.controller.as_str()))
+                .find(|c| c.get("name").and_then(|n| n.as_str()) == Some(*name))
                 .cloned()
         };
         let (Some(b), Some(n)) = (find(&base), find(&new)) else {
@@ -565,7 +578,7 @@ fn scenario_text(paper: &Setup, tuned: &Setup, searches: &[Search]) -> Result<St
         if lines.is_empty() {
             continue;
         }
-        out.push_str(&format!("\n[[controllers]]\nname = \"{}\"\n", s.controller));
+        out.push_str(&format!("\n[[controllers]]\nname = \"{name}\"\n"));
         for l in lines {
             out.push_str(&l);
             out.push('\n');

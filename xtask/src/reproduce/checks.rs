@@ -63,6 +63,7 @@ impl Checks {
         root: &Path,
         setup: &Setup,
         runs: &Runs,
+        arms: Option<&crate::arms::ArmsRecord>,
         bless: bool,
     ) -> Result<Self, Error> {
         let table = runs.table();
@@ -96,6 +97,14 @@ impl Checks {
                     &expected,
                     &runs.per_joint_tables(),
                 ));
+                if let Some(record) = arms {
+                    let reruns: Vec<_> = runs
+                        .arm_prefix
+                        .iter()
+                        .map(|p| (p.arm.clone(), p.controller.to_owned(), p.rmse_q.clone()))
+                        .collect();
+                    failures.extend(crate::arms::regression(record, &reruns));
+                }
                 Regression {
                     expected,
                     failures,

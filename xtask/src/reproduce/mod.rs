@@ -35,10 +35,25 @@ pub(crate) fn reproduce(
     } else {
         None
     };
-    let batch = runs::Batch::run(&setup, robust)?;
+    let arms_record: Option<crate::arms::ArmsRecord> =
+        files::read_json_if_present(&root.join(crate::arms::RECORD))?;
+    let arm_setups = match &arms_record {
+        Some(r) => r
+            .arms
+            .iter()
+            .map(|a| {
+                let path = root.join(crate::arms::tuned_scenario(&a.arm));
+                Setup::load_file(&path)
+                    .and_then(|s| s.with_duration(crate::arms::PREFIX))
+                    .map(|s| (a.arm.clone(), s))
+            })
+            .collect::<Result<Vec<_>, _>>()?,
+        None => Vec::new(),
+    };
+    let batch = runs::Batch::run(&setup, robust, &arm_setups)?;
     eprintln!("runs: {:.2} s", start.elapsed().as_secs_f64());
     let runs = batch.collect(&setup)?;
-    let checks = checks::Checks::judge(root, &setup, &runs, bless)?;
+    let checks = checks::Checks::judge(root, &setup, &runs, arms_record.as_ref(), bless)?;
     let tuning: Option<TuningRecord> =
         files::read_json_if_present(&files::tuning_record_path(root))?;
     let robust_tuning: Option<TuningRecord> =
@@ -52,6 +67,30 @@ pub(crate) fn reproduce(
         .transpose()?;
     eprintln!("figures: {:.2} s", drawing.elapsed().as_secs_f64());
 
+    let mut arm_figures = Vec::new();
+    if let Some(record) = &arms_record {
+        for a in &record.arms {
+            let [errors, torques] = crate::arms::figure_files(&a.arm);
+            for (file, what) in [(errors, "tracking error"), (torques, "joint torques")] {
+                let src = root.join(&file);
+                let svg = files::read(&src)?;
+                let name = src
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                files::write(&out.join("figures").join(&name), &svg)?;
+                arm_figures.push((
+                    format!(
+                        "{}: {what} of every controller, per joint (tuned scenario; drawn by \
+                         `cargo xtask arms` into `{file}`).",
+                        a.label
+                    ),
+                    format!("figures/{name}"),
+                    svg,
+                ));
+            }
+        }
+    }
     report::write(
         out,
         &report::Input {
@@ -62,6 +101,8 @@ pub(crate) fn reproduce(
             robust_tuning: robust_tuning.as_ref(),
             pareto: pareto.as_ref(),
             figures: &figures,
+            arms: arms_record.as_ref(),
+            arm_figures: &arm_figures,
         },
     )?;
 

@@ -36,6 +36,11 @@ pub(crate) struct Input<'a> {
     pub(crate) pareto: Option<&'a Figure>,
     /// The figures drawn.
     pub(crate) figures: &'a [Figure],
+    /// The arms' record (`cargo xtask arms`), if committed.
+    pub(crate) arms: Option<&'a crate::arms::ArmsRecord>,
+    /// The arms' figures copied next to the report: caption, path relative
+    /// to the report, SVG text.
+    pub(crate) arm_figures: &'a [(String, String, String)],
 }
 
 /// Writes `report.md` and `report.html` into `out`.
@@ -65,6 +70,9 @@ fn blocks(r: &Input<'_>) -> Result<Vec<Block>, Error> {
             svg: format!("figures/{}.svg", fig.stem),
             svg_text: files::read(&fig.svg)?,
         });
+    }
+    if let Some(a) = r.arms {
+        arms(&mut b, a, r.arm_figures);
     }
     figures(&mut b, r.figures)?;
     b.extend(collapsed(|s| parameters(s, r.setup))?);
@@ -548,6 +556,108 @@ fn affine(b: &mut Vec<Block>, affine: Option<[f64; 2]>, table: &RmseTable) {
         header: header(&["Run", "RMSE joint 1", "RMSE joint 2"]),
         rows,
     });
+}
+
+/// `a / b / …` with three significant digits.
+fn per_joint_cell(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.2e}"))
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
+/// "Beyond the paper: 6- and 7-joint arms", from the committed record.
+fn arms(
+    b: &mut Vec<Block>,
+    record: &crate::arms::ArmsRecord,
+    figures: &[(String, String, String)],
+) {
+    b.push(heading(2, "Beyond the paper: 6- and 7-joint arms"));
+    b.push(para(&format!(
+        "Every controller on the shipped UR5 and Franka Panda scenarios \
+         (`crates/sim/scenarios/{{ur5,panda}}.toml`, `docs/robots.md`: minimum-jerk moves \
+         through five waypoints in 10 s, gravity, the URDF's friction and its effort limits \
+         as a torque saturation). Each of RBF, CMAC, RCMAC and TFCMAC was tuned on each arm \
+         by `cargo xtask arms` with the same design and budget ({} runs per scheme and arm; \
+         objective: {}); the tuned scenarios are `crates/sim/scenarios/{{ur5,panda}}-tuned.toml`. \
+         The table is read from `xtask/arms-record.json`, not rerun here (the runs take longer \
+         than this report): `--check-regression` reruns the first {} s of every controller \
+         and fails when they differ from the record.",
+        record.budget,
+        record.objective,
+        crate::arms::PREFIX
+    )));
+    for a in &record.arms {
+        b.push(heading(3, &a.label));
+        let mut rows = Vec::new();
+        for r in &a.results {
+            let search = a.searches.iter().find(|s| s.controller == r.controller);
+            let tuned = search.map_or("—".to_owned(), |s| {
+                if s.candidates[s.best].failure.is_some() {
+                    format!("none feasible of {}", s.candidates.len())
+                } else {
+                    format!("{} of {}", s.best, s.candidates.len())
+                }
+            });
+            let mut name = crate::arms::label_of(&r.controller);
+            if let Some(f) = &r.failure {
+                name.push_str(&format!(" (stopped: {f})"));
+            }
+            rows.push(vec![
+                name,
+                per_joint_cell(&r.rmse_q),
+                format!("{:.2e}", r.rmse_q.iter().sum::<f64>()),
+                torque_cell(&r.peak_tau),
+                r.rms_tau
+                    .iter()
+                    .map(|v| format!("{v:.1}"))
+                    .collect::<Vec<_>>()
+                    .join(" / "),
+                r.limit_hits.iter().sum::<usize>().to_string(),
+                tuned,
+            ]);
+        }
+        b.push(Block::Table {
+            header: header(&[
+                "Controller",
+                "RMSE q₁ / … / qₙ (rad)",
+                "Σ RMSE (rad)",
+                "peak |τ| per joint (N·m)",
+                "RMS τ per joint (N·m)",
+                "torque-limit hits (samples)",
+                "tuned candidate",
+            ]),
+            rows,
+        });
+        let best = a
+            .results
+            .iter()
+            .filter(|r| paper::SCHEMES.iter().any(|(n, _)| *n == r.controller))
+            .filter(|r| r.failure.is_none())
+            .min_by(|x, y| {
+                x.rmse_q
+                    .iter()
+                    .sum::<f64>()
+                    .total_cmp(&y.rmse_q.iter().sum::<f64>())
+            });
+        if let Some(best) = best {
+            b.push(para(&format!(
+                "On the {}, {} has the lowest Σ RMSE of the four schemes; the torque limit is \
+                 {} N·m.",
+                a.label,
+                crate::arms::label_of(&best.controller),
+                torque_cell(&a.torque_limit)
+            )));
+        }
+    }
+    for (caption, path, svg) in figures {
+        b.push(Block::Figure {
+            caption: caption.clone(),
+            png: path.clone(),
+            svg: path.clone(),
+            svg_text: svg.clone(),
+        });
+    }
 }
 
 /// The multi-output diagnostic: each scheme as shipped (one network,

@@ -40,6 +40,8 @@ enum Job {
     /// A scheme with a complete network per joint, under the nominal
     /// (`false`) or the robust tuning (`true`).
     PerJoint(bool, &'static str),
+    /// The first `arms::PREFIX` s of a controller on tuned arm `.0`.
+    ArmPrefix(usize, &'static str),
 }
 
 /// The runs of one printed-Eq. (29) variant (the errata diagnostic).
@@ -102,6 +104,20 @@ pub(crate) struct Runs {
     /// joint, the nominal tuning then the robust one (`Err`: why the run
     /// failed).
     pub(crate) per_joint: Vec<PerJointRun>,
+    /// The arms' regression runs: arm, controller, RMSE per joint over the
+    /// first `arms::PREFIX` s (or why the run failed).
+    pub(crate) arm_prefix: Vec<ArmPrefixRun>,
+}
+
+/// One regression run of the arms' record.
+#[derive(Debug, Clone)]
+pub(crate) struct ArmPrefixRun {
+    /// The arm's scenario stem.
+    pub(crate) arm: String,
+    /// The controller.
+    pub(crate) controller: &'static str,
+    /// RMSE of `q_j` over the prefix, or why the run failed.
+    pub(crate) rmse_q: Result<Vec<f64>, String>,
 }
 
 /// One run of the multi-output diagnostic.
@@ -196,6 +212,7 @@ pub(crate) struct Batch {
     errata_variants: usize,
     jobs: Vec<Job>,
     results: Vec<Result<Outcome, Error>>,
+    arms: Vec<(String, Setup)>,
 }
 
 impl Batch {
@@ -203,7 +220,11 @@ impl Batch {
     /// sensitivity variations, the affine diagnostic and every controller on
     /// each printed-Eq. (29) plant (skipped for a plant that is not the
     /// two-link arm, which the stated-settings guard reports anyway).
-    pub(crate) fn run(setup: &Setup, robust: Option<Setup>) -> Result<Self, Error> {
+    pub(crate) fn run(
+        setup: &Setup,
+        robust: Option<Setup>,
+        arms: &[(String, Setup)],
+    ) -> Result<Self, Error> {
         let names = all_controllers();
         let available = setup.controllers();
         if let Some(missing) = names.iter().find(|n| !available.iter().any(|a| a == *n)) {
@@ -245,6 +266,13 @@ impl Batch {
         if robust.is_some() {
             jobs.extend(schemes().into_iter().map(Job::Robust));
         }
+        for k in 0..arms.len() {
+            jobs.extend(
+                crate::arms::CONTROLLERS
+                    .iter()
+                    .map(|&n| Job::ArmPrefix(k, n)),
+            );
+        }
         let results = jobs
             .par_iter()
             .map(|job| match *job {
@@ -267,6 +295,7 @@ impl Batch {
                     .as_ref()
                     .expect("per-joint jobs only for a loaded tuning")
                     .run(name),
+                Job::ArmPrefix(k, name) => arms[k].1.run(name),
             })
             .collect();
         Ok(Self {
@@ -275,6 +304,7 @@ impl Batch {
             errata_variants,
             jobs,
             results,
+            arms: arms.to_vec(),
         })
     }
 
@@ -288,6 +318,7 @@ impl Batch {
             errata_variants,
             jobs,
             results,
+            arms,
         } = self;
         let mut outcomes = Vec::new();
         let mut per_variation: Vec<Vec<Result<Outcome, String>>> =
@@ -295,6 +326,7 @@ impl Batch {
         let mut affine = None;
         let mut robust = Vec::new();
         let mut per_joint = Vec::new();
+        let mut arm_prefix = Vec::new();
         let mut errata_runs: Vec<ErrataRun> = errata::VARIANTS
             .iter()
             .take(errata_variants)
@@ -328,6 +360,14 @@ impl Batch {
                         .failures
                         .push(format!("{}: {e}", paper::label(name))),
                 },
+                Job::ArmPrefix(k, controller) => arm_prefix.push(ArmPrefixRun {
+                    arm: arms[k].0.clone(),
+                    controller,
+                    rmse_q: match r {
+                        Ok(o) => Ok(arms[k].1.rmse_per_joint(o)),
+                        Err(e) => Err(e.to_string()),
+                    },
+                }),
                 Job::PerJoint(robust, controller) => per_joint.push(PerJointRun {
                     controller,
                     robust,
@@ -385,6 +425,7 @@ impl Batch {
             robust,
             errata: errata_runs,
             per_joint,
+            arm_prefix,
         })
     }
 }

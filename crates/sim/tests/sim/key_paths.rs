@@ -62,7 +62,7 @@ fn urdf_paths_from(f: &Path, text: &str) -> String {
 }
 
 /// Parses `text`, the content of the shipped file `f` (edited): from text,
-/// or, for a file that extends `paper.toml`, as a file beside a copy of it.
+/// or, for a file that extends another, as a file beside a copy of its base.
 fn parse(f: &Path, text: &str) -> Result<Scenario, SimError> {
     if !text.contains("\nextends = ") {
         return Scenario::from_toml_str(&urdf_paths_from(f, text));
@@ -73,7 +73,18 @@ fn parse(f: &Path, text: &str) -> Result<Scenario, SimError> {
         std::thread::current().id()
     ));
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(f.with_file_name("paper.toml"), dir.join("paper.toml")).unwrap();
+    // The base the file names (shipped files extend a sibling), with its
+    // URDF path made absolute so that the copy still finds the robot.
+    // (An edit of the `extends` value itself names no file to copy.)
+    let base = text
+        .lines()
+        .find_map(|l| l.strip_prefix("extends = \""))
+        .and_then(|rest| rest.split('"').next());
+    if let Some(base) = base.filter(|b| f.with_file_name(b).is_file()) {
+        let base_path = f.with_file_name(base);
+        let base_text = std::fs::read_to_string(&base_path).unwrap();
+        std::fs::write(dir.join(base), urdf_paths_from(&base_path, &base_text)).unwrap();
+    }
     let file = dir.join(f.file_name().unwrap());
     std::fs::write(&file, text).unwrap();
     let result = Scenario::load(&file);

@@ -1,0 +1,630 @@
+//! `cargo xtask arms`: every controller on the shipped 6- and 7-joint arms
+//! (`crates/sim/scenarios/{ur5,panda}.toml`), after the same equal-budget
+//! search for each scheme, recorded for the report.
+//!
+//! **Search.** For each arm and each of RBF, CMAC, RCMAC and TFCMAC: the
+//! free parameters of the nominal search (`Setup::free_parameters`: rates,
+//! widths, layers and blocks or centres) except the NN input, whose input
+//! box on an arm is derived from that arm's reference by the rule in the
+//! arm scenario's header (the paper arm's boxes do not apply); the same
+//! deterministic design (`tune::design`: the scenario's point, then a Halton
+//! sequence) and the same budget for every scheme.
+//!
+//! **Objective.** `Σ_j RMSE(q_j)` over the 10 s run. A candidate is
+//! infeasible when its run fails (the scenario's 1 rad error bound, a
+//! non-finite state) or when the scenario's torque limit (the URDF's effort
+//! limits) clips any sample: a tuning that needs more than the motors give is
+//! not a result. The earliest candidate wins a tie; when no candidate is
+//! feasible the scheme keeps its shipped values.
+//!
+//! **Outputs.** `crates/sim/scenarios/{arm}-tuned.toml` (extends
+//! `{arm}.toml` with only the values that differ), the record
+//! [`RECORD`] (every candidate, and per controller the RMSE per joint, peak
+//! and RMS torque, torque-limit hits, and the RMSE over the first
+//! [`PREFIX`] s) and the figures under [`FIGURES`]. `reproduce-paper`
+//! renders the record; its `--check-regression` reruns only the first
+//! [`PREFIX`] s of every controller and requires the recorded prefix RMSE,
+//! so a stale record fails the gate.
+
+use std::path::Path;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sim::plot::{self, Labelled};
+use sim::{Experiment, RunOptions, Trace};
+
+use crate::check::{DEFAULT_ABS_TOL, DEFAULT_REL_TOL, Failure};
+use crate::error::Error;
+use crate::files;
+use crate::paper;
+use crate::setup::Setup;
+use crate::tune::{self, Axis};
+
+/// The arms: scenario stem and label.
+pub(crate) const ARMS: [(&str, &str); 2] = [("ur5", "UR5"), ("panda", "Franka Panda")];
+/// The record of the searches and runs.
+pub(crate) const RECORD: &str = "xtask/arms-record.json";
+/// Where the figures are written (committed, embedded by the report).
+pub(crate) const FIGURES: &str = "docs/figures/arms";
+/// Candidates per scheme and arm unless `--budget` says otherwise.
+pub(crate) const DEFAULT_BUDGET: usize = 32;
+/// The prefix (s) of every run that `--check-regression` reruns.
+pub(crate) const PREFIX: f64 = 0.5;
+/// Every controller of an arm scenario, in the report's order.
+pub(crate) const CONTROLLERS: [&str; 6] =
+    ["rbf", "cmac", "rcmac", "tfcmac", "pd", "computed-torque"];
+
+/// The base scenario of `arm`, relative to the root.
+pub(crate) fn scenario(arm: &str) -> String {
+    format!("crates/sim/scenarios/{arm}.toml")
+}
+
+/// The tuned scenario of `arm`, relative to the root.
+pub(crate) fn tuned_scenario(arm: &str) -> String {
+    format!("crates/sim/scenarios/{arm}-tuned.toml")
+}
+
+/// One candidate of an arm search.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct ArmCandidate {
+    /// Parameter values, in the order of the axes.
+    pub(crate) values: Vec<f64>,
+    /// RMSE per joint (rad), when the run completed.
+    pub(crate) rmse_q: Option<Vec<f64>>,
+    /// Samples at which the torque limit clipped, summed over the joints.
+    pub(crate) saturated: usize,
+    /// Why the candidate is infeasible, if it is.
+    pub(crate) failure: Option<String>,
+}
+
+impl ArmCandidate {
+    /// `Σ_j RMSE(q_j)`, infinite for an infeasible candidate.
+    pub(crate) fn objective(&self) -> f64 {
+        match (&self.failure, &self.rmse_q) {
+            (None, Some(r)) => r.iter().sum(),
+            _ => f64::INFINITY,
+        }
+    }
+}
+
+/// The search of one scheme on one arm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct ArmSearch {
+    /// The scheme.
+    pub(crate) controller: String,
+    /// The free parameters searched.
+    pub(crate) axes: Vec<Axis>,
+    /// Every candidate, the shipped point first.
+    pub(crate) candidates: Vec<ArmCandidate>,
+    /// The chosen candidate (lowest objective; the earliest wins a tie; `0`
+    /// when none is feasible).
+    pub(crate) best: usize,
+}
+
+/// One controller's run on the tuned arm scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct ArmResult {
+    /// Controller name.
+    pub(crate) controller: String,
+    /// Why the run stopped early, if it did (then the statistics are of the
+    /// part that ran).
+    pub(crate) failure: Option<String>,
+    /// RMSE of `q_j` (rad).
+    pub(crate) rmse_q: Vec<f64>,
+    /// Peak `|τ_j|` (N·m).
+    pub(crate) peak_tau: Vec<f64>,
+    /// RMS `τ_j` (N·m).
+    pub(crate) rms_tau: Vec<f64>,
+    /// Samples at which the torque limit clipped `τ_j`.
+    pub(crate) limit_hits: Vec<usize>,
+    /// RMSE of `q_j` over the first [`PREFIX`] s (the regression guard).
+    pub(crate) prefix_rmse_q: Vec<f64>,
+}
+
+/// Everything recorded for one arm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct ArmRecord {
+    /// Scenario stem (`ur5`).
+    pub(crate) arm: String,
+    /// Label (`UR5`).
+    pub(crate) label: String,
+    /// Joints.
+    pub(crate) dof: usize,
+    /// The torque limit of the scenario (N·m per joint).
+    pub(crate) torque_limit: Vec<f64>,
+    /// One search per scheme.
+    pub(crate) searches: Vec<ArmSearch>,
+    /// Every controller on the tuned scenario.
+    pub(crate) results: Vec<ArmResult>,
+}
+
+/// The committed record ([`RECORD`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct ArmsRecord {
+    /// Candidates per scheme and arm.
+    pub(crate) budget: usize,
+    /// What is minimised, and what makes a candidate infeasible.
+    pub(crate) objective: String,
+    /// One record per arm.
+    pub(crate) arms: Vec<ArmRecord>,
+}
+
+/// One run's statistics: RMSE per joint, peak and RMS torque, clipped
+/// samples per joint, and why it stopped (if it did).
+fn evaluate(setup: &Setup, controller: &str) -> Result<ArmResult, Error> {
+    let run = Experiment::new(setup.scenario()).run(controller, RunOptions::new())?;
+    let tr = &run.trace;
+    let n = tr.dof;
+    let stats = |v: &Trace, j: usize| {
+        let (peak, sq, k) = v
+            .joint(&v.tau, j)
+            .fold((0.0f64, 0.0, 0usize), |(p, s, k), x| {
+                (p.max(x.abs()), s + x * x, k + 1)
+            });
+        (peak, (sq / k.max(1) as f64).sqrt())
+    };
+    let rmse_q = match &run.metrics {
+        Some(m) => m.rmse_q.clone(),
+        None => vec![f64::NAN; n],
+    };
+    let prefix = setup.with_duration(PREFIX)?;
+    let p = Experiment::new(prefix.scenario()).run(controller, RunOptions::new())?;
+    let prefix_rmse_q = p.metrics.map_or(vec![f64::NAN; n], |m| m.rmse_q);
+    Ok(ArmResult {
+        controller: controller.to_owned(),
+        failure: run.failure.as_ref().map(ToString::to_string),
+        rmse_q,
+        peak_tau: (0..n).map(|j| stats(tr, j).0).collect(),
+        rms_tau: (0..n).map(|j| stats(tr, j).1).collect(),
+        limit_hits: if run.saturated_samples.is_empty() {
+            vec![0; n]
+        } else {
+            run.saturated_samples.clone()
+        },
+        prefix_rmse_q,
+    })
+}
+
+/// The search axes of `controller` on an arm: the nominal search's without
+/// the NN input (module docs), with the index of the input axis dropped.
+fn arm_axes(base: &Setup, controller: &str) -> (Vec<Axis>, Vec<f64>, Vec<f64>, Option<usize>) {
+    let (axes, start) = base.free_parameters(controller);
+    let input = axes.iter().position(|a| !a.choices.is_empty());
+    let (kept, kept_start): (Vec<Axis>, Vec<f64>) = axes
+        .into_iter()
+        .zip(start.iter().copied())
+        .enumerate()
+        .filter(|(k, _)| Some(*k) != input)
+        .map(|(_, p)| p)
+        .unzip();
+    (kept, kept_start, start, input)
+}
+
+/// The arm scenario with `controller`'s searched values set: the full
+/// point is the search's values with the shipped input put back, and the
+/// input and its ranges are restored from `base` (the nominal search derives
+/// ranges for the paper arm).
+fn with_values(
+    base: &Setup,
+    controller: &str,
+    values: &[f64],
+    full_start: &[f64],
+    input: Option<usize>,
+) -> Result<Setup, Error> {
+    let mut full = values.to_vec();
+    if let Some(k) = input {
+        full.insert(k, full_start[k]);
+    }
+    let shipped = base.scenario().controller(controller)?.clone();
+    base.with_free_parameters(controller, &full)?.edited(|s| {
+        if let Some(c) = s.controllers.iter_mut().find(|c| c.name == controller) {
+            c.input = shipped.input;
+            if let (Some(a), Some(b)) = (&mut c.approximator, &shipped.approximator) {
+                *a.ranges_mut() = b.ranges().to_vec();
+            }
+        }
+    })
+}
+
+/// Runs one candidate: feasible when the run completes without clipping.
+fn candidate(setup: Result<Setup, Error>, controller: &str, values: Vec<f64>) -> ArmCandidate {
+    let run = setup.and_then(|s| {
+        Experiment::new(s.scenario())
+            .run(controller, RunOptions::new())
+            .map_err(Error::from)
+    });
+    match run {
+        Err(e) => ArmCandidate {
+            values,
+            rmse_q: None,
+            saturated: 0,
+            failure: Some(e.to_string()),
+        },
+        Ok(run) => {
+            let saturated: usize = run.saturated_samples.iter().sum();
+            let rmse_q = run.metrics.as_ref().map(|m| m.rmse_q.clone());
+            let failure = if let Some(f) = &run.failure {
+                Some(f.to_string())
+            } else if saturated > 0 {
+                Some(format!("the torque limit clipped {saturated} samples"))
+            } else if rmse_q
+                .as_ref()
+                .is_none_or(|r| r.iter().any(|v| !v.is_finite()))
+            {
+                Some("no finite RMSE".to_owned())
+            } else {
+                None
+            };
+            ArmCandidate {
+                values,
+                rmse_q,
+                saturated,
+                failure,
+            }
+        }
+    }
+}
+
+/// The index of the lowest objective (the earliest wins a tie; `0` when
+/// every candidate is infeasible).
+pub(crate) fn best(candidates: &[ArmCandidate]) -> usize {
+    let mut best = 0;
+    for (k, c) in candidates.iter().enumerate() {
+        if c.objective() < candidates[best].objective() {
+            best = k;
+        }
+    }
+    best
+}
+
+/// Redraws the figures from the committed tuned scenarios (no search).
+pub(crate) fn figures_only(root: &Path) -> Result<bool, Error> {
+    for (arm, label) in ARMS {
+        let tuned = Setup::load_file(&root.join(tuned_scenario(arm)))?;
+        draw(root, arm, label, &tuned)?;
+    }
+    println!("redrew {FIGURES}/");
+    Ok(true)
+}
+
+/// Searches, runs and records every arm; writes nothing when `dry_run`.
+pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Error> {
+    let mut record = ArmsRecord {
+        budget,
+        objective: "Σ_j RMSE(q_j) over the 10 s run (rad); infeasible when the run fails or the \
+                    torque limit (the URDF's effort limits) clips any sample"
+            .to_owned(),
+        arms: Vec::new(),
+    };
+    let mut figures = Vec::new();
+    for (arm, label) in ARMS {
+        let base = Setup::load_file(&root.join(scenario(arm)))?;
+        let mut tuned = base.clone();
+        let mut searches = Vec::new();
+        for (name, scheme) in paper::SCHEMES {
+            let (axes, start, full_start, input) = arm_axes(&base, name);
+            let points = tune::design(&axes, &start, budget);
+            let candidates: Vec<ArmCandidate> = points
+                .into_par_iter()
+                .map(|values| {
+                    let s = with_values(&base, name, &values, &full_start, input);
+                    candidate(s, name, values)
+                })
+                .collect();
+            let best = best(&candidates);
+            let c = &candidates[best];
+            println!(
+                "{label} {scheme}: candidate {best} of {}, Σ RMSE {:.5}{}",
+                candidates.len(),
+                c.objective(),
+                c.failure
+                    .as_ref()
+                    .map_or(String::new(), |f| format!(" (none feasible: {f})"))
+            );
+            if c.failure.is_none() {
+                let values = c.values.clone();
+                tuned = tuned.edited(|s| {
+                    let from = with_values(&base, name, &values, &full_start, input)
+                        .expect("a feasible candidate's scenario builds");
+                    let spec = from.scenario().controller(name).ok().cloned();
+                    if let (Some(spec), Some(slot)) =
+                        (spec, s.controllers.iter_mut().find(|c| c.name == *name))
+                    {
+                        *slot = spec;
+                    }
+                })?;
+            }
+            searches.push(ArmSearch {
+                controller: (*name).to_owned(),
+                axes,
+                candidates,
+                best,
+            });
+        }
+        let results = CONTROLLERS
+            .par_iter()
+            .map(|c| evaluate(&tuned, c))
+            .collect::<Result<Vec<_>, _>>()?;
+        for r in &results {
+            println!(
+                "{label} {:<16} Σ RMSE {:.5}  peak |τ| {}  limit hits {}{}",
+                r.controller,
+                r.rmse_q.iter().sum::<f64>(),
+                r.peak_tau
+                    .iter()
+                    .map(|v| format!("{v:.1}"))
+                    .collect::<Vec<_>>()
+                    .join("/"),
+                r.limit_hits.iter().sum::<usize>(),
+                r.failure
+                    .as_ref()
+                    .map_or(String::new(), |f| format!("  FAILED: {f}"))
+            );
+        }
+        let torque_limit = tuned
+            .scenario()
+            .faults
+            .as_ref()
+            .and_then(|f| f.torque_limit.clone())
+            .unwrap_or_default();
+        figures.push((arm, label, tuned.clone()));
+        record.arms.push(ArmRecord {
+            arm: arm.to_owned(),
+            label: label.to_owned(),
+            dof: tuned.scenario().dof(),
+            torque_limit,
+            searches,
+            results,
+        });
+        if !dry_run {
+            let header = format!(
+                "# The {label} scenario with the controllers tuned on it: written by\n\
+                 # `cargo xtask arms` (the search, its objective and every candidate are in\n\
+                 # {RECORD} and the `arms` module docs). Each controller block holds only the\n\
+                 # values that differ from {arm}.toml; rerun the command to retune.\n\n\
+                 extends = \"{arm}.toml\"\n\
+                 description = \"{label}: controllers tuned on this arm by `cargo xtask arms`\"\n"
+            );
+            let names: Vec<&str> = paper::SCHEMES.iter().map(|(n, _)| *n).collect();
+            let text = crate::tune_robust::scenario_text(&header, &base, &tuned, &names)?;
+            let path = root.join(tuned_scenario(arm));
+            files::write(&path, &text)?;
+            let back = Setup::load_file(&path)?;
+            if back.scenario().controllers != tuned.scenario().controllers {
+                return Err(Error::Invalid(format!(
+                    "the written {} does not load back to the tuned controllers",
+                    path.display()
+                )));
+            }
+        }
+    }
+    if dry_run {
+        println!("--dry-run: nothing written");
+        return Ok(true);
+    }
+    for (arm, label, setup) in &figures {
+        draw(root, arm, label, setup)?;
+    }
+    let json = serde_json::to_string_pretty(&record).expect("the record serialises");
+    files::write(&root.join(RECORD), &(json + "\n"))?;
+    println!(
+        "wrote {RECORD}, {FIGURES}/ and the tuned scenarios; `cargo xtask reproduce-paper` \
+         reports them"
+    );
+    Ok(true)
+}
+
+/// The figure files of `arm`: tracking error, then torque.
+pub(crate) fn figure_files(arm: &str) -> [String; 2] {
+    [
+        format!("{FIGURES}/{arm}-errors.svg"),
+        format!("{FIGURES}/{arm}-torques.svg"),
+    ]
+}
+
+/// Draws the tracking-error and torque figures of every controller on
+/// `setup` (rerunning the 10 s runs: the record holds no traces).
+fn draw(root: &Path, arm: &str, label: &str, setup: &Setup) -> Result<(), Error> {
+    let runs: Vec<(String, Trace)> = CONTROLLERS
+        .par_iter()
+        .map(|c| {
+            Experiment::new(setup.scenario())
+                .run(c, RunOptions::new())
+                .map(|r| (label_of(c), r.trace))
+                .map_err(Error::from)
+        })
+        .collect::<Result<_, _>>()?;
+    let runs: Vec<(String, Trace)> = runs
+        .into_iter()
+        .map(|(l, t)| (l, every(&t, FIGURE_STRIDE)))
+        .collect();
+    let labelled: Vec<Labelled<'_>> = runs.iter().map(|(l, t)| Labelled::new(l, t)).collect();
+    let [errors, torques] = figure_files(arm);
+    plot::error_comparison_figure(
+        &labelled,
+        &format!("{label}: tracking error per joint"),
+        &root.join(errors),
+    )?;
+    plot::torque_figure(
+        &labelled,
+        &format!("{label}: joint torques"),
+        &root.join(torques),
+    )?;
+    Ok(())
+}
+
+/// Every how many samples the figures draw (100 Hz of the 1 kHz loop: six
+/// controllers on seven joints at every sample make files of megabytes).
+pub(crate) const FIGURE_STRIDE: usize = 10;
+
+/// Every `k`-th sample of `tr` (the first and, where it falls, the last).
+fn every(tr: &Trace, k: usize) -> Trace {
+    let n = tr.dof;
+    let keep: Vec<usize> = (0..tr.t.len()).step_by(k.max(1)).collect();
+    let rows = |v: &[f64], per: usize| -> Vec<f64> {
+        keep.iter()
+            .flat_map(|&i| v.get(i * per..(i + 1) * per).unwrap_or(&[]).iter().copied())
+            .collect()
+    };
+    Trace {
+        dof: n,
+        t: rows(&tr.t, 1),
+        q: rows(&tr.q, n),
+        dq: rows(&tr.dq, n),
+        q_des: rows(&tr.q_des, n),
+        dq_des: rows(&tr.dq_des, n),
+        e: rows(&tr.e, n),
+        alpha: rows(&tr.alpha, n),
+        tau: rows(&tr.tau, n),
+        f_hat: rows(&tr.f_hat, n),
+        f_star: rows(&tr.f_star, n),
+        l1: rows(&tr.l1, 1),
+        param_norm: rows(&tr.param_norm, 1),
+    }
+}
+
+/// The report's label of a controller of an arm scenario.
+pub(crate) fn label_of(controller: &str) -> String {
+    paper::label(controller).to_owned()
+}
+
+/// A rerun prefix: arm, controller, RMSE per joint or why the run failed.
+pub(crate) type Rerun = (String, String, Result<Vec<f64>, String>);
+
+/// The regression guard of the record: every recorded controller's prefix
+/// RMSE must be rerun (`runs`: arm, controller, RMSE per joint or why the
+/// run failed) and agree within `check::DEFAULT_REL_TOL` (plus
+/// `DEFAULT_ABS_TOL`) on every joint.
+pub(crate) fn regression(record: &ArmsRecord, runs: &[Rerun]) -> Vec<Failure> {
+    let mut failures = Vec::new();
+    for a in &record.arms {
+        for r in &a.results {
+            let stale = |detail: String| Failure::ArmsStale {
+                arm: a.arm.clone(),
+                controller: r.controller.clone(),
+                detail,
+            };
+            let rerun = runs
+                .iter()
+                .find(|(arm, c, _)| *arm == a.arm && *c == r.controller);
+            match rerun {
+                None => failures.push(stale("not rerun".to_owned())),
+                Some((_, _, Err(e))) => failures.push(stale(format!("the prefix run failed: {e}"))),
+                Some((_, _, Ok(now))) => {
+                    if now.len() != r.prefix_rmse_q.len() {
+                        failures.push(stale(format!(
+                            "{} joints now, {} recorded",
+                            now.len(),
+                            r.prefix_rmse_q.len()
+                        )));
+                        continue;
+                    }
+                    for (j, (n, e)) in now.iter().zip(&r.prefix_rmse_q).enumerate() {
+                        let tol = DEFAULT_REL_TOL * e.abs() + DEFAULT_ABS_TOL;
+                        // NaN on either side fails too.
+                        let agrees = (n - e).abs() <= tol;
+                        if !agrees {
+                            failures.push(stale(format!(
+                                "RMSE of q{} over the first {PREFIX} s is {n:e}, recorded {e:e}",
+                                j + 1
+                            )));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    failures
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cand(rmse: Option<Vec<f64>>, failure: Option<&str>) -> ArmCandidate {
+        ArmCandidate {
+            values: vec![],
+            rmse_q: rmse,
+            saturated: 0,
+            failure: failure.map(str::to_owned),
+        }
+    }
+
+    #[test]
+    fn the_lowest_feasible_sum_wins_and_the_earliest_breaks_ties() {
+        let c = [
+            cand(Some(vec![0.3, 0.3]), None),
+            cand(
+                Some(vec![0.1, 0.1]),
+                Some("the torque limit clipped 3 samples"),
+            ),
+            cand(Some(vec![0.2, 0.1]), None),
+            cand(Some(vec![0.1, 0.2]), None),
+        ];
+        assert_eq!(best(&c), 2);
+        assert!(c[1].objective().is_infinite());
+        assert_eq!(best(&[cand(None, Some("x")), cand(None, Some("y"))]), 0);
+    }
+
+    #[test]
+    fn the_guard_fails_on_a_moved_missing_or_failed_prefix() {
+        let result = ArmResult {
+            controller: "tfcmac".into(),
+            failure: None,
+            rmse_q: vec![0.01, 0.02],
+            peak_tau: vec![1.0, 2.0],
+            rms_tau: vec![0.5, 0.5],
+            limit_hits: vec![0, 0],
+            prefix_rmse_q: vec![1e-3, 2e-3],
+        };
+        let record = ArmsRecord {
+            budget: 1,
+            objective: String::new(),
+            arms: vec![ArmRecord {
+                arm: "ur5".into(),
+                label: "UR5".into(),
+                dof: 2,
+                torque_limit: vec![],
+                searches: vec![],
+                results: vec![result],
+            }],
+        };
+        let run = |v: Result<Vec<f64>, String>| vec![("ur5".to_owned(), "tfcmac".to_owned(), v)];
+        assert_eq!(regression(&record, &run(Ok(vec![1e-3, 2e-3]))), vec![]);
+        let moved = regression(&record, &run(Ok(vec![1e-3, 2.1e-3])));
+        assert!(
+            matches!(&moved[..], [Failure::ArmsStale { detail, .. }] if detail.contains("q2")),
+            "{moved:?}"
+        );
+        assert_eq!(regression(&record, &run(Ok(vec![f64::NAN, 2e-3]))).len(), 1);
+        assert_eq!(regression(&record, &run(Err("diverged".into()))).len(), 1);
+        assert_eq!(regression(&record, &[]).len(), 1);
+    }
+
+    #[test]
+    fn arm_axes_leave_the_input_out_and_put_it_back() {
+        let root = crate::project_root();
+        let base = Setup::load_file(&root.join(scenario("ur5"))).unwrap();
+        let (axes, start, full, input) = arm_axes(&base, "tfcmac");
+        assert!(axes.iter().all(|a| a.choices.is_empty()));
+        assert_eq!(axes.len() + usize::from(input.is_some()), full.len());
+        // The shipped point is the shipped scenario, ranges included.
+        let same = with_values(&base, "tfcmac", &start, &full, input).unwrap();
+        assert_eq!(
+            same.scenario().controller("tfcmac").unwrap(),
+            base.scenario().controller("tfcmac").unwrap()
+        );
+        // Another point changes the rates but never the input box.
+        let other: Vec<f64> = axes.iter().map(|a| a.lo).collect();
+        let moved = with_values(&base, "tfcmac", &other, &full, input).unwrap();
+        let (a, b) = (
+            moved.scenario().controller("tfcmac").unwrap(),
+            base.scenario().controller("tfcmac").unwrap(),
+        );
+        assert_ne!(a, b);
+        assert_eq!(
+            a.approximator.as_ref().unwrap().ranges(),
+            b.approximator.as_ref().unwrap().ranges()
+        );
+    }
+}
