@@ -135,6 +135,10 @@ enum Command {
         /// Finish the robust search from these shard files.
         #[arg(long, num_args = 1..)]
         merge: Vec<PathBuf>,
+        /// Add each candidate's peak torque to the committed nominal record
+        /// (rerunning it; the chosen values are not changed).
+        #[arg(long, conflicts_with_all = ["budget", "dry_run", "shard", "merge"])]
+        record_torques: bool,
     },
 }
 
@@ -172,7 +176,13 @@ fn main() -> ExitCode {
             shard,
             shard_out,
             merge,
+            record_torques,
         } => match objective {
+            Objective::Nominal if record_torques => tune_cmd::record_torques(&root),
+            Objective::Robust if record_torques => Err(error::Error::Invalid(
+                "--record-torques completes the nominal record (the robust one has its torques)"
+                    .into(),
+            )),
             Objective::Nominal if shard.is_some() || !merge.is_empty() => {
                 Err(error::Error::Invalid(
                     "--shard and --merge split the robust search: add --objective robust".into(),

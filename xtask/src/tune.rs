@@ -117,6 +117,10 @@ pub(crate) struct Candidate {
     /// The robust objective's score (`--objective robust` only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) robust: Option<RobustScore>,
+    /// Peak `|τ_j|` of the run (N·m), for the nominal search's Pareto
+    /// figure (`cargo xtask tune --record-torques` adds it to a record).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) peak_tau: Option<Vec<f64>>,
 }
 
 /// How a candidate did on the robust set (`crate::tune_robust`).
@@ -279,18 +283,21 @@ pub(crate) fn search(
                 rmse_q: Some(r),
                 failure: None,
                 robust: None,
+                peak_tau: None,
             },
             Ok(_) => Candidate {
                 values,
                 rmse_q: None,
                 failure: Some("non-finite RMSE".to_owned()),
                 robust: None,
+                peak_tau: None,
             },
             Err(why) => Candidate {
                 values,
                 rmse_q: None,
                 failure: Some(why),
                 robust: None,
+                peak_tau: None,
             },
         })
         .collect();

@@ -16,6 +16,9 @@ use crate::tune::{self, Search, TuningRecord};
 /// Closed-loop runs per controller unless `--budget` says otherwise.
 pub(crate) const DEFAULT_BUDGET: usize = 48;
 
+/// A candidate's run: RMSE of the two joints and the peak torque per joint.
+type RunSummary = ([f64; 2], Vec<f64>);
+
 /// Runs the search for every scheme, writes the chosen values into the
 /// scenario file and the record into `xtask/tuning-record.json` (unless
 /// `dry_run`).
@@ -27,20 +30,29 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         let points = tune::design(&axes, &start, budget);
         // Evaluate in parallel, then let `tune::search` pick from the
         // precomputed results in the same order.
-        let results: Vec<Result<[f64; 2], String>> = points
+        let results: Vec<Result<RunSummary, String>> = points
             .par_iter()
             .map(|values| {
                 setup
                     .with_free_parameters(name, values)
                     .and_then(|s| s.run(name))
-                    .map(|o| o.rmse_q)
+                    .map(|o| (o.rmse_q, peak_tau(&o)))
                     .map_err(|e| e.to_string())
             })
             .collect();
+        let peaks: Vec<Option<Vec<f64>>> = results
+            .iter()
+            .map(|r| r.as_ref().ok().map(|(_, p)| p.clone()))
+            .collect();
         let mut it = results.into_iter();
-        let search = tune::search(name, axes, &start, budget, |_| {
-            it.next().expect("one result per design point")
+        let mut search = tune::search(name, axes, &start, budget, |_| {
+            it.next()
+                .expect("one result per design point")
+                .map(|(r, _)| r)
         });
+        for (c, p) in search.candidates.iter_mut().zip(peaks) {
+            c.peak_tau = p.filter(|_| c.failure.is_none());
+        }
         let c = search.chosen();
         println!(
             "{label}: chose candidate {} of {} ({}), objective {:.6}",
@@ -101,6 +113,68 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         scenario_path(root).display(),
         tuning_record_path(root).display()
     );
+    Ok(true)
+}
+
+/// Peak `|τ_j|` of a run (N·m).
+fn peak_tau(o: &crate::setup::Outcome) -> Vec<f64> {
+    let tr = &o.trace;
+    (0..tr.dof)
+        .map(|j| tr.joint(&tr.tau, j).fold(0.0f64, |p, v| p.max(v.abs())))
+        .collect()
+}
+
+/// Adds each feasible candidate's peak torque to the committed nominal
+/// record, rerunning it on the shipped scenario with its values: the rerun
+/// must reproduce the recorded RMSE (else the record is not of this code
+/// and scenario, and nothing is written). The chosen values and the
+/// scenario are not touched.
+pub(crate) fn record_torques(root: &Path) -> Result<bool, Error> {
+    let setup = Setup::load(root)?;
+    let path = tuning_record_path(root);
+    let mut record: TuningRecord = files::read_json_if_present(&path)?
+        .ok_or_else(|| Error::Invalid(format!("no tuning record at {}", path.display())))?;
+    for s in &mut record.searches {
+        let name = s.controller.clone();
+        let peaks: Vec<Result<Option<Vec<f64>>, String>> = s
+            .candidates
+            .par_iter()
+            .map(|c| {
+                let Some(recorded) = c.rmse_q.filter(|_| c.failure.is_none()) else {
+                    return Ok(None);
+                };
+                let o = setup
+                    .with_free_parameters(&name, &c.values)
+                    .and_then(|s| s.run(&name))
+                    .map_err(|e| e.to_string())?;
+                let off = (0..2)
+                    .map(|j| (o.rmse_q[j] - recorded[j]).abs() / recorded[j].abs().max(1e-300))
+                    .fold(0.0, f64::max);
+                if off > 1e-9 {
+                    return Err(format!(
+                        "{name}: a candidate reruns to RMSE {:?}, recorded {recorded:?}",
+                        o.rmse_q
+                    ));
+                }
+                Ok(Some(peak_tau(&o)))
+            })
+            .collect();
+        for (c, p) in s.candidates.iter_mut().zip(peaks) {
+            c.peak_tau = p.map_err(|why| {
+                Error::Invalid(format!(
+                    "{why}: the record is not of this scenario; nothing written"
+                ))
+            })?;
+        }
+        println!(
+            "{}: peak torque of {} candidates recorded",
+            paper::label(&name),
+            s.candidates.iter().filter(|c| c.peak_tau.is_some()).count()
+        );
+    }
+    let json = serde_json::to_string_pretty(&record).expect("the record serialises");
+    files::write(&path, &(json + "\n"))?;
+    println!("wrote {}", path.display());
     Ok(true)
 }
 
@@ -326,6 +400,7 @@ mod tests {
                     rmse_q: Some(*r),
                     failure: None,
                     robust: None,
+                    peak_tau: None,
                 })
                 .collect(),
             best: 0,
@@ -402,6 +477,7 @@ mod file_tests {
                     rmse_q: Some([0.0, 0.0]),
                     failure: None,
                     robust: None,
+                    peak_tau: None,
                 }],
                 best: 0,
             });

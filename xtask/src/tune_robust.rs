@@ -154,6 +154,7 @@ impl RobustSet {
             rmse_q: None,
             failure: Some(why),
             robust: None,
+            peak_tau: None,
         };
         let mut rmse = Vec::with_capacity(self.runs.len());
         let mut nominal = None;
@@ -204,6 +205,7 @@ impl RobustSet {
                 peak_tau: nominal.peak_tau,
                 saturated,
             }),
+            peak_tau: None,
         }
     }
 }
@@ -704,6 +706,7 @@ mod tests {
                 rmse_q: Some([0.1, 0.1]),
                 failure: None,
                 robust: None,
+                peak_tau: None,
             },
         };
         assert!(assemble(&designs, vec![job(0, 1.0), job(1, 2.0)]).is_ok());

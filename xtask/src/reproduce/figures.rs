@@ -148,6 +148,53 @@ pub(crate) fn draw(outcomes: &[Outcome], dir: &Path) -> Result<Vec<Figure>, Erro
 
 /// The stem of the robust search's Pareto figure (SVG only).
 pub(crate) const PARETO_STEM: &str = "pareto-robust";
+/// The stem of the nominal search's Pareto figure (SVG only).
+pub(crate) const PARETO_NOMINAL_STEM: &str = "pareto-nominal";
+
+/// The Pareto figure of the nominal search `record` (`None` when it records
+/// no peak torques: `cargo xtask tune --record-torques` adds them): per
+/// scheme, every feasible candidate's RMSE sum on the paper run against its
+/// peak torque, the chosen one marked.
+pub(crate) fn pareto_nominal(record: &TuningRecord, dir: &Path) -> Result<Option<Figure>, Error> {
+    let point = |c: &crate::tune::Candidate| {
+        let peak = c.peak_tau.as_ref()?.iter().copied().fold(0.0, f64::max);
+        let r = c.rmse_q.filter(|_| c.failure.is_none())?;
+        Some((peak, r[0] + r[1]))
+    };
+    if !record
+        .searches
+        .iter()
+        .any(|s| s.candidates.iter().any(|c| c.peak_tau.is_some()))
+    {
+        return Ok(None);
+    }
+    let panels: Vec<plot::pareto::ParetoPanel> = record
+        .searches
+        .iter()
+        .map(|s| plot::pareto::ParetoPanel {
+            label: paper::label(&s.controller).to_owned(),
+            points: s.candidates.iter().filter_map(point).collect(),
+            chosen: point(s.chosen()),
+            infeasible: s.candidates.iter().filter(|c| c.failure.is_some()).count(),
+        })
+        .collect();
+    let svg = dir.join(format!("{PARETO_NOMINAL_STEM}.svg"));
+    plot::pareto::pareto_figure(
+        &panels,
+        "peak |τ| of the paper run (N·m)",
+        "RMSE(q₁) + RMSE(q₂) (rad)",
+        &svg,
+    )?;
+    Ok(Some(Figure {
+        caption: "Nominal tuning (Table 1), every candidate of each scheme that completed its \
+                  run: the RMSE sum on the paper run (log scale) against its peak torque; the \
+                  line is the Pareto front, the red cross the chosen candidate. The nominal \
+                  objective ignores the torque."
+            .to_owned(),
+        stem: PARETO_NOMINAL_STEM.to_owned(),
+        svg,
+    }))
+}
 
 /// The Pareto figure of the robust search `record`: per scheme, every
 /// feasible candidate's robust score against its nominal peak torque, the

@@ -65,6 +65,10 @@ pub(crate) fn reproduce(
         .as_ref()
         .map(|r| figures::pareto(r, &out.join("figures")))
         .transpose()?;
+    let pareto_nominal = match &tuning {
+        Some(t) => figures::pareto_nominal(t, &out.join("figures"))?,
+        None => None,
+    };
     eprintln!("figures: {:.2} s", drawing.elapsed().as_secs_f64());
 
     let mut arm_figures = Vec::new();
@@ -100,6 +104,7 @@ pub(crate) fn reproduce(
             tuning: tuning.as_ref(),
             robust_tuning: robust_tuning.as_ref(),
             pareto: pareto.as_ref(),
+            pareto_nominal: pareto_nominal.as_ref(),
             figures: &figures,
             arms: arms_record.as_ref(),
             arm_figures: &arm_figures,

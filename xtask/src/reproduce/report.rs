@@ -34,6 +34,8 @@ pub(crate) struct Input<'a> {
     pub(crate) robust_tuning: Option<&'a TuningRecord>,
     /// The robust search's Pareto figure (with the record).
     pub(crate) pareto: Option<&'a Figure>,
+    /// The nominal search's Pareto figure (with peak torques in its record).
+    pub(crate) pareto_nominal: Option<&'a Figure>,
     /// The figures drawn.
     pub(crate) figures: &'a [Figure],
     /// The arms' record (`cargo xtask arms`), if committed.
@@ -63,13 +65,17 @@ fn blocks(r: &Input<'_>) -> Result<Vec<Block>, Error> {
     effort(&mut b, &r.runs.outcomes);
     verdicts(&mut b, r.checks);
     robust_table(&mut b, r.runs, r.robust_tuning);
-    if let Some(fig) = r.pareto.filter(|_| !r.runs.robust.is_empty()) {
+    let robust_pareto = r.pareto.filter(|_| !r.runs.robust.is_empty());
+    for fig in r.pareto_nominal.into_iter().chain(robust_pareto) {
         b.push(Block::Figure {
             caption: fig.caption.clone(),
             png: format!("figures/{}.svg", fig.stem),
             svg: format!("figures/{}.svg", fig.stem),
             svg_text: files::read(&fig.svg)?,
         });
+    }
+    if let (Some(_), Some(t)) = (r.pareto_nominal, r.tuning) {
+        b.push(para(&nominal_torque_ranks(t)));
     }
     if let Some(a) = r.arms {
         arms(&mut b, a, r.arm_figures);
@@ -556,6 +562,37 @@ fn affine(b: &mut Vec<Block>, affine: Option<[f64; 2]>, table: &RmseTable) {
         header: header(&["Run", "RMSE joint 1", "RMSE joint 2"]),
         rows,
     });
+}
+
+/// Where each scheme's chosen nominal candidate lies among its candidates'
+/// peak torques.
+fn nominal_torque_ranks(t: &TuningRecord) -> String {
+    let ranks: Vec<String> = t
+        .searches
+        .iter()
+        .filter_map(|s| {
+            let peak = |c: &crate::tune::Candidate| {
+                c.peak_tau
+                    .as_ref()
+                    .filter(|_| c.failure.is_none())
+                    .map(|p| p.iter().copied().fold(0.0, f64::max))
+            };
+            let chosen = peak(s.chosen())?;
+            let all: Vec<f64> = s.candidates.iter().filter_map(peak).collect();
+            let below = all.iter().filter(|&&p| p < chosen).count();
+            Some(format!(
+                "{} {:.0} N·m, above {below} of its {} other completed candidates",
+                paper::label(&s.controller),
+                chosen,
+                all.len() - 1
+            ))
+        })
+        .collect();
+    format!(
+        "Peak torque of the chosen nominal candidates (the nominal objective does not see \
+         it): {}.",
+        ranks.join("; ")
+    )
 }
 
 /// `a / b / …` with three significant digits.
