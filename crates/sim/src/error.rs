@@ -60,6 +60,11 @@ pub enum SimError {
         column: usize,
         /// What the parser reported.
         message: String,
+        /// The URDF loader's own error, when the entry is `plant.model.urdf`
+        /// and its file could not be loaded (the message says the same; the
+        /// typed error names the URDF file, element and attribute).
+        #[source]
+        urdf: Option<Box<robot_dynamics::UrdfError>>,
     },
     /// A scenario value is well-typed but out of its admissible range, or the
     /// scenario is inconsistent.

@@ -183,6 +183,7 @@ impl Composed {
             SimError::ScenarioParse {
                 key: Some(key),
                 message,
+                urdf,
                 ..
             } => {
                 let (source, own) = self.origin_of(&key);
@@ -196,6 +197,7 @@ impl Composed {
                     line,
                     column,
                     message: message + &self.via(source),
+                    urdf,
                 }
             }
             SimError::ScenarioParse { .. } => e.in_file(root),

@@ -305,6 +305,16 @@ thread_local! {
     /// The directory relative `plant.model.urdf.path`s are read from while
     /// a scenario file is parsed (`None`: the current directory).
     static URDF_DIR: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
+    /// The typed error of the last URDF that failed to load during the
+    /// current parse (serde carries only its message), for
+    /// `SimError::ScenarioParse::urdf`.
+    static URDF_ERROR: RefCell<Option<Box<UrdfError>>> = const { RefCell::new(None) };
+}
+
+/// The typed error of the URDF that failed to load in the last parse, if
+/// one did (taken: a second call gives `None`).
+pub(super) fn take_urdf_error() -> Option<Box<UrdfError>> {
+    URDF_ERROR.with(|e| e.borrow_mut().take())
 }
 
 /// Runs `parse` with relative URDF paths read from `dir` (the directory of
@@ -317,6 +327,8 @@ pub(super) fn with_urdf_dir<T>(dir: Option<&Path>, parse: impl FnOnce() -> T) ->
         }
     }
     let previous = URDF_DIR.with(|d| d.replace(dir.map(Path::to_path_buf)));
+    // No error of an earlier parse may be attributed to this one.
+    URDF_ERROR.with(|e| e.borrow_mut().take());
     let _restore = Restore(previous);
     parse()
 }
@@ -338,7 +350,11 @@ impl TryFrom<UrdfTable> for UrdfModel {
             gravity: t.gravity,
             project_inertia: t.project_inertia,
         };
-        Self::load(file, options).map_err(|e| format!("`{}`: {e}", Self::key_of(&e)))
+        Self::load(file, options).map_err(|e| {
+            let message = format!("`{}`: {e}", Self::key_of(&e));
+            URDF_ERROR.with(|slot| *slot.borrow_mut() = Some(Box::new(e)));
+            message
+        })
     }
 }
 

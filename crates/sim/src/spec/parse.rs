@@ -32,6 +32,7 @@ pub(super) fn parse_error(text: &str, e: &toml::de::Error) -> SimError {
         line,
         column,
         message,
+        urdf: super::take_urdf_error(),
     }
 }
 

@@ -433,6 +433,11 @@ fn bad_urdf_tables_name_the_key_and_the_files() {
 
     let missing = write("missing.toml", "path = \"no-such.urdf\"");
     let e = Scenario::load(&missing).unwrap_err();
+    assert!(
+        matches!(&e, SimError::ScenarioParse { urdf: Some(u), .. }
+            if matches!(**u, robot_dynamics::UrdfError::Read { .. })),
+        "{e:?}"
+    );
     assert_eq!(e.kind(), sim::ErrorKind::BadInput);
     let (key, file, message) = key_file_message(&e);
     assert_eq!(key, "plant.model.urdf.path");
@@ -461,9 +466,23 @@ fn bad_urdf_tables_name_the_key_and_the_files() {
         matches!(e, SimError::ScenarioParse { line: 3, .. }),
         "{e:?}"
     );
+    // The loader's own typed error rides along as the source.
+    match &e {
+        SimError::ScenarioParse { urdf: Some(u), .. } => assert!(
+            matches!(&**u, robot_dynamics::UrdfError::UnknownLink { link, .. } if link == "no_such_link"),
+            "{u:?}"
+        ),
+        other => panic!("no typed URDF error: {other:?}"),
+    }
+    assert!(std::error::Error::source(&e).is_some());
 
     let typo = write("typo.toml", "tipp = \"wrist_3_link\"");
     let e = Scenario::load(&typo).unwrap_err();
+    // A schema error is not the loader's: no stale URDF error is attached.
+    assert!(
+        matches!(e, SimError::ScenarioParse { urdf: None, .. }),
+        "{e:?}"
+    );
     let (key, file, message) = key_file_message(&e);
     assert_eq!(key, "plant.model.urdf.tipp");
     assert_eq!(file.as_deref(), Some(typo.as_path()));
