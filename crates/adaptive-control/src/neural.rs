@@ -1,7 +1,7 @@
 //! The neural/fuzzy adaptive controller of Eq. (19) and its gradient-form
 //! update laws (22)–(24), generic over [`fcmac::Approximator`].
 
-use fcmac::{ApproxWorkspace, Approximator, ParamKind};
+use fcmac::{ApproxWorkspace, Approximator, ParamKind, StepRule};
 use serde::{Deserialize, Serialize};
 
 use crate::check::{check_len, check_update, non_negative, positive};
@@ -457,6 +457,50 @@ impl AdaptationLaw {
         Ok(())
     }
 
+    /// The step of [`AdaptationLaw::step_into`] as an [`fcmac::StepRule`],
+    /// for the approximators' fused kernel ([`Approximator::adapt_fused`]).
+    fn rule(&self, alpha: &[f64], scale: f64, proj: Projection) -> StepRule<'_> {
+        let rate = |kind| {
+            self.groups
+                .iter()
+                .find(|g| g.kind == kind)
+                .map_or(0.0, |g| g.rate)
+        };
+        StepRule {
+            scale,
+            consequents: rate(ParamKind::Consequents),
+            means: rate(ParamKind::Means),
+            widths: rate(ParamKind::Widths),
+            recurrent: rate(ParamKind::RecurrentWeights),
+            gamma: &self.gamma,
+            leakage: self.leakage.coefficient(alpha),
+            bound: proj.bound,
+            floor: proj.floor,
+        }
+    }
+
+    /// One adaptation step `θ ← θ + Π(θ + T_s θ̇) − θ` of `approx`: its fused
+    /// kernel when it has one ([`Approximator::adapt_fused`], the same
+    /// bits), otherwise [`AdaptationLaw::step_into`] into `step`, then
+    /// [`Approximator::apply_step`].
+    pub(crate) fn adapt<A: Approximator>(
+        &mut self,
+        approx: &mut A,
+        ws: &mut ApproxWorkspace,
+        x: &[f64],
+        alpha: &[f64],
+        scale: f64,
+        proj: Projection,
+        step: &mut [f64],
+    ) -> Result<(), ControlError> {
+        if approx.adapt_fused(ws, x, alpha, &self.rule(alpha, scale, proj))? {
+            return Ok(());
+        }
+        self.step_into(approx, ws, x, alpha, scale, proj, step)?;
+        approx.apply_step(ws, step)?;
+        Ok(())
+    }
+
     /// One group of [`AdaptationLaw::step_into`]: `out_k = proj(θ_k, gain_k (d_k − c θ_k))`
     /// (`gain_k d_k` for groups without leakage).
     #[inline(always)]
@@ -788,9 +832,9 @@ impl<A: Approximator> Controller for NeuralController<A> {
             self.tau[i] = v;
         }
         if period > 0.0 && self.law.is_adaptive() {
-            // The step and its projection `Π` in one pass.
-            self.law.step_into(
-                &self.approx,
+            // The VJP, the step, its projection `Π` and θ + step in one pass.
+            self.law.adapt(
+                &mut self.approx,
                 &mut self.ws,
                 &self.x,
                 &self.sliding.alpha,
@@ -798,7 +842,6 @@ impl<A: Approximator> Controller for NeuralController<A> {
                 Projection::of(&self.options),
                 &mut self.theta_dot,
             )?;
-            self.approx.apply_step(&mut self.ws, &self.theta_dot)?;
             // ‖θ‖ for the telemetry: the sum of squares comes from the pass
             // that applied the step (`fcmac::sum_of_squares`, the same bits as `norm`).
             self.param_norm = self.approx.param_norm_squared().sqrt();

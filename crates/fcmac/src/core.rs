@@ -133,6 +133,44 @@ pub struct ApproxWorkspace {
     last_run: Stamp,
 }
 
+/// The parameter step of one adaptation, for
+/// [`crate::Approximator::adapt_fused`]: the forward-Euler step of the
+/// gradient law
+///
+/// ```text
+/// s_k = (scale · η_g) · Γ_l · (d_k − c θ_k)   (consequents; Γ_l of the rule of entry k)
+/// s_k = (scale · η_g) · (d_k − c θ_k)         (recurrent weights)
+/// s_k = (scale · η_g) · d_k                   (means, widths)
+/// ```
+///
+/// with `d = (∂y/∂θ)ᵀ c` and `c` the leakage coefficient, then projected
+/// as `Π(θ_k + s_k) − θ_k` when `bound` or `floor` is set (the box
+/// `[−bound, bound]` on every entry, then `max(·, floor)` on the widths),
+/// and applied as `θ_k + s_k`. The operations, in this order, are those of
+/// `adaptive_control::AdaptationLaw`, which is what the fused kernel
+/// replaces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepRule<'a> {
+    /// The factor of every rate (the controller period `T_s`).
+    pub scale: f64,
+    /// `η` of the consequents / output weights.
+    pub consequents: f64,
+    /// `η` of the means.
+    pub means: f64,
+    /// `η` of the widths.
+    pub widths: f64,
+    /// `η` of the recurrent weights.
+    pub recurrent: f64,
+    /// `Γ_l` per rule on the consequents (length `n_rules`).
+    pub gamma: &'a [f64],
+    /// The leakage coefficient `c` (consequents and recurrent weights).
+    pub leakage: f64,
+    /// The box bound of the projection, if any.
+    pub bound: Option<f64>,
+    /// The width floor of the projection, if any.
+    pub floor: Option<f64>,
+}
+
 /// Numeric core: the generic Gaussian receptive-field network (the model:
 /// parameters, structure, values derived from θ, and the recurrent memory).
 #[derive(Debug, Clone)]
@@ -819,6 +857,217 @@ impl Core {
             self.invalidate();
         }
         res
+    }
+
+    /// The fused adaptation step of [`crate::Approximator::adapt_fused`]:
+    /// the VJP at `x` with cotangent `c`, the step of `rule` and its
+    /// projection, and the validated `θ ← θ + step` of
+    /// [`Core::apply_step`], in one pass over θ that writes only the
+    /// candidate θ (no gradient or step vector). Every entry is computed
+    /// with the operations of the unfused path (`vjp_into`, the caller's
+    /// law, `apply_step`), so θ, `1/v` and `Σθ²` are the same bits.
+    ///
+    /// Returns `Ok(false)`, with θ unchanged, whenever the unfused path
+    /// could report an error (a gradient entry, the step or the candidate
+    /// possibly non-finite, a width not positive; `rule.gamma` not of
+    /// length `n_rules`): the caller then runs that path, which reports it.
+    pub(crate) fn adapt_fused(
+        &mut self,
+        ws: &mut ApproxWorkspace,
+        x: &[f64],
+        c: &[f64],
+        rule: &StepRule<'_>,
+    ) -> Result<bool, FcmacError> {
+        self.check_ws(ws)?;
+        self.check_x(x)?;
+        check_len("c", self.n_o, c.len())?;
+        check_finite("c", c)?;
+        if rule.gamma.len() != self.n_l {
+            return Ok(false);
+        }
+        self.forward(ws, x);
+        // One monomorphic kernel per projection case (as in the caller's
+        // law): `proj(θ, s)` for every group but the widths, `proj_w` for
+        // the widths.
+        let ok = match (rule.bound, rule.floor) {
+            (None, None) => self.fused_pass(ws, c, rule, |_, s| s, |_, s| s),
+            (Some(b), None) => self.fused_pass(
+                ws,
+                c,
+                rule,
+                move |t, s| (t + s).clamp(-b, b) - t,
+                move |t, s| (t + s).clamp(-b, b) - t,
+            ),
+            (None, Some(f)) => self.fused_pass(
+                ws,
+                c,
+                rule,
+                |t, s| (t + s) - t,
+                move |t, s| (t + s).max(f) - t,
+            ),
+            (Some(b), Some(f)) => self.fused_pass(
+                ws,
+                c,
+                rule,
+                move |t, s| (t + s).clamp(-b, b) - t,
+                move |t, s| (t + s).clamp(-b, b).max(f) - t,
+            ),
+        };
+        let Some(sq) = ok else {
+            return Ok(false);
+        };
+        std::mem::swap(&mut self.theta, &mut ws.cand);
+        if matches!(self.widths, Store::Theta(_)) {
+            std::mem::swap(&mut self.inv_w, &mut ws.cand_inv);
+        }
+        self.sq_norm = sq;
+        self.invalidate();
+        Ok(true)
+    }
+
+    /// The pass of [`Core::adapt_fused`]: the candidate θ into `ws.cand`
+    /// (and `1/v` into `ws.cand_inv`); `Some(Σθ²)` of the candidate, or
+    /// `None` when a check of the unfused path might fail.
+    #[inline(always)]
+    fn fused_pass(
+        &self,
+        ws: &mut ApproxWorkspace,
+        c: &[f64],
+        rule: &StepRule<'_>,
+        proj: impl Fn(f64, f64) -> f64,
+        proj_w: impl Fn(f64, f64) -> f64,
+    ) -> Option<f64> {
+        let (n_i, n_l, n_t) = (self.n_i, self.n_l, self.n_t);
+        let n = self.theta.len();
+        let theta = &self.theta[..n];
+        let cand = &mut ws.cand[..n];
+        let phi = &ws.phi[..n_t];
+        let r = &ws.r[..n_l];
+        let gamma = &rule.gamma[..n_l];
+        let lk = rule.leakage;
+        // `bad`: a sufficient condition for an entry of the gradient (the
+        // same test as `vjp_into`), of the step or of the candidate to be
+        // non-finite, or of a width to be rejected.
+        let mut bad = false;
+        // Consequents: d = (c_o r_l) φ_t, s = gain_l (d − c θ) with
+        // gain_l = (T_s η₁) Γ_l, the law's operations in its order.
+        let phi_max = phi.iter().fold(0.0f64, |m, p| m.max(p.abs()));
+        let cons = self.cons.clone();
+        let scale_c = rule.scale * rule.consequents;
+        {
+            let th_c = &theta[cons.clone()];
+            let ca_c = &mut cand[cons.clone()];
+            let blocks = ca_c
+                .chunks_exact_mut(n_t)
+                .zip(th_c.chunks_exact(n_t))
+                .enumerate();
+            for (b, (out, th)) in blocks {
+                let (o, l) = (b / n_l, b % n_l);
+                let cr = c[o] * r[l];
+                bad |= !(cr.abs() * phi_max).is_finite();
+                let gain = scale_c * gamma[l];
+                for ((out, &t), &ph) in out.iter_mut().zip(th).zip(phi) {
+                    let d = cr * ph;
+                    let s = proj(t, gain * (d - lk * t));
+                    *out = t + s;
+                }
+            }
+        }
+        let n_mem = n_l * n_i;
+        let has_m = matches!(self.means, Store::Theta(_));
+        let has_v = matches!(self.widths, Store::Theta(_));
+        let has_r = self.rec.is_some();
+        let mut start = cons.end;
+        if has_m || has_v || has_r {
+            let p = &self.theta[cons.clone()];
+            for l in 0..n_l {
+                let mut g = 0.0;
+                for (o, &co) in c.iter().enumerate() {
+                    let w = if ws.w_ok {
+                        ws.w[o * n_l + l]
+                    } else {
+                        let base = (o * n_l + l) * n_t;
+                        dot(&p[base..base + n_t], phi)
+                    };
+                    g += co * w;
+                }
+                ws.gs[l] = 2.0 * g * r[l];
+            }
+            let (gain_m, gain_v, gain_r) = (
+                rule.scale * rule.means,
+                rule.scale * rule.widths,
+                rule.scale * rule.recurrent,
+            );
+            let f_all = &ws.f[..n_mem];
+            let q_all = &self.inv_w[..n_mem];
+            let gs = &ws.gs[..n_l];
+            if has_m {
+                let (th, out) = (&theta[start..start + n_mem], &mut cand[start..start + n_mem]);
+                for l in 0..n_l {
+                    let sl = gs[l];
+                    let span = l * n_i..(l + 1) * n_i;
+                    for (((o, &t), &f), &q) in out[span.clone()]
+                        .iter_mut()
+                        .zip(&th[span.clone()])
+                        .zip(&f_all[span.clone()])
+                        .zip(&q_all[span])
+                    {
+                        let d = (sl * f) * q;
+                        bad |= !d.is_finite();
+                        *o = t + proj(t, gain_m * d);
+                    }
+                }
+                start += n_mem;
+            }
+            if has_v {
+                let (th, out) = (&theta[start..start + n_mem], &mut cand[start..start + n_mem]);
+                let inv = &mut ws.cand_inv[..n_mem];
+                for l in 0..n_l {
+                    let sl = gs[l];
+                    let span = l * n_i..(l + 1) * n_i;
+                    for ((((o, qo), &t), &f), &q) in out[span.clone()]
+                        .iter_mut()
+                        .zip(&mut inv[span.clone()])
+                        .zip(&th[span.clone()])
+                        .zip(&f_all[span.clone()])
+                        .zip(&q_all[span])
+                    {
+                        let d = ((sl * f) * f) * q;
+                        bad |= !d.is_finite();
+                        let v = t + proj_w(t, gain_v * d);
+                        // Not positive, or NaN (as `apply_step`).
+                        bad |= v.is_nan() | (v <= 0.0);
+                        *o = v;
+                        *qo = 1.0 / v;
+                    }
+                }
+                start += n_mem;
+            }
+            if has_r {
+                let (th, out) = (&theta[start..start + n_mem], &mut cand[start..start + n_mem]);
+                let prev = &self.memory[..n_mem];
+                for l in 0..n_l {
+                    let sl = gs[l];
+                    let span = l * n_i..(l + 1) * n_i;
+                    for ((((o, &t), &f), &q), &m) in out[span.clone()]
+                        .iter_mut()
+                        .zip(&th[span.clone()])
+                        .zip(&f_all[span.clone()])
+                        .zip(&q_all[span.clone()])
+                        .zip(&prev[span])
+                    {
+                        let d = -sl * f * q * m;
+                        bad |= !d.is_finite();
+                        *o = t + proj(t, gain_r * (d - lk * t));
+                    }
+                }
+                start += n_mem;
+            }
+        }
+        debug_assert_eq!(start, n);
+        let sq = crate::sum_of_squares(cand);
+        bad |= !sq.is_finite();
+        (!bad).then_some(sq)
     }
 
     /// μ(t−T) ← exp(−F²) of the last evaluation of this network through

@@ -10,7 +10,7 @@ mod spec;
 mod tfcmac;
 
 pub use cmac::{Cmac, CmacParts, CmacSpec};
-pub use core::ApproxWorkspace;
+pub use core::{ApproxWorkspace, StepRule};
 pub use error::FcmacError;
 pub use norm::sum_of_squares;
 pub use rbf::{MAX_GRID_CENTRES, Rbf, RbfCentres, RbfParts, RbfSpec};
@@ -136,6 +136,26 @@ pub trait Approximator {
     /// `θ ← θ + step`, validated like [`Approximator::set_params`]; on error
     /// θ is unchanged. The candidate θ is built in `ws`.
     fn apply_step(&mut self, ws: &mut ApproxWorkspace, step: &[f64]) -> Result<(), FcmacError>;
+    /// One adaptation step in a single pass: the VJP at `x` with cotangent
+    /// `c`, the step of `rule` and `θ ← θ + step`, validated as
+    /// [`Approximator::apply_step`], the same bits as those three done one
+    /// after the other (with the operations `rule` documents).
+    ///
+    /// Returns `Ok(true)` when the step was applied, and `Ok(false)` with
+    /// θ unchanged when the caller must take the unfused path: always for
+    /// the provided implementation, and for the networks of this crate
+    /// whenever that path could report an error (which it then does).
+    /// Errors: those of the input checks of [`Approximator::vjp_into`].
+    fn adapt_fused(
+        &mut self,
+        ws: &mut ApproxWorkspace,
+        x: &[f64],
+        c: &[f64],
+        rule: &StepRule<'_>,
+    ) -> Result<bool, FcmacError> {
+        let _ = (ws, x, c, rule);
+        Ok(false)
+    }
     /// Shifts the firing computed by the last evaluation through `ws` into
     /// the recurrent memory (no-op for static approximators).
     fn advance(&mut self, ws: &ApproxWorkspace) {
@@ -289,6 +309,15 @@ macro_rules! common_impl {
             }
             fn param_norm_squared(&self) -> f64 {
                 self.core.param_norm_squared()
+            }
+            fn adapt_fused(
+                &mut self,
+                ws: &mut $crate::ApproxWorkspace,
+                x: &[f64],
+                c: &[f64],
+                rule: &$crate::StepRule<'_>,
+            ) -> Result<bool, $crate::FcmacError> {
+                self.core.adapt_fused(ws, x, c, rule)
             }
             fn advance(&mut self, ws: &$crate::ApproxWorkspace) {
                 self.core.advance(ws)
