@@ -1035,4 +1035,212 @@ mod tests {
             assert_ne!(tiled.approximator().params(), &theta0[..], "{options:?}");
         }
     }
+
+    /// Any approximator, without its fused kernel: `update` takes the
+    /// unfused path (VJP, `step_into`, `apply_step`).
+    struct Unfused<A>(A);
+
+    impl<A: Approximator> Approximator for Unfused<A> {
+        fn n_inputs(&self) -> usize {
+            self.0.n_inputs()
+        }
+        fn n_outputs(&self) -> usize {
+            self.0.n_outputs()
+        }
+        fn n_rules(&self) -> usize {
+            self.0.n_rules()
+        }
+        fn params(&self) -> &[f64] {
+            self.0.params()
+        }
+        fn param_groups(&self) -> &[ParamGroup] {
+            self.0.param_groups()
+        }
+        fn workspace(&self) -> ApproxWorkspace {
+            self.0.workspace()
+        }
+        fn evaluate_into(
+            &self,
+            ws: &mut ApproxWorkspace,
+            x: &[f64],
+            y: &mut [f64],
+        ) -> Result<(), FcmacError> {
+            self.0.evaluate_into(ws, x, y)
+        }
+        fn vjp_into(
+            &self,
+            ws: &mut ApproxWorkspace,
+            x: &[f64],
+            c: &[f64],
+            grad: &mut [f64],
+        ) -> Result<(), FcmacError> {
+            self.0.vjp_into(ws, x, c, grad)
+        }
+        fn set_params(&mut self, theta: &[f64]) -> Result<(), FcmacError> {
+            self.0.set_params(theta)
+        }
+        fn apply_step(&mut self, ws: &mut ApproxWorkspace, step: &[f64]) -> Result<(), FcmacError> {
+            self.0.apply_step(ws, step)
+        }
+        fn advance(&mut self, ws: &ApproxWorkspace) {
+            self.0.advance(ws)
+        }
+        fn reset_state(&mut self) {
+            self.0.reset_state()
+        }
+    }
+
+    /// Runs `ctl` with and without the fused step for 300 samples and
+    /// requires the same θ, telemetry and torque, bit for bit.
+    fn fused_matches_unfused<A: Approximator + Clone>(
+        approx: A,
+        input: InputVector,
+        rates: &LearningRates,
+        options: &AdaptOptions,
+    ) {
+        let mk = |a| NeuralController::new(a, input, Gains::paper(), rates.clone(), options.clone());
+        let mut fused = mk(approx.clone()).unwrap();
+        let mut plain = NeuralController::new(
+            Unfused(approx),
+            input,
+            Gains::paper(),
+            rates.clone(),
+            options.clone(),
+        )
+        .unwrap();
+        let theta0 = fused.approximator().params().to_vec();
+        for k in 0..300 {
+            drive(&mut fused, k);
+            drive(&mut plain, k);
+            let (a, b) = (fused.approximator().params(), plain.approximator().params());
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(a), bits(b), "θ at sample {k}, {options:?}");
+            assert_eq!(
+                fused.telemetry().param_norm.map(f64::to_bits),
+                plain.telemetry().param_norm.map(f64::to_bits)
+            );
+            assert_eq!(bits(fused.f_hat()), bits(plain.f_hat()));
+        }
+        assert_ne!(fused.approximator().params(), &theta0[..], "{options:?}");
+    }
+
+    #[test]
+    fn fused_step_is_the_unfused_step_bit_for_bit() {
+        use fcmac::{Cmac, CmacSpec, Rbf, RbfCentres, RbfSpec, RecurrentCmac, RecurrentCmacSpec};
+        let init = Init::Uniform {
+            amplitude: 0.3,
+            seed: 3,
+        };
+        let ranges = |n| vec![[-0.5, 0.5]; n];
+        let options = [
+            AdaptOptions::default(),
+            AdaptOptions {
+                width_floor: Some(0.3),
+                ..AdaptOptions::default()
+            },
+            AdaptOptions {
+                param_bound: Some(0.31),
+                leakage: Leakage::EModification { kappa: 0.7 },
+                ..AdaptOptions::default()
+            },
+            AdaptOptions {
+                param_bound: Some(0.31),
+                width_floor: Some(0.3),
+                leakage: Leakage::Sigma { sigma: 0.5 },
+                ..AdaptOptions::default()
+            },
+        ];
+        let gamma: Vec<f64> = (0..6).map(|l| 0.5 + 0.25 * l as f64).collect();
+        let rates = LearningRates {
+            gamma: Some(gamma),
+            ..LearningRates::ratfc(50.0, 0.5, 0.5)
+        };
+        let rc_rates = LearningRates::rcmac(50.0, 0.5, 0.5, 0.8);
+        let affine = Tfcmac::from_spec(&TfcmacSpec {
+            ranges: ranges(10),
+            layers: 2,
+            blocks: 3,
+            n_outputs: 2,
+            width_scale: 2.0,
+            consequent: ConsequentForm::Affine,
+            init,
+        })
+        .unwrap();
+        let cmac = Cmac::from_spec(&CmacSpec {
+            ranges: ranges(10),
+            layers: 2,
+            blocks: 3,
+            n_outputs: 2,
+            width_scale: 2.0,
+            init,
+        })
+        .unwrap();
+        let rcmac = RecurrentCmac::from_spec(&RecurrentCmacSpec {
+            ranges: ranges(4),
+            layers: 2,
+            blocks: 3,
+            n_outputs: 2,
+            width_scale: 2.0,
+            init,
+            recurrent_init: init,
+        })
+        .unwrap();
+        let rbf = |adaptive_centres| {
+            Rbf::from_spec(&RbfSpec {
+                ranges: ranges(4),
+                centres: RbfCentres::Diagonal { count: 5 },
+                n_outputs: 2,
+                width_scale: 2.0,
+                adaptive_centres,
+                init,
+            })
+            .unwrap()
+        };
+        for o in &options {
+            fused_matches_unfused(net(), InputVector::Lewis, &rates, o);
+            fused_matches_unfused(affine.clone(), InputVector::Lewis, &rates, o);
+            fused_matches_unfused(cmac.clone(), InputVector::Lewis, &rates, o);
+            fused_matches_unfused(rcmac.clone(), InputVector::State, &rc_rates, o);
+            let rbf_rates = LearningRates::ratfc(50.0, 0.5, 0.0);
+            fused_matches_unfused(rbf(true), InputVector::State, &rbf_rates, o);
+            fused_matches_unfused(rbf(false), InputVector::State, &rbf_rates, o);
+        }
+    }
+
+    /// The fused kernel applies the step when nothing can fail, and declines
+    /// (θ unchanged) where the unfused path reports an error.
+    #[test]
+    fn fused_step_declines_where_the_unfused_path_fails() {
+        let mut n = net();
+        let mut ws = n.workspace();
+        let x: Vec<f64> = (0..10).map(|i| 0.03 * i as f64 - 0.1).collect();
+        let mut y = [0.0; 2];
+        n.evaluate_into(&mut ws, &x, &mut y).unwrap();
+        let gamma = vec![1.0; n.n_rules()];
+        let rule = |widths| StepRule {
+            scale: 1e-3,
+            consequents: 10.0,
+            means: 0.1,
+            widths,
+            recurrent: 0.0,
+            gamma: &gamma,
+            leakage: 0.0,
+            bound: None,
+            floor: None,
+        };
+        let before = n.params().to_vec();
+        assert!(n.adapt_fused(&mut ws, &x, &[0.5, -0.2], &rule(0.1)).unwrap());
+        assert_ne!(n.params(), &before[..]);
+        // A huge width rate drives some width negative: declined, θ kept,
+        // and the unfused step reports the width.
+        let before = n.params().to_vec();
+        n.evaluate_into(&mut ws, &x, &mut y).unwrap();
+        assert!(!n.adapt_fused(&mut ws, &x, &[0.5, -0.2], &rule(-1e12)).unwrap());
+        assert_eq!(n.params(), &before[..]);
+        // A non-finite cotangent is the VJP's own error.
+        assert!(matches!(
+            n.adapt_fused(&mut ws, &x, &[f64::NAN, 0.0], &rule(0.1)),
+            Err(FcmacError::NonFinite { what: "c", .. })
+        ));
+    }
 }
