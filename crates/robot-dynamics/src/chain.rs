@@ -24,7 +24,7 @@ use nalgebra::{DMatrix, Matrix3};
 use serde::{Deserialize, Serialize};
 
 use crate::dual::{Dual, Real};
-use crate::recursive::{self, Bodies};
+use crate::recursive::{self, Bodies, LocalBody, LocalBuffers};
 use crate::spatial::{BodyInertia, Motion};
 use crate::{
     Coriolis, DenseScratch, DynamicsError, Gravity, Inertia, InertiaDerivative, Model,
@@ -245,6 +245,8 @@ pub struct SerialChain {
     joints: Vec<Joint>,
     links: Vec<Link>,
     aligned: Vec<Aligned>,
+    /// The aligned frames' constants for the local-frame RNEA.
+    local: Vec<LocalBody>,
 }
 
 /// Two chains are equal when built from equal specs (the rest is derived).
@@ -432,11 +434,21 @@ impl SerialChain {
             ));
         }
         let aligned = aligned_frames(&joints, &links);
+        let local = aligned
+            .iter()
+            .map(|a| LocalBody {
+                revolute: a.kind == JointKind::Revolute,
+                rot: a.rot,
+                pos: a.pos,
+                y: BodyInertia::from_com(a.mass, &a.com, &a.inertia),
+            })
+            .collect();
         Ok(Self {
             spec,
             joints,
             links,
             aligned,
+            local,
         })
     }
 
@@ -482,6 +494,7 @@ impl SerialChain {
 #[derive(Debug, Clone)]
 pub struct ChainWorkspace {
     bodies: Bodies,
+    local: LocalBuffers,
     kin_f: Vec<Kin<f64>>,
     kin_d: Vec<Kin<Dual>>,
     jac_f: Vec<(V3<f64>, V3<f64>)>,
@@ -721,6 +734,7 @@ impl Model for SerialChain {
         let n = self.joints.len();
         ChainWorkspace {
             bodies: Bodies::new(n),
+            local: LocalBuffers::new(n),
             kin_f: vec![Kin::default(); n],
             kin_d: vec![Kin::default(); n],
             jac_f: vec![Default::default(); n],
@@ -815,8 +829,7 @@ impl SerialChain {
         check_vector("qdd", qdd, n)?;
         check_len("tau", tau, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q, false);
-        recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd, Some(qdd), tau);
+        self.rnea_unchecked(ws, q, qd, Some(qdd), tau);
         Ok(())
     }
 
@@ -833,8 +846,7 @@ impl SerialChain {
         check_vector("qd", qd, n)?;
         check_len("nle", out, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q, false);
-        recursive::passivity(&mut ws.bodies, &self.spec.gravity, qd, qd, None, out);
+        self.rnea_unchecked(ws, q, qd, None, out);
         Ok(())
     }
 
@@ -858,16 +870,42 @@ impl SerialChain {
         check_len("qdd_r", qdd_r, n)?;
         check_len("f_star", out, n)?;
         Self::check_ws(ws, n)?;
-        self.load_bodies(ws, q, false);
-        recursive::passivity(
-            &mut ws.bodies,
-            &self.spec.gravity,
-            qd,
-            qd_r,
-            Some(qdd_r),
-            out,
-        );
+        if qd_r == qd {
+            self.rnea_unchecked(ws, q, qd, Some(qdd_r), out);
+        } else {
+            self.load_bodies(ws, q, false);
+            recursive::passivity(
+                &mut ws.bodies,
+                &self.spec.gravity,
+                qd,
+                qd_r,
+                Some(qdd_r),
+                out,
+            );
+        }
         Ok(())
+    }
+
+    /// The local-frame RNEA ([`recursive::rnea_local`]) with every argument
+    /// already checked: lengths `n` (and the workspace's), `q`, `qd` (and
+    /// `qdd`) finite.
+    pub(crate) fn rnea_unchecked(
+        &self,
+        ws: &mut ChainWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        qdd: Option<&[f64]>,
+        tau: &mut [f64],
+    ) {
+        recursive::rnea_local(
+            &self.local,
+            &mut ws.local,
+            &self.spec.gravity,
+            q,
+            qd,
+            qdd,
+            tau,
+        );
     }
 
     /// Forward dynamics `q̈ = M(q)⁻¹ (τ − V(q, q̇) q̇ − G(q))` (no friction) by
@@ -1050,15 +1088,24 @@ impl Coriolis for SerialChain {
         check_len("f_star", out, n)?;
         Self::check_ws(ws, n)?;
         dense.check_dof(n)?;
-        self.load_bodies(ws, q, false);
-        recursive::passivity(
-            &mut ws.bodies,
-            &self.spec.gravity,
-            qd,
-            qd_r,
-            Some(qdd_r),
-            out,
-        );
+        if qd_r == qd {
+            // Inverse dynamics: the local-frame RNEA (the base-frame bodies
+            // only for the CRBA).
+            self.rnea_unchecked(ws, q, qd, Some(qdd_r), out);
+            if keep_inertia {
+                self.load_bodies(ws, q, false);
+            }
+        } else {
+            self.load_bodies(ws, q, false);
+            recursive::passivity(
+                &mut ws.bodies,
+                &self.spec.gravity,
+                qd,
+                qd_r,
+                Some(qdd_r),
+                out,
+            );
+        }
         for (o, b) in out.iter_mut().zip(bias) {
             *o += b;
         }

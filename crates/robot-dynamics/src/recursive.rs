@@ -20,9 +20,156 @@
 //! Nothing here allocates: every buffer is in [`Bodies`], sized once.
 
 use crate::spatial::{
-    BodyInertia, Force, M6, Motion, V3, add6_assign, coriolis_body_apply, cross3, m6_apply,
+    BodyInertia, Force, M3, M6, Motion, V3, add6_assign, coriolis_body_apply, cross3, m6_apply,
 };
 use crate::{DynamicsError, SINGULAR_PIVOT_RATIO};
+
+/// Joint `i` and body `i` in the aligned frame of link `i` (whose `z` is the
+/// joint axis), for the local-frame [`rnea_local`]: constant, made once when
+/// the chain is built.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LocalBody {
+    /// Revolute (about `z`) or prismatic (along `z`).
+    pub(crate) revolute: bool,
+    /// The parent's aligned frame to this joint's frame at `q = 0`.
+    pub(crate) rot: M3,
+    /// The joint origin in the parent's aligned frame.
+    pub(crate) pos: V3,
+    /// The body's spatial inertia about this frame's origin, in this frame.
+    pub(crate) y: BodyInertia,
+}
+
+/// Per-body buffers of [`rnea_local`], sized once.
+#[derive(Debug, Clone)]
+pub(crate) struct LocalBuffers {
+    /// Rotation `E_i` of frame `i` in its parent's coordinates.
+    e: Vec<M3>,
+    /// Origin `p_i` of frame `i` in its parent's coordinates.
+    p: Vec<V3>,
+    /// Body forces `f_i`, then their suffix sums, in frame `i`.
+    f: Vec<Force>,
+}
+
+impl LocalBuffers {
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            e: vec![[[0.0; 3]; 3]; n],
+            p: vec![[0.0; 3]; n],
+            f: vec![Force::default(); n],
+        }
+    }
+}
+
+/// `Eᵀ x`.
+#[inline(always)]
+fn mtv3(e: &M3, x: &V3) -> V3 {
+    std::array::from_fn(|c| e[0][c] * x[0] + e[1][c] * x[1] + e[2][c] * x[2])
+}
+
+/// `E x`.
+#[inline(always)]
+fn mv3e(e: &M3, x: &V3) -> V3 {
+    std::array::from_fn(|r| e[r][0] * x[0] + e[r][1] * x[1] + e[r][2] * x[2])
+}
+
+/// A parent motion `(ω, v)` in the child frame `(E, p)`:
+/// `(Eᵀ ω, Eᵀ (v − p × ω))`.
+#[inline(always)]
+fn motion_to_child(e: &M3, p: &V3, m: &Motion) -> Motion {
+    let v = cross3(p, &m.w);
+    Motion {
+        w: mtv3(e, &m.w),
+        v: mtv3(e, &[m.v[0] - v[0], m.v[1] - v[1], m.v[2] - v[2]]),
+    }
+}
+
+/// Inverse dynamics `τ = M q̈ + V q̇ + G` (`qdd = None`: `q̈ = 0`) by the
+/// recursive Newton–Euler algorithm in link-local coordinates (Pinocchio's
+/// `rnea`): the inertias stay constant in their frames, and the velocities,
+/// accelerations and forces are carried between frames instead, each
+/// joint's transform `E_i = rot_i Rz(q_i)` costing one `sin_cos`. Every
+/// joint moves about or along its frame's `z`, so the joint terms are
+/// coordinate picks: `v_i = X_i v_{i−1} + e_z q̇_i`,
+/// `a_i = X_i a_{i−1} + e_z q̈_i + v_i × e_z q̇_i`, `f_i = Y_i a_i + v_i ×* Y_i v_i`,
+/// `τ_i = (Σ_{j≥i} f_j)_z`. The caller checks every argument (lengths,
+/// finiteness).
+pub(crate) fn rnea_local(
+    bodies: &[LocalBody],
+    buf: &mut LocalBuffers,
+    gravity: &V3,
+    q: &[f64],
+    qd: &[f64],
+    qdd: Option<&[f64]>,
+    tau: &mut [f64],
+) {
+    let n = bodies.len();
+    let (q, qd, tau) = (&q[..n], &qd[..n], &mut tau[..n]);
+    let qdd = qdd.map(|a| &a[..n]);
+    let (es, ps, fs) = (&mut buf.e[..n], &mut buf.p[..n], &mut buf.f[..n]);
+    let mut v = Motion::default();
+    let mut a = base_acceleration(gravity);
+    for i in 0..n {
+        let b = &bodies[i];
+        let (e, p) = if b.revolute {
+            let (sn, cs) = q[i].sin_cos();
+            // rot Rz(q): columns (r₀ c + r₁ s, r₁ c − r₀ s, r₂).
+            let e = b.rot.map(|r| [r[0] * cs + r[1] * sn, r[1] * cs - r[0] * sn, r[2]]);
+            (e, b.pos)
+        } else {
+            let z = [b.rot[0][2], b.rot[1][2], b.rot[2][2]];
+            (
+                b.rot,
+                [
+                    b.pos[0] + z[0] * q[i],
+                    b.pos[1] + z[1] * q[i],
+                    b.pos[2] + z[2] * q[i],
+                ],
+            )
+        };
+        let mut vi = motion_to_child(&e, &p, &v);
+        let mut ai = motion_to_child(&e, &p, &a);
+        let (w, u) = (qd[i], qdd.map_or(0.0, |x| x[i]));
+        if b.revolute {
+            vi.w[2] += w;
+            // v_i × (e_z q̇, 0) = (ω × e_z q̇, v × e_z q̇).
+            ai.w[0] += vi.w[1] * w;
+            ai.w[1] -= vi.w[0] * w;
+            ai.w[2] += u;
+            ai.v[0] += vi.v[1] * w;
+            ai.v[1] -= vi.v[0] * w;
+        } else {
+            vi.v[2] += w;
+            // v_i × (0, e_z q̇) = (0, ω × e_z q̇).
+            ai.v[0] += vi.w[1] * w;
+            ai.v[1] -= vi.w[0] * w;
+            ai.v[2] += u;
+        }
+        let y = &b.y;
+        fs[i] = y.apply(&ai) + vi.cross_force(&y.apply(&vi));
+        es[i] = e;
+        ps[i] = p;
+        v = vi;
+        a = ai;
+    }
+    for i in (0..n).rev() {
+        let f = fs[i];
+        tau[i] = if bodies[i].revolute { f.n[2] } else { f.f[2] };
+        if i > 0 {
+            // X_iᵀ f: (E n + p × E f, E f) in the parent frame.
+            let (e, p) = (&es[i], &ps[i]);
+            let ef = mv3e(e, &f.f);
+            let en = mv3e(e, &f.n);
+            let pf = cross3(p, &ef);
+            let parent = &mut fs[i - 1];
+            parent.n = [
+                parent.n[0] + (en[0] + pf[0]),
+                parent.n[1] + (en[1] + pf[1]),
+                parent.n[2] + (en[2] + pf[2]),
+            ];
+            parent.f = [parent.f[0] + ef[0], parent.f[1] + ef[1], parent.f[2] + ef[2]];
+        }
+    }
+}
 
 /// A chain's joint axes and body inertias in the base frame, and the
 /// per-body buffers of the recursions.
