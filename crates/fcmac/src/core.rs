@@ -565,17 +565,18 @@ impl Core {
         let means = &means[..f_all.len()];
         let inv = &self.inv_w[..f_all.len()];
         if wr.is_empty() {
-            for (l, r) in ws.r.iter_mut().enumerate() {
-                let span = l * n_i..(l + 1) * n_i;
+            let x = &x[..n_i];
+            let rows = f_all
+                .chunks_exact_mut(n_i)
+                .zip(means.chunks_exact(n_i))
+                .zip(inv.chunks_exact(n_i))
+                .zip(ws.r.iter_mut());
+            for (((f, m), q), r) in rows {
                 let mut s = 0.0;
-                for (((f, m), q), xi) in f_all[span.clone()]
-                    .iter_mut()
-                    .zip(&means[span.clone()])
-                    .zip(&inv[span])
-                    .zip(x)
-                {
-                    *f = (xi - m) * q;
-                    s += *f * *f;
+                for (((f, m), q), xi) in f.iter_mut().zip(m).zip(q).zip(x) {
+                    let v = (xi - m) * q;
+                    *f = v;
+                    s += v * v;
                 }
                 *r = (-s).exp();
             }
@@ -616,13 +617,17 @@ impl Core {
         self.forward(ws, x);
         let p = &self.theta[self.cons.clone()];
         let (n_l, n_t) = (self.n_l, self.n_t);
-        for (o, yo) in y.iter_mut().enumerate() {
+        let (phi, r) = (&ws.phi[..n_t], &ws.r[..n_l]);
+        let outputs = y
+            .iter_mut()
+            .zip(p.chunks_exact(n_l * n_t))
+            .zip(ws.w.chunks_exact_mut(n_l));
+        for ((yo, po), wo) in outputs {
             let mut acc = 0.0;
-            for l in 0..n_l {
-                let base = (o * n_l + l) * n_t;
-                let w = dot(&p[base..base + n_t], &ws.phi);
-                ws.w[o * n_l + l] = w;
-                acc += w * ws.r[l];
+            for ((pl, w), &rl) in po.chunks_exact(n_t).zip(wo.iter_mut()).zip(r) {
+                let v = dot(pl, phi);
+                *w = v;
+                acc += v * rl;
             }
             *yo = acc;
         }
