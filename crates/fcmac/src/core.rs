@@ -962,19 +962,24 @@ impl Core {
         {
             let th_c = &theta[cons.clone()];
             let ca_c = &mut cand[cons.clone()];
-            let blocks = ca_c
-                .chunks_exact_mut(n_t)
-                .zip(th_c.chunks_exact(n_t))
-                .enumerate();
-            for (b, (out, th)) in blocks {
-                let (o, l) = (b / n_l, b % n_l);
-                let cr = c[o] * r[l];
-                bad |= !(cr.abs() * phi_max).is_finite();
-                let gain = scale_c * gamma[l];
-                for ((out, &t), &ph) in out.iter_mut().zip(th).zip(phi) {
-                    let d = cr * ph;
-                    let s = proj(t, gain * (d - lk * t));
-                    *out = t + s;
+            let outputs = ca_c
+                .chunks_exact_mut(n_l * n_t)
+                .zip(th_c.chunks_exact(n_l * n_t))
+                .zip(c);
+            for ((out_o, th_o), &co) in outputs {
+                let blocks = out_o
+                    .chunks_exact_mut(n_t)
+                    .zip(th_o.chunks_exact(n_t))
+                    .zip(r.iter().zip(gamma));
+                for ((out, th), (&rl, &gl)) in blocks {
+                    let cr = co * rl;
+                    bad |= !(cr.abs() * phi_max).is_finite();
+                    let gain = scale_c * gl;
+                    for ((out, &t), &ph) in out.iter_mut().zip(th).zip(phi) {
+                        let d = cr * ph;
+                        let s = proj(t, gain * (d - lk * t));
+                        *out = t + s;
+                    }
                 }
             }
         }
@@ -1008,15 +1013,13 @@ impl Core {
             let gs = &ws.gs[..n_l];
             if has_m {
                 let (th, out) = (&theta[start..start + n_mem], &mut cand[start..start + n_mem]);
-                for l in 0..n_l {
-                    let sl = gs[l];
-                    let span = l * n_i..(l + 1) * n_i;
-                    for (((o, &t), &f), &q) in out[span.clone()]
-                        .iter_mut()
-                        .zip(&th[span.clone()])
-                        .zip(&f_all[span.clone()])
-                        .zip(&q_all[span])
-                    {
+                let rows = out
+                    .chunks_exact_mut(n_i)
+                    .zip(th.chunks_exact(n_i))
+                    .zip(f_all.chunks_exact(n_i).zip(q_all.chunks_exact(n_i)))
+                    .zip(gs);
+                for (((out, th), (fr, qr)), &sl) in rows {
+                    for (((o, &t), &f), &q) in out.iter_mut().zip(th).zip(fr).zip(qr) {
                         let d = (sl * f) * q;
                         bad |= !d.is_finite();
                         *o = t + proj(t, gain_m * d);
@@ -1027,16 +1030,15 @@ impl Core {
             if has_v {
                 let (th, out) = (&theta[start..start + n_mem], &mut cand[start..start + n_mem]);
                 let inv = &mut ws.cand_inv[..n_mem];
-                for l in 0..n_l {
-                    let sl = gs[l];
-                    let span = l * n_i..(l + 1) * n_i;
-                    for ((((o, qo), &t), &f), &q) in out[span.clone()]
-                        .iter_mut()
-                        .zip(&mut inv[span.clone()])
-                        .zip(&th[span.clone()])
-                        .zip(&f_all[span.clone()])
-                        .zip(&q_all[span])
-                    {
+                let rows = out
+                    .chunks_exact_mut(n_i)
+                    .zip(inv.chunks_exact_mut(n_i))
+                    .zip(th.chunks_exact(n_i))
+                    .zip(f_all.chunks_exact(n_i).zip(q_all.chunks_exact(n_i)))
+                    .zip(gs);
+                for ((((out, inv), th), (fr, qr)), &sl) in rows {
+                    let entries = out.iter_mut().zip(inv).zip(th).zip(fr).zip(qr);
+                    for ((((o, qo), &t), &f), &q) in entries {
                         let d = ((sl * f) * f) * q;
                         bad |= !d.is_finite();
                         let v = t + proj_w(t, gain_v * d);
