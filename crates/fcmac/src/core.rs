@@ -225,17 +225,18 @@ pub(crate) struct CoreParts {
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
-    let full = n - n % 4;
     let mut acc = [0.0f64; 4];
-    for k in (0..full).step_by(4) {
-        acc[0] += a[k] * b[k];
-        acc[1] += a[k + 1] * b[k + 1];
-        acc[2] += a[k + 2] * b[k + 2];
-        acc[3] += a[k + 3] * b[k + 3];
+    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ar, br) = (ac.remainder(), bc.remainder());
+    for (x, y) in ac.zip(bc) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
     }
     let mut tail = 0.0;
-    for k in full..n {
-        tail += a[k] * b[k];
+    for (x, y) in ar.iter().zip(br) {
+        tail += x * y;
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
@@ -975,13 +976,10 @@ impl Core {
                     let cr = co * rl;
                     bad |= !(cr.abs() * phi_max).is_finite();
                     let gain = scale_c * gl;
-                    // Indexed over slices of the exact length: no bounds
-                    // checks, and the loop vectorises.
-                    let (out, th) = (&mut out[..n_t], &th[..n_t]);
-                    for k in 0..n_t {
-                        let t = th[k];
-                        let d = cr * phi[k];
-                        out[k] = t + proj(t, gain * (d - lk * t));
+                    for ((out, &t), &ph) in out.iter_mut().zip(th).zip(phi) {
+                        let d = cr * ph;
+                        let s = proj(t, gain * (d - lk * t));
+                        *out = t + s;
                     }
                 }
             }
@@ -1022,15 +1020,11 @@ impl Core {
                     .zip(f_all.chunks_exact(n_i).zip(q_all.chunks_exact(n_i)))
                     .zip(gs);
                 for (((out, th), (fr, qr)), &sl) in rows {
-                    let (out, th, fr, qr) = (&mut out[..n_i], &th[..n_i], &fr[..n_i], &qr[..n_i]);
-                    let mut row_bad = false;
-                    for k in 0..n_i {
-                        let (t, f, q) = (th[k], fr[k], qr[k]);
+                    for (((o, &t), &f), &q) in out.iter_mut().zip(th).zip(fr).zip(qr) {
                         let d = (sl * f) * q;
-                        row_bad |= !d.is_finite();
-                        out[k] = t + proj(t, gain_m * d);
+                        bad |= !d.is_finite();
+                        *o = t + proj(t, gain_m * d);
                     }
-                    bad |= row_bad;
                 }
                 start += n_mem;
             }
@@ -1044,20 +1038,16 @@ impl Core {
                     .zip(f_all.chunks_exact(n_i).zip(q_all.chunks_exact(n_i)))
                     .zip(gs);
                 for ((((out, inv), th), (fr, qr)), &sl) in rows {
-                    let (out, inv) = (&mut out[..n_i], &mut inv[..n_i]);
-                    let (th, fr, qr) = (&th[..n_i], &fr[..n_i], &qr[..n_i]);
-                    let mut row_bad = false;
-                    for k in 0..n_i {
-                        let (t, f, q) = (th[k], fr[k], qr[k]);
+                    let entries = out.iter_mut().zip(inv).zip(th).zip(fr).zip(qr);
+                    for ((((o, qo), &t), &f), &q) in entries {
                         let d = ((sl * f) * f) * q;
+                        bad |= !d.is_finite();
                         let v = t + proj_w(t, gain_v * d);
-                        // A non-finite gradient entry; a width not positive,
-                        // or NaN (as `apply_step`).
-                        row_bad |= !d.is_finite() | v.is_nan() | (v <= 0.0);
-                        out[k] = v;
-                        inv[k] = 1.0 / v;
+                        // Not positive, or NaN (as `apply_step`).
+                        bad |= v.is_nan() | (v <= 0.0);
+                        *o = v;
+                        *qo = 1.0 / v;
                     }
-                    bad |= row_bad;
                 }
                 start += n_mem;
             }
