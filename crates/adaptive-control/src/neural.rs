@@ -1098,7 +1098,8 @@ mod tests {
         rates: &LearningRates,
         options: &AdaptOptions,
     ) {
-        let mk = |a| NeuralController::new(a, input, Gains::paper(), rates.clone(), options.clone());
+        let mk =
+            |a| NeuralController::new(a, input, Gains::paper(), rates.clone(), options.clone());
         let mut fused = mk(approx.clone()).unwrap();
         let mut plain = NeuralController::new(
             Unfused(approx),
@@ -1229,13 +1230,19 @@ mod tests {
             floor: None,
         };
         let before = n.params().to_vec();
-        assert!(n.adapt_fused(&mut ws, &x, &[0.5, -0.2], &rule(0.1)).unwrap());
+        assert!(
+            n.adapt_fused(&mut ws, &x, &[0.5, -0.2], &rule(0.1))
+                .unwrap()
+        );
         assert_ne!(n.params(), &before[..]);
         // A huge width rate drives some width negative: declined, θ kept,
         // and the unfused step reports the width.
         let before = n.params().to_vec();
         n.evaluate_into(&mut ws, &x, &mut y).unwrap();
-        assert!(!n.adapt_fused(&mut ws, &x, &[0.5, -0.2], &rule(-1e12)).unwrap());
+        assert!(
+            !n.adapt_fused(&mut ws, &x, &[0.5, -0.2], &rule(-1e12))
+                .unwrap()
+        );
         assert_eq!(n.params(), &before[..]);
         // A non-finite cotangent is the VJP's own error.
         assert!(matches!(

@@ -1013,7 +1013,10 @@ impl Core {
             let q_all = &self.inv_w[..n_mem];
             let gs = &ws.gs[..n_l];
             if has_m {
-                let (th, out) = (&theta[start..start + n_mem], &mut cand[start..start + n_mem]);
+                let (th, out) = (
+                    &theta[start..start + n_mem],
+                    &mut cand[start..start + n_mem],
+                );
                 let rows = out
                     .chunks_exact_mut(n_i)
                     .zip(th.chunks_exact(n_i))
@@ -1029,7 +1032,10 @@ impl Core {
                 start += n_mem;
             }
             if has_v {
-                let (th, out) = (&theta[start..start + n_mem], &mut cand[start..start + n_mem]);
+                let (th, out) = (
+                    &theta[start..start + n_mem],
+                    &mut cand[start..start + n_mem],
+                );
                 let inv = &mut ws.cand_inv[..n_mem];
                 let rows = out
                     .chunks_exact_mut(n_i)
@@ -1052,7 +1058,10 @@ impl Core {
                 start += n_mem;
             }
             if has_r {
-                let (th, out) = (&theta[start..start + n_mem], &mut cand[start..start + n_mem]);
+                let (th, out) = (
+                    &theta[start..start + n_mem],
+                    &mut cand[start..start + n_mem],
+                );
                 let prev = &self.memory[..n_mem];
                 for l in 0..n_l {
                     let sl = gs[l];

@@ -113,7 +113,9 @@ pub(crate) fn rnea_local(
         let (e, p) = if b.revolute {
             let (sn, cs) = q[i].sin_cos();
             // rot Rz(q): columns (r₀ c + r₁ s, r₁ c − r₀ s, r₂).
-            let e = b.rot.map(|r| [r[0] * cs + r[1] * sn, r[1] * cs - r[0] * sn, r[2]]);
+            let e = b
+                .rot
+                .map(|r| [r[0] * cs + r[1] * sn, r[1] * cs - r[0] * sn, r[2]]);
             (e, b.pos)
         } else {
             let z = [b.rot[0][2], b.rot[1][2], b.rot[2][2]];
@@ -166,7 +168,11 @@ pub(crate) fn rnea_local(
                 parent.n[1] + (en[1] + pf[1]),
                 parent.n[2] + (en[2] + pf[2]),
             ];
-            parent.f = [parent.f[0] + ef[0], parent.f[1] + ef[1], parent.f[2] + ef[2]];
+            parent.f = [
+                parent.f[0] + ef[0],
+                parent.f[1] + ef[1],
+                parent.f[2] + ef[2],
+            ];
         }
     }
 }
