@@ -216,6 +216,8 @@ fn aligned_frames(joints: &[Joint], links: &[Link]) -> Vec<Aligned> {
 /// * `G(q)`, inverse dynamics and the passivity term `M q̈_r + V q̇_r + G`
 ///   by the recursive Newton–Euler algorithm (RNEA, and its passivity form),
 ///   `O(n)` ([`SerialChain::rnea_into`], [`SerialChain::passivity_rnea_into`]);
+///   inverse dynamics (and the passivity term at `q̇_r = q̇`) in link-local
+///   coordinates, with the inertias constant in their frames;
 /// * forward dynamics by CRBA + RNEA + Cholesky (the faster at 6–7 joints),
 ///   and by the articulated-body algorithm (ABA), `O(n)`
 ///   ([`SerialChain::aba_into`]);

@@ -17,7 +17,11 @@
 //!   `B(Y, v) v = v ×* Y v`, so `V q̇` is the Coriolis force);
 //! * [`aba`]: the articulated-body algorithm, `q̈` in `O(n)`.
 //!
-//! Nothing here allocates: every buffer is in [`Bodies`], sized once.
+//! Inverse dynamics itself ([`rnea_local`]) runs in link-local coordinates
+//! instead, as Pinocchio's `rnea`: constant inertias, transformed `v`, `a`, `f`.
+//!
+//! Nothing here allocates: every buffer is in [`Bodies`] or [`LocalBuffers`],
+//! sized once.
 
 use crate::spatial::{
     BodyInertia, Force, M3, M6, Motion, V3, add6_assign, coriolis_body_apply, cross3, m6_apply,
