@@ -206,8 +206,9 @@ fn aligned_frames(joints: &[Joint], links: &[Link]) -> Vec<Aligned> {
 
 /// An n-link serial chain of revolute and prismatic joints.
 ///
-/// The model terms are recursive rigid-body algorithms on base-frame
-/// spatial vectors (Featherstone; as in Pinocchio):
+/// The model terms are recursive rigid-body algorithms on spatial vectors,
+/// in the base frame (the RNEA: in the link frames) (Featherstone; as in
+/// Pinocchio):
 ///
 /// * `M(q)` by the composite-rigid-body algorithm (CRBA), `O(n²)`;
 /// * `V(q, q̇)`, the Christoffel matrix
