@@ -1,7 +1,7 @@
 """Type stub of the `ratfc` extension module (crates/python/src)."""
 
 import os
-from typing import Optional, Sequence, TypedDict, Union, overload
+from typing import Any, Optional, Sequence, TypedDict, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -62,6 +62,15 @@ class Controller:
 
     @staticmethod
     def from_scenario(path: _Path, name: str) -> Controller: ...
+    @staticmethod
+    def from_config(
+        scenario: Optional[_Path] = None,
+        kind: Optional[str] = None,
+        *,
+        name: Optional[str] = None,
+        **keys: Any,
+    ) -> Controller:
+        """The keys of a [[controllers]] table as keywords, checked by sim."""
     @property
     def name(self) -> str: ...
     @property
@@ -78,10 +87,21 @@ class Controller:
         qdd_des: _Floats,
         *,
         period: Optional[float] = None,
+        out: Optional[_Vector] = None,
     ) -> _Vector:
-        """The torque τ, shape (dof,); `period` defaults to `sample_time`."""
+        """The torque τ, shape (dof,) (written into `out` when given); `period` defaults to `sample_time`."""
     def reset(self) -> None: ...
     def telemetry(self) -> Telemetry: ...
+
+class Reference:
+    """A scenario's reference trajectory q_d(t)."""
+
+    @staticmethod
+    def from_scenario(path: _Path) -> Reference: ...
+    @property
+    def dof(self) -> int: ...
+    def sample(self, t: float) -> tuple[_Vector, _Vector, _Vector]:
+        """(q_d, q̇_d, q̈_d) at t, each shape (dof,)."""
 
 class Metrics(TypedDict):
     samples: int
@@ -117,4 +137,36 @@ def run(path: _Path, controller: str) -> RunResult: ...
 @overload
 def run(path: _Path, controller: None = None) -> dict[str, RunResult]: ...
 def controller_names(path: _Path) -> list[str]: ...
+
+class SweepSamples(TypedDict):
+    rmse: _Vector
+    rmse_q: _Matrix
+    rms_tau: _Matrix
+    ok: npt.NDArray[np.bool_]
+    failure: list[Optional[str]]
+
+class SweepStats(TypedDict):
+    ok: int
+    failures: int
+    mean_rmse: Optional[float]
+    median_rmse: Optional[float]
+    p95_rmse: Optional[float]
+    worst_rmse: Optional[float]
+    worst_sample: Optional[int]
+
+class SweepSummary(TypedDict):
+    controllers: dict[str, SweepStats]
+    failure_count: int
+    failed: list[tuple[int, str, str]]
+
+class SweepResult(TypedDict):
+    seed: int
+    samples: int
+    params: list[str]
+    values: _Matrix
+    controllers: dict[str, SweepSamples]
+    summary: SweepSummary
+
+def sweep(path: _Path, samples: int, seed: int, threads: int = 1) -> SweepResult:
+    """A Monte Carlo sweep of the scenario's [sweep] table from `seed`."""
 def _panic_for_tests() -> None: ...

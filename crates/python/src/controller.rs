@@ -5,12 +5,39 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use adaptive_control::{Measurement, ReferenceSample};
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{finite_scalar, floats, vector};
-use crate::errors::{control_error, guard, sim_error};
+use crate::errors::{bad_input, control_error, guard, sim_error};
+
+/// Checks the `out` argument of `update`: a 1-D `float64` array of `n`
+/// values.
+fn out_array<'py>(out: &Bound<'py, PyAny>, n: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let array = out.cast::<PyArray1<f64>>().map_err(|_| {
+        let what = out
+            .get_type()
+            .name()
+            .map_or_else(|_| "?".to_owned(), |n| n.to_string());
+        let dtype = out
+            .getattr("dtype")
+            .map_or_else(|_| String::new(), |d| format!(" of dtype {d}"));
+        let shape = out
+            .getattr("shape")
+            .map_or_else(|_| String::new(), |s| format!(" and shape {s}"));
+        bad_input(format!(
+            "argument `out`: expected a 1-D float64 numpy array, got {what}{dtype}{shape}"
+        ))
+    })?;
+    let len = array.len();
+    if len != n {
+        return Err(bad_input(format!(
+            "argument `out`: expected {n} values, got {len}"
+        )));
+    }
+    Ok(array.clone())
+}
 
 /// A joint-torque controller of a scenario (PD, computed torque, RBF, CMAC,
 /// RCMAC, TFCMAC/RATFC: whatever the scenario's `[[controllers]]` define),
@@ -32,6 +59,19 @@ pub(crate) struct Controller {
 }
 
 impl Controller {
+    /// The controller `name` of `scenario`, built as a run builds it.
+    fn built(scenario: &sim::Scenario, name: String) -> PyResult<Self> {
+        let inner = sim::Experiment::new(scenario)
+            .controller(&name)
+            .map_err(|e| sim_error(&e))?;
+        Ok(Self {
+            dof: inner.dof(),
+            inner: Mutex::new(inner),
+            name,
+            sample_time: scenario.sample_time,
+        })
+    }
+
     fn inner(&mut self) -> &mut (dyn adaptive_control::Controller + Send) {
         self.inner
             .get_mut()
@@ -57,15 +97,58 @@ impl Controller {
         py.detach(|| {
             guard(|| {
                 let scenario = sim::Scenario::load(&path).map_err(|e| sim_error(&e))?;
-                let inner = sim::Experiment::new(&scenario)
-                    .controller(&name)
-                    .map_err(|e| sim_error(&e))?;
-                Ok(Self {
-                    dof: inner.dof(),
-                    inner: Mutex::new(inner),
-                    name,
-                    sample_time: scenario.sample_time,
-                })
+                Self::built(&scenario, name)
+            })
+        })
+    }
+
+    /// A controller from keyword arguments that mirror the keys of a
+    /// scenario's `[[controllers]]` table (`gains`, `options`, `input`,
+    /// `rates`, `approximator`, as dicts, lists, numbers and strings), for
+    /// the plant, timing and reference of `scenario` (a scenario file, or
+    /// the shipped paper scenario when `None`).
+    ///
+    /// `kind` is the table's `kind` (`"pd"`, `"computed-torque"`,
+    /// `"neural"`) or an approximator (`"tfcmac"`, `"cmac"`, `"rcmac"`,
+    /// `"rbf"`: a `neural` controller whose `approximator` argument is that
+    /// approximator's table); with `kind`, the keys are the whole table of
+    /// a new controller called `name` (default: `kind`; it replaces the
+    /// scenario's controller of that name, if any). Without `kind`, the
+    /// keys are laid over the scenario's controller `name` as a scenario
+    /// that `extends` it would (tables merge key by key, other values
+    /// replace).
+    ///
+    /// The table goes through the scenario parser's serde structure and the
+    /// scenario's checks, so errors are `sim`'s and name the key path
+    /// (``controllers[6].gains.kv: expected 2 values, got 1``); an unknown
+    /// key raises `RatfcError` naming it.
+    ///
+    /// Example:
+    ///     >>> pd = ratfc.Controller.from_config(None, kind="pd",
+    ///     ...     gains={"kv": [20.0, 20.0], "lambda": [40.0, 40.0], "mu": 0.3})
+    ///     >>> pd.update(0.0, [0.09, -0.09], [0.0, 0.0], [0.0, 0.0], [0.1, 0.1], [0.0, 0.0])
+    ///     array([-70.,  74.])
+    ///     >>> fast = ratfc.Controller.from_config(None, name="tfcmac", rates={"consequents": 2e4})
+    ///     >>> fast.name
+    ///     'tfcmac'
+    #[staticmethod]
+    #[pyo3(signature = (scenario=None, kind=None, *, name=None, **keys))]
+    fn from_config(
+        py: Python<'_>,
+        scenario: Option<PathBuf>,
+        kind: Option<String>,
+        name: Option<String>,
+        keys: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let keys = crate::config::keys_table(keys)?;
+        py.detach(|| {
+            guard(|| {
+                let base = match &scenario {
+                    Some(path) => sim::Scenario::load(path).map_err(|e| sim_error(&e))?,
+                    None => sim::Scenario::paper(),
+                };
+                let (edited, name) = crate::config::scenario_with(base, kind, name, keys)?;
+                Self::built(&edited, name)
             })
         })
     }
@@ -95,15 +178,24 @@ impl Controller {
     /// the scenario's `sample_time`); adaptive controllers update their
     /// parameters with it.
     ///
+    /// `out`: a writable, contiguous `float64` array of shape `(dof,)` to
+    /// write τ into (and return) instead of a new array, for loops that
+    /// call `update` at a high rate.
+    ///
     /// Raises `RatfcError` for a wrong length, a NaN or a non-float
-    /// argument (naming it), and when the controller refuses the sample;
-    /// the controller's state is then unchanged.
+    /// argument (naming it), for an `out` that is not such an array, and
+    /// when the controller refuses the sample; the controller's state (and
+    /// `out`) is then unchanged.
     ///
     /// Example:
     ///     >>> pd = ratfc.Controller.from_scenario("crates/sim/scenarios/paper.toml", "pd")
     ///     >>> pd.update(0.0, [0.09, -0.09], [0.0, 0.0], [0.0, 0.0], [0.1, 0.1], [0.0, 0.0])
     ///     array([-70.,  74.])
-    #[pyo3(signature = (t, q, qd, q_des, qd_des, qdd_des, *, period=None))]
+    ///     >>> tau = np.zeros(2)
+    ///     >>> _ = pd.update(0.0, [0.09, -0.09], [0.0, 0.0], [0.0, 0.0], [0.1, 0.1], [0.0, 0.0], out=tau)
+    ///     >>> tau
+    ///     array([-70.,  74.])
+    #[pyo3(signature = (t, q, qd, q_des, qd_des, qdd_des, *, period=None, out=None))]
     fn update<'py>(
         &mut self,
         py: Python<'py>,
@@ -114,6 +206,7 @@ impl Controller {
         qd_des: &Bound<'py, PyAny>,
         qdd_des: &Bound<'py, PyAny>,
         period: Option<f64>,
+        out: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.dof;
         finite_scalar("t", t)?;
@@ -124,26 +217,48 @@ impl Controller {
         let q_des = floats(q_des, "q_des", n)?;
         let qd_des = floats(qd_des, "qd_des", n)?;
         let qdd_des = floats(qdd_des, "qdd_des", n)?;
-        let mut tau = vec![0.0; n];
-        guard(|| {
-            self.inner()
-                .update(
-                    t,
-                    period,
-                    Measurement {
-                        q: q.as_slice(),
-                        dq: qd.as_slice(),
-                    },
-                    ReferenceSample {
-                        q: q_des.as_slice(),
-                        dq: qd_des.as_slice(),
-                        ddq: qdd_des.as_slice(),
-                    },
-                    &mut tau,
-                )
-                .map_err(|e| control_error(&e))
-        })?;
-        Ok(vector(py, tau))
+        let mut update = |tau: &mut [f64]| {
+            guard(|| {
+                self.inner()
+                    .update(
+                        t,
+                        period,
+                        Measurement {
+                            q: q.as_slice(),
+                            dq: qd.as_slice(),
+                        },
+                        ReferenceSample {
+                            q: q_des.as_slice(),
+                            dq: qd_des.as_slice(),
+                            ddq: qdd_des.as_slice(),
+                        },
+                        tau,
+                    )
+                    .map_err(|e| control_error(&e))
+            })
+        };
+        match out {
+            None => {
+                let mut tau = vec![0.0; n];
+                update(&mut tau)?;
+                Ok(vector(py, tau))
+            }
+            Some(out) => {
+                let array = out_array(&out, n)?;
+                {
+                    let mut rw = array.try_readwrite().map_err(|e| {
+                        bad_input(format!(
+                            "argument `out`: cannot write the array (is it one of the inputs?): {e}"
+                        ))
+                    })?;
+                    let tau = rw.as_slice_mut().map_err(|e| {
+                        bad_input(format!("argument `out`: not contiguous: {e}"))
+                    })?;
+                    update(tau)?;
+                }
+                Ok(array)
+            }
+        }
     }
 
     /// Restores the initial state (adaptive parameters, recurrent memory).

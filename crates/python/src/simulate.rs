@@ -166,3 +166,131 @@ fn metrics_dict(py: Python<'_>, m: Metrics) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("final_param_norm", m.final_param_norm)?;
     Ok(d)
 }
+
+/// A Monte Carlo sweep of the scenario file `path` (it needs a `[sweep]`
+/// table): `samples` samples drawn from `seed`, each run with every
+/// controller the sweep names, on `threads` threads. A sample is a pure
+/// function of `(scenario, seed, index)`, so the thread count changes no
+/// number, and the result equals `sim sweep`'s on the same arguments.
+///
+/// Returns a dict: `seed`, `samples`, `params` (the drawn keys), `values`
+/// (the drawn values, shape `(samples, len(params))`), `controllers`
+/// (per controller name, in scenario order, a dict of per-sample arrays:
+/// `rmse` (the joint-averaged RMSE, `(samples,)`), `rmse_q` and `rms_tau`
+/// (`(samples, dof)`), `ok` (bool, `(samples,)`) and `failure` (a list of
+/// `None` or the reason a sample's run stopped); the numbers of a failed
+/// sample are NaN, marked by `ok` and `failure`), and `summary` (`sim`'s
+/// statistics: per controller `ok`, `failures`, `mean_rmse`,
+/// `median_rmse`, `p95_rmse`, `worst_rmse`, `worst_sample`;
+/// `failure_count` and `failed`, a list of `(sample, controller, reason)`).
+///
+/// Raises `FileNotFoundError` for a missing file, `RatfcError` for an
+/// invalid scenario, one without `[sweep]`, `samples` or `threads` of 0.
+///
+/// Example:
+///     >>> s = ratfc.sweep("crates/python/tests/data/sweep-short.toml", 3, seed=7)
+///     >>> s["values"].shape, s["controllers"]["pd"]["rmse"].shape
+///     ((3, 2), (3,))
+///     >>> s["summary"]["controllers"]["pd"]["ok"]
+///     3
+#[pyfunction]
+#[pyo3(signature = (path, samples, seed, threads=1))]
+pub(crate) fn sweep<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    samples: usize,
+    seed: u64,
+    threads: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    if threads == 0 {
+        return Err(crate::errors::bad_input(
+            "argument `threads`: must be at least 1",
+        ));
+    }
+    let (scenario, records) = py.detach(|| {
+        guard(|| {
+            let scenario = Scenario::load(&path).map_err(|e| sim_error(&e))?;
+            let options = sim::build::SweepOptions {
+                samples,
+                seed,
+                shard: sim::build::Shard::ALL,
+            };
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map_err(|e| RunFailed::new_err(format!("cannot start {threads} threads: {e}")))?;
+            let records = pool
+                .install(|| sim::sweep(&scenario, &options, &|| ()))
+                .map_err(|e| sim_error(&e))?;
+            Ok((scenario, records))
+        })
+    })?;
+    let spec = scenario.sweep.as_ref().ok_or_else(|| {
+        crate::errors::InternalError::new_err("a sweep ran without a [sweep] table")
+    })?;
+    let params: Vec<String> = spec.params.iter().map(|p| p.key.clone()).collect();
+    let names = sim::build::controllers(&scenario, spec);
+    let n = scenario.dof();
+    let d = PyDict::new(py);
+    d.set_item("seed", seed)?;
+    d.set_item("samples", samples)?;
+    d.set_item("params", params.clone())?;
+    // Records come in (sample, controller) order.
+    let mut values = Vec::with_capacity(samples * params.len());
+    for r in records.iter().step_by(names.len().max(1)) {
+        values.extend_from_slice(&r.values);
+    }
+    d.set_item("values", signal(py, values, params.len())?)?;
+    let per = PyDict::new(py);
+    for (c, name) in names.iter().enumerate() {
+        let mine: Vec<&sim::build::Record> =
+            records.iter().skip(c).step_by(names.len()).collect();
+        let padded = |v: &[f64]| {
+            if v.len() == n {
+                v.to_vec()
+            } else {
+                vec![f64::NAN; n]
+            }
+        };
+        let e = PyDict::new(py);
+        e.set_item("rmse", vector(py, mine.iter().map(|r| r.rmse).collect()))?;
+        e.set_item(
+            "rmse_q",
+            signal(py, mine.iter().flat_map(|r| padded(&r.rmse_q)).collect(), n)?,
+        )?;
+        e.set_item(
+            "rms_tau",
+            signal(py, mine.iter().flat_map(|r| padded(&r.rms_tau)).collect(), n)?,
+        )?;
+        let ok: Vec<bool> = mine.iter().map(|r| r.failure.is_none()).collect();
+        e.set_item("ok", PyArray1::from_vec(py, ok))?;
+        let failure: Vec<Option<String>> = mine.iter().map(|r| r.failure.clone()).collect();
+        e.set_item("failure", failure)?;
+        per.set_item(name, e)?;
+    }
+    d.set_item("controllers", per)?;
+    let summary = sim::build::summarize(seed, &params, &records);
+    let s = PyDict::new(py);
+    let stats = PyDict::new(py);
+    for c in &summary.controllers {
+        let e = PyDict::new(py);
+        e.set_item("ok", c.ok)?;
+        e.set_item("failures", c.failures)?;
+        e.set_item("mean_rmse", c.mean_rmse)?;
+        e.set_item("median_rmse", c.median_rmse)?;
+        e.set_item("p95_rmse", c.p95_rmse)?;
+        e.set_item("worst_rmse", c.worst_rmse)?;
+        e.set_item("worst_sample", c.worst_sample)?;
+        stats.set_item(&c.controller, e)?;
+    }
+    s.set_item("controllers", stats)?;
+    s.set_item("failure_count", summary.failure_count)?;
+    let failed: Vec<(usize, String, String)> = summary
+        .failed
+        .iter()
+        .map(|f| (f.sample, f.controller.clone(), f.reason.clone()))
+        .collect();
+    s.set_item("failed", failed)?;
+    d.set_item("summary", s)?;
+    Ok(d)
+}

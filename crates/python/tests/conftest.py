@@ -31,3 +31,8 @@ def short_paper(tmp_path: Path) -> Path:
 @pytest.fixture
 def panda_urdf() -> Path:
     return ROBOTS / "panda.urdf"
+
+
+@pytest.fixture
+def panda_scenario() -> Path:
+    return SCENARIOS / "panda.toml"

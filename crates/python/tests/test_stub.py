@@ -4,10 +4,12 @@ import ast
 import doctest
 from pathlib import Path
 
+import numpy as np
+
 import ratfc
 
 STUB = Path(__file__).resolve().parents[1] / "ratfc.pyi"
-TYPED_DICTS = {"Telemetry", "Metrics", "RunResult"}
+TYPED_DICTS = {"Telemetry", "Metrics", "RunResult", "SweepSamples", "SweepStats", "SweepSummary", "SweepResult"}
 
 
 def stub_names():
@@ -30,17 +32,18 @@ def test_stub_declares_every_name_of_the_module():
     top, members = stub_names()
     # `ratfc.ratfc` is the compiled module under the package maturin makes
     assert top - TYPED_DICTS == public(ratfc) - {"ratfc"}
-    for cls in ("Chain", "Controller"):
+    for cls in ("Chain", "Controller", "Reference"):
         assert members[cls] == public(getattr(ratfc, cls)), cls
 
 
 def test_every_public_callable_has_a_docstring_with_an_example():
     assert "Example" in ratfc.__doc__
-    for name in ("run", "controller_names"):
+    for name in ("run", "controller_names", "sweep"):
         assert "Example" in getattr(ratfc, name).__doc__, name
     for cls, names in (
         (ratfc.Chain, ["from_urdf", "paper_arm", "inertia", "coriolis", "gravity", "forward_dynamics", "inverse_dynamics"]),
-        (ratfc.Controller, ["from_scenario", "update", "telemetry"]),
+        (ratfc.Controller, ["from_scenario", "from_config", "update", "telemetry"]),
+        (ratfc.Reference, ["from_scenario", "sample"]),
     ):
         assert "Example" in cls.__doc__
         for name in names:
@@ -50,9 +53,9 @@ def test_every_public_callable_has_a_docstring_with_an_example():
 
 def documented():
     yield "ratfc", ratfc
-    for name in ("run", "controller_names"):
+    for name in ("run", "controller_names", "sweep"):
         yield name, getattr(ratfc, name)
-    for cls in (ratfc.Chain, ratfc.Controller):
+    for cls in (ratfc.Chain, ratfc.Controller, ratfc.Reference):
         yield cls.__name__, cls
         for name in public(cls):
             yield f"{cls.__name__}.{name}", getattr(cls, name)
@@ -64,7 +67,7 @@ def test_docstring_examples_run(monkeypatch):
     parser, runner = doctest.DocTestParser(), doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
     examples = 0
     for name, obj in documented():
-        test = parser.get_doctest(obj.__doc__ or "", {"ratfc": ratfc}, name, None, 0)
+        test = parser.get_doctest(obj.__doc__ or "", {"ratfc": ratfc, "np": np}, name, None, 0)
         examples += len(test.examples)
         runner.run(test)
     assert examples >= 20
