@@ -54,10 +54,7 @@ pub(crate) fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Valu
         .get_type()
         .name()
         .map_or_else(|_| "?".to_owned(), |n| n.to_string());
-    let numpy = obj
-        .get_type()
-        .module()
-        .is_ok_and(|m| m.to_string() == "numpy");
+    let numpy = obj.get_type().module().is_ok_and(|m| m == "numpy");
     if numpy && let Ok(plain) = obj.call_method0("tolist") {
         return to_toml(&plain, path);
     }

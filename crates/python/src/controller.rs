@@ -251,9 +251,9 @@ impl Controller {
                             "argument `out`: cannot write the array (is it one of the inputs?): {e}"
                         ))
                     })?;
-                    let tau = rw.as_slice_mut().map_err(|e| {
-                        bad_input(format!("argument `out`: not contiguous: {e}"))
-                    })?;
+                    let tau = rw
+                        .as_slice_mut()
+                        .map_err(|e| bad_input(format!("argument `out`: not contiguous: {e}")))?;
                     update(tau)?;
                 }
                 Ok(array)

@@ -243,8 +243,7 @@ pub(crate) fn sweep<'py>(
     d.set_item("values", signal(py, values, params.len())?)?;
     let per = PyDict::new(py);
     for (c, name) in names.iter().enumerate() {
-        let mine: Vec<&sim::build::Record> =
-            records.iter().skip(c).step_by(names.len()).collect();
+        let mine: Vec<&sim::build::Record> = records.iter().skip(c).step_by(names.len()).collect();
         let padded = |v: &[f64]| {
             if v.len() == n {
                 v.to_vec()
@@ -260,7 +259,11 @@ pub(crate) fn sweep<'py>(
         )?;
         e.set_item(
             "rms_tau",
-            signal(py, mine.iter().flat_map(|r| padded(&r.rms_tau)).collect(), n)?,
+            signal(
+                py,
+                mine.iter().flat_map(|r| padded(&r.rms_tau)).collect(),
+                n,
+            )?,
         )?;
         let ok: Vec<bool> = mine.iter().map(|r| r.failure.is_none()).collect();
         e.set_item("ok", PyArray1::from_vec(py, ok))?;
