@@ -136,14 +136,8 @@ pub(crate) fn scenario_with(
             )));
         }
     };
+    // `name` and `kind` are parameters of `from_config`, so `keys` has neither.
     let mut over = keys;
-    for reserved in ["name", "kind"] {
-        if over.contains_key(reserved) {
-            return Err(bad_input(format!(
-                "argument `{reserved}`: given twice (as a keyword and in the keys)"
-            )));
-        }
-    }
     over.insert("name".to_owned(), toml::Value::String(name.clone()));
     if let Some(kind) = kind {
         if APPROXIMATORS.contains(&kind.as_str()) {

@@ -5,17 +5,22 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use adaptive_control::{Measurement, ReferenceSample};
-use numpy::{PyArray1, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::PyArray1;
+use pyo3::buffer::PyBuffer;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{finite_scalar, floats, vector};
 use crate::errors::{bad_input, control_error, guard, sim_error};
 
-/// Checks the `out` argument of `update`: a 1-D `float64` array of `n`
-/// values.
-fn out_array<'py>(out: &Bound<'py, PyAny>, n: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let array = out.cast::<PyArray1<f64>>().map_err(|_| {
+/// Joints up to which `update` keeps τ on the stack.
+const SMALL: usize = 16;
+
+/// The `out` argument of `update`: a writable, C-contiguous, 1-D buffer of
+/// `n` float64 values (a numpy array, `array.array("d")`), reached through
+/// the buffer protocol (cheaper than numpy's tracked borrow).
+fn out_buffer(out: &Bound<'_, PyAny>, n: usize) -> PyResult<PyBuffer<f64>> {
+    let describe = || {
         let what = out
             .get_type()
             .name()
@@ -29,14 +34,24 @@ fn out_array<'py>(out: &Bound<'py, PyAny>, n: usize) -> PyResult<Bound<'py, PyAr
         bad_input(format!(
             "argument `out`: expected a 1-D float64 numpy array, got {what}{dtype}{shape}"
         ))
-    })?;
-    let len = array.len();
-    if len != n {
+    };
+    let buffer = PyBuffer::<f64>::get(out).map_err(|_| describe())?;
+    if buffer.dimensions() != 1 {
+        return Err(describe());
+    }
+    if buffer.item_count() != n {
         return Err(bad_input(format!(
-            "argument `out`: expected {n} values, got {len}"
+            "argument `out`: expected {n} values, got {}",
+            buffer.item_count()
         )));
     }
-    Ok(array.clone())
+    if buffer.readonly() {
+        return Err(bad_input("argument `out`: the array is read-only"));
+    }
+    if !buffer.is_c_contiguous() {
+        return Err(bad_input("argument `out`: not contiguous"));
+    }
+    Ok(buffer)
 }
 
 /// A joint-torque controller of a scenario (PD, computed torque, RBF, CMAC,
@@ -178,9 +193,10 @@ impl Controller {
     /// the scenario's `sample_time`); adaptive controllers update their
     /// parameters with it.
     ///
-    /// `out`: a writable, contiguous `float64` array of shape `(dof,)` to
-    /// write τ into (and return) instead of a new array, for loops that
-    /// call `update` at a high rate.
+    /// `out`: a writable, contiguous `float64` array of shape `(dof,)` (or
+    /// another such buffer) to write τ into (and return) instead of a new
+    /// array, for loops that call `update` at a high rate. The inputs are
+    /// read first, so `out` may be one of them.
     ///
     /// Raises `RatfcError` for a wrong length, a NaN or a non-float
     /// argument (naming it), for an `out` that is not such an array, and
@@ -207,7 +223,7 @@ impl Controller {
         qdd_des: &Bound<'py, PyAny>,
         period: Option<f64>,
         out: Option<Bound<'py, PyAny>>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.dof;
         finite_scalar("t", t)?;
         let period = period.unwrap_or(self.sample_time);
@@ -237,26 +253,24 @@ impl Controller {
                     .map_err(|e| control_error(&e))
             })
         };
+        let mut tau = [0.0; SMALL];
+        let mut heap = Vec::new();
+        let tau: &mut [f64] = if n <= SMALL {
+            &mut tau[..n]
+        } else {
+            heap.resize(n, 0.0);
+            &mut heap
+        };
         match out {
             None => {
-                let mut tau = vec![0.0; n];
-                update(&mut tau)?;
-                Ok(vector(py, tau))
+                update(tau)?;
+                Ok(PyArray1::from_slice(py, tau).into_any())
             }
             Some(out) => {
-                let array = out_array(&out, n)?;
-                {
-                    let mut rw = array.try_readwrite().map_err(|e| {
-                        bad_input(format!(
-                            "argument `out`: cannot write the array (is it one of the inputs?): {e}"
-                        ))
-                    })?;
-                    let tau = rw
-                        .as_slice_mut()
-                        .map_err(|e| bad_input(format!("argument `out`: not contiguous: {e}")))?;
-                    update(tau)?;
-                }
-                Ok(array)
+                let buffer = out_buffer(&out, n)?;
+                update(tau)?;
+                buffer.copy_from_slice(py, tau)?;
+                Ok(out)
             }
         }
     }

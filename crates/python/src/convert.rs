@@ -4,36 +4,28 @@
 use nalgebra::DMatrix;
 use numpy::ndarray::Array2;
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArray,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyString};
 
 use crate::errors::bad_input;
 
-/// A checked float vector argument: a view of a contiguous `float64` numpy
-/// array (no copy), or the values converted from any other sequence.
-pub(crate) enum Floats<'py> {
-    /// A contiguous `float64` array, borrowed.
-    View(PyReadonlyArray1<'py, f64>),
-    /// Converted values.
-    Owned(Vec<f64>),
-}
+/// A checked float vector argument: the values copied out of a `float64`
+/// numpy array, or converted from any other sequence.
+pub(crate) struct Floats(Vec<f64>);
 
-impl Floats<'_> {
+impl Floats {
     /// The values.
     pub(crate) fn as_slice(&self) -> &[f64] {
-        match self {
-            Self::View(a) => a.as_slice().expect("checked contiguous"),
-            Self::Owned(v) => v,
-        }
+        &self.0
     }
 }
 
 /// Reads argument `name` as `n` finite floats: a 1-D numpy array (any real
-/// dtype, `float64` contiguous without a copy) or a sequence of numbers.
-pub(crate) fn floats<'py>(obj: &Bound<'py, PyAny>, name: &str, n: usize) -> PyResult<Floats<'py>> {
+/// dtype; `float64` copied straight out of its memory) or a sequence of
+/// numbers.
+pub(crate) fn floats(obj: &Bound<'_, PyAny>, name: &str, n: usize) -> PyResult<Floats> {
     let values = read(obj, name)?;
     let x = values.as_slice();
     if x.len() != n {
@@ -68,16 +60,18 @@ pub(crate) fn finite_scalar(name: &str, x: f64) -> PyResult<()> {
     }
 }
 
-fn read<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Floats<'py>> {
+fn read(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Floats> {
     if let Ok(a) = obj.cast::<PyArray1<f64>>() {
+        // A contiguous array is copied straight out (a few values): cheaper
+        // than a tracked borrow (`try_readonly`), which costs a lookup in
+        // numpy's shared borrow table per argument.
+        if let Ok(v) = a.to_vec() {
+            return Ok(Floats(v));
+        }
         let view = a
             .try_readonly()
             .map_err(|e| bad_input(format!("argument `{name}`: cannot read the array: {e}")))?;
-        return Ok(if view.as_slice().is_ok() {
-            Floats::View(view)
-        } else {
-            Floats::Owned(view.as_array().to_vec())
-        });
+        return Ok(Floats(view.as_array().to_vec()));
     }
     if let Ok(a) = obj.cast::<PyUntypedArray>()
         && a.ndim() != 1
@@ -100,7 +94,7 @@ fn read<'py>(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Floats<'py>> {
             type_name()
         )));
     }
-    obj.extract::<Vec<f64>>().map(Floats::Owned).map_err(|e| {
+    obj.extract::<Vec<f64>>().map(Floats).map_err(|e| {
         bad_input(format!(
             "argument `{name}`: expected a sequence of floats, got {} ({e})",
             type_name()

@@ -62,6 +62,7 @@ def test_out_receives_the_torque(paper):
         (np.zeros((2, 1)), r"expected a 1-D float64 numpy array, got ndarray of dtype float64 and shape \(2, 1\)"),
         ([0.0, 0.0], "expected a 1-D float64 numpy array, got list"),
         (np.zeros(4)[::2], "not contiguous"),
+        (np.zeros(2, dtype=np.int64), "expected a 1-D float64 numpy array, got ndarray of dtype int64"),
     ],
 )
 def test_bad_out(paper, out, problem):
@@ -73,13 +74,25 @@ def test_bad_out(paper, out, problem):
     np.testing.assert_array_equal(c.update(0.0, *SAMPLE), fresh.update(0.0, *SAMPLE))
 
 
-def test_read_only_or_aliased_out(paper):
+def test_read_only_out(paper):
     c = ratfc.Controller.from_scenario(paper, "pd")
     frozen = np.zeros(2)
     frozen.flags.writeable = False
-    with pytest.raises(ratfc.RatfcError, match="argument `out`: cannot write the array"):
+    with pytest.raises(ratfc.RatfcError, match="argument `out`: the array is read-only"):
         c.update(0.0, *SAMPLE, out=frozen)
+    np.testing.assert_array_equal(frozen, [0.0, 0.0])
+
+
+def test_out_may_be_an_input_or_another_float64_buffer(paper):
+    import array
+
+    c = ratfc.Controller.from_scenario(paper, "pd")
+    expected = c.update(0.0, *SAMPLE)
     q = SAMPLE[0].copy()
-    with pytest.raises(ratfc.RatfcError, match="argument `out`: cannot write the array"):
-        c.update(0.0, q, *SAMPLE[1:], out=q)
-    np.testing.assert_array_equal(q, SAMPLE[0])
+    assert c.update(0.0, q, *SAMPLE[1:], out=q) is q
+    np.testing.assert_array_equal(q, expected)
+    buf = array.array("d", [0.0, 0.0])
+    c.update(0.0, *SAMPLE, out=buf)
+    assert list(buf) == list(expected)
+    with pytest.raises(ratfc.RatfcError, match="argument `out`: expected a 1-D float64 numpy array, got array"):
+        c.update(0.0, *SAMPLE, out=array.array("f", [0.0, 0.0]))
