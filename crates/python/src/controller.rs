@@ -155,7 +155,7 @@ impl Controller {
         name: Option<String>,
         keys: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let keys = crate::config::keys_table(keys)?;
+        let keys = guard(|| crate::config::keys_table(keys))?;
         py.detach(|| {
             guard(|| {
                 let base = match &scenario {
