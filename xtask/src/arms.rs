@@ -457,30 +457,9 @@ fn draw(root: &Path, arm: &str, label: &str, setup: &Setup) -> Result<(), Error>
 /// controllers on seven joints at every sample make files of megabytes).
 pub(crate) const FIGURE_STRIDE: usize = 10;
 
-/// Every `k`-th sample of `tr` (the first and, where it falls, the last).
+/// Every `k`-th sample of `tr`, from the first.
 fn every(tr: &Trace, k: usize) -> Trace {
-    let n = tr.dof;
-    let keep: Vec<usize> = (0..tr.t.len()).step_by(k.max(1)).collect();
-    let rows = |v: &[f64], per: usize| -> Vec<f64> {
-        keep.iter()
-            .flat_map(|&i| v.get(i * per..(i + 1) * per).unwrap_or(&[]).iter().copied())
-            .collect()
-    };
-    Trace {
-        dof: n,
-        t: rows(&tr.t, 1),
-        q: rows(&tr.q, n),
-        dq: rows(&tr.dq, n),
-        q_des: rows(&tr.q_des, n),
-        dq_des: rows(&tr.dq_des, n),
-        e: rows(&tr.e, n),
-        alpha: rows(&tr.alpha, n),
-        tau: rows(&tr.tau, n),
-        f_hat: rows(&tr.f_hat, n),
-        f_star: rows(&tr.f_star, n),
-        l1: rows(&tr.l1, 1),
-        param_norm: rows(&tr.param_norm, 1),
-    }
+    crate::setup::samples(tr, (0..tr.t.len()).step_by(k.max(1)))
 }
 
 /// The report's label of a controller of an arm scenario.

@@ -281,23 +281,7 @@ impl Setup {
             tr.t.iter()
                 .take_while(|&&t| t <= t_end + 1e-9 * t_end.abs().max(1.0))
                 .count();
-        let n = tr.dof;
-        let cut = |v: &Vec<f64>, per: usize| -> Vec<f64> { v[..(k * per).min(v.len())].to_vec() };
-        let trace = Trace {
-            dof: n,
-            t: cut(&tr.t, 1),
-            q: cut(&tr.q, n),
-            dq: cut(&tr.dq, n),
-            q_des: cut(&tr.q_des, n),
-            dq_des: cut(&tr.dq_des, n),
-            e: cut(&tr.e, n),
-            alpha: cut(&tr.alpha, n),
-            tau: cut(&tr.tau, n),
-            f_hat: cut(&tr.f_hat, n),
-            f_star: cut(&tr.f_star, n),
-            l1: cut(&tr.l1, 1),
-            param_norm: cut(&tr.param_norm, 1),
-        };
+        let trace = samples(tr, 0..k);
         let m = sim::Metrics::from_trace(&trace, &self.scenario.metrics);
         Outcome {
             controller: outcome.controller.clone(),
@@ -765,6 +749,31 @@ fn outcome(out: sim::RunOutput) -> Outcome {
         rmse_q: two(&out.metrics.rmse_q),
         rmse_dq: two(&out.metrics.rmse_dq),
         trace: out.trace,
+    }
+}
+
+/// The samples `keep` (ascending indices) of `tr`, every signal cut alike.
+pub(crate) fn samples(tr: &Trace, keep: impl Iterator<Item = usize> + Clone) -> Trace {
+    let rows = |v: &[f64], per: usize| -> Vec<f64> {
+        keep.clone()
+            .flat_map(|i| v.get(i * per..(i + 1) * per).unwrap_or(&[]).iter().copied())
+            .collect()
+    };
+    let n = tr.dof;
+    Trace {
+        dof: n,
+        t: rows(&tr.t, 1),
+        q: rows(&tr.q, n),
+        dq: rows(&tr.dq, n),
+        q_des: rows(&tr.q_des, n),
+        dq_des: rows(&tr.dq_des, n),
+        e: rows(&tr.e, n),
+        alpha: rows(&tr.alpha, n),
+        tau: rows(&tr.tau, n),
+        f_hat: rows(&tr.f_hat, n),
+        f_star: rows(&tr.f_star, n),
+        l1: rows(&tr.l1, 1),
+        param_norm: rows(&tr.param_norm, 1),
     }
 }
 

@@ -335,7 +335,7 @@ fn check_widths(v: &[f64]) -> Result<(), FcmacError> {
     }
 }
 
-fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), FcmacError> {
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), FcmacError> {
     if expected == got {
         Ok(())
     } else {

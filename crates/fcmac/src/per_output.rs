@@ -14,7 +14,7 @@
 //! `n_o` outputs (`(o · n_rules + l) · n_terms + t`), so adaptive laws that
 //! scale consequents per rule apply unchanged.
 
-use crate::core::ApproxWorkspace;
+use crate::core::{ApproxWorkspace, check_len};
 use crate::{Approximator, FcmacError, ParamGroup};
 
 /// Where one parameter group of the parts lies in the composite θ.
@@ -213,18 +213,6 @@ impl<A: Approximator> PerOutput<A> {
             debug_assert!(restored.is_ok());
         }
         self.scratch = old;
-    }
-}
-
-fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), FcmacError> {
-    if expected == got {
-        Ok(())
-    } else {
-        Err(FcmacError::DimensionMismatch {
-            what,
-            expected,
-            got,
-        })
     }
 }
 
