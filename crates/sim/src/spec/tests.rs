@@ -851,7 +851,7 @@ mod compose {
     }
 
     #[test]
-    fn every_shipped_scenario_but_the_paper_and_the_arms_extends_it_and_repeats_nothing() {
+    fn every_shipped_scenario_but_the_paper_and_the_arms_extends_its_base_and_repeats_nothing() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
         let (mut seen, mut arms) = (0, 0);
         for entry in std::fs::read_dir(&dir).unwrap() {
@@ -868,9 +868,15 @@ mod compose {
                 continue;
             }
             seen += 1;
+            // An arm's tuned controllers extend that arm's scenario.
+            let base = ARM_SCENARIOS
+                .iter()
+                .find(|a| name == a.replace(".toml", "-tuned.toml"))
+                .copied()
+                .unwrap_or("paper.toml");
             assert!(
-                text.contains("\nextends = \"paper.toml\"\n"),
-                "{name} does not extend paper.toml"
+                text.contains(&format!("\nextends = \"{base}\"\n")),
+                "{name} does not extend {base}"
             );
             assert_eq!(
                 redundant_keys(&path).unwrap(),
@@ -878,12 +884,15 @@ mod compose {
                 "{name}"
             );
             let s = Scenario::load(&path).unwrap();
-            // The robust-tuned controllers are the one deliberate difference.
-            if name != "paper-robust.toml" {
+            // The tuned controllers are the one deliberate difference.
+            if base == "paper.toml" && name != "paper-robust.toml" {
                 assert_eq!(s.controllers, Scenario::paper().controllers, "{name}");
             }
         }
-        assert_eq!((seen, arms), (10, ARM_SCENARIOS.len()));
+        assert_eq!(
+            (seen, arms),
+            (10 + ARM_SCENARIOS.len(), ARM_SCENARIOS.len())
+        );
     }
 
     #[test]
