@@ -873,8 +873,26 @@ impl SerialChain {
         check_len("qdd_r", qdd_r, n)?;
         check_len("f_star", out, n)?;
         Self::check_ws(ws, n)?;
+        self.passivity_unchecked(ws, q, qd, qd_r, qdd_r, out);
+        Ok(())
+    }
+
+    /// `M q̈_r + V q̇_r + G` on checked arguments: at `q̇_r = q̇` the
+    /// local-frame RNEA (inverse dynamics, bit for bit), else the passivity
+    /// RNEA on the base-frame bodies. Returns whether the base-frame bodies
+    /// were loaded (the RNEA leaves them stale).
+    fn passivity_unchecked(
+        &self,
+        ws: &mut ChainWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        qd_r: &[f64],
+        qdd_r: &[f64],
+        out: &mut [f64],
+    ) -> bool {
         if qd_r == qd {
             self.rnea_unchecked(ws, q, qd, Some(qdd_r), out);
+            false
         } else {
             self.load_bodies(ws, q, false);
             recursive::passivity(
@@ -885,8 +903,8 @@ impl SerialChain {
                 Some(qdd_r),
                 out,
             );
+            true
         }
-        Ok(())
     }
 
     /// The local-frame RNEA ([`recursive::rnea_local`]) with every argument
@@ -1091,23 +1109,10 @@ impl Coriolis for SerialChain {
         check_len("f_star", out, n)?;
         Self::check_ws(ws, n)?;
         dense.check_dof(n)?;
-        if qd_r == qd {
-            // Inverse dynamics: the local-frame RNEA (the base-frame bodies
-            // only for the CRBA).
-            self.rnea_unchecked(ws, q, qd, Some(qdd_r), out);
-            if keep_inertia {
-                self.load_bodies(ws, q, false);
-            }
-        } else {
+        let bodies_loaded = self.passivity_unchecked(ws, q, qd, qd_r, qdd_r, out);
+        if keep_inertia && !bodies_loaded {
+            // The CRBA below needs the base-frame bodies.
             self.load_bodies(ws, q, false);
-            recursive::passivity(
-                &mut ws.bodies,
-                &self.spec.gravity,
-                qd,
-                qd_r,
-                Some(qdd_r),
-                out,
-            );
         }
         for (o, b) in out.iter_mut().zip(bias) {
             *o += b;
