@@ -54,7 +54,7 @@ pub enum CholeskyBackend {
 pub struct DynamicsWorkspace<W> {
     /// The model's own scratch memory.
     pub model: W,
-    dense: DenseScratch,
+    pub(crate) dense: DenseScratch,
     f: Vec<f64>,
 }
 
@@ -139,6 +139,14 @@ impl DenseScratch {
             *a = *r;
         }
         Ok(())
+    }
+
+    /// Whether the solves go to faer (`CholeskyBackend::Faer`).
+    pub(crate) fn uses_faer(&self) -> bool {
+        #[cfg(feature = "faer")]
+        return self.faer.is_some();
+        #[cfg(not(feature = "faer"))]
+        false
     }
 
     /// Errors unless this scratch is for `n` joints.
