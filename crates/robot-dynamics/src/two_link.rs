@@ -273,7 +273,9 @@ fn cholesky_solve_2x2(
     m22: f64,
     r: [f64; 2],
 ) -> Result<[f64; 2], DynamicsError> {
-    let sqrt_pivot = |d: f64| (d != 0.0 && d >= 0.0).then(|| d.sqrt());
+    // `Cholesky::new` refuses a diagonal that is zero or has no square root
+    // (negative, NaN).
+    let sqrt_pivot = |d: f64| (d > 0.0).then(|| d.sqrt());
     let scale = [m11, m22].into_iter().fold(0.0_f64, f64::max);
     let l11 = sqrt_pivot(m11).ok_or(DynamicsError::SingularInertia)?;
     let l21 = m12 / l11;
@@ -350,8 +352,11 @@ mod tests {
     use super::*;
     use crate::DynamicsWorkspace;
 
+    /// A result as bits.
+    type Bits = Result<Vec<u64>, DynamicsError>;
+
     /// Bits of a result, so that `-0.0` and `0.0` differ and NaN equals NaN.
-    fn bits(r: Result<(), DynamicsError>, x: &[f64]) -> Result<Vec<u64>, DynamicsError> {
+    fn bits(r: Result<(), DynamicsError>, x: &[f64]) -> Bits {
         r.map(|()| x.iter().map(|v| v.to_bits()).collect())
     }
 
@@ -364,10 +369,7 @@ mod tests {
         tau: &[f64],
         f: &[f64],
         tau_d: Option<&[f64]>,
-    ) -> (
-        Result<Vec<u64>, DynamicsError>,
-        Result<Vec<u64>, DynamicsError>,
-    ) {
+    ) -> (Bits, Bits) {
         let mut ws = DynamicsWorkspace::new(arm);
         let (mut a, mut b) = ([7.0; 2], [7.0; 2]);
         let closed =
@@ -384,11 +386,7 @@ mod tests {
         qd_r: &[f64],
         qdd_r: &[f64],
         bias: &[f64],
-    ) -> (
-        Result<Vec<u64>, DynamicsError>,
-        Result<Vec<u64>, DynamicsError>,
-        Vec<u64>,
-    ) {
+    ) -> (Bits, Bits, Vec<u64>) {
         let mut ws = DynamicsWorkspace::new(arm);
         let (mut a, mut b) = ([7.0; 2], [7.0; 2]);
         let closed = arm.passivity_terms_into(
