@@ -6,16 +6,29 @@
 //! free parameters of the nominal search (`Setup::free_parameters`: rates,
 //! widths, layers and blocks or centres) except the NN input, whose input
 //! box on an arm is derived from that arm's reference by the rule in the
-//! arm scenario's header (the paper arm's boxes do not apply); the same
-//! deterministic design (`tune::design`: the scenario's point, then a Halton
-//! sequence) and the same budget for every scheme.
+//! arm scenario's header (the paper arm's boxes do not apply), plus the
+//! robust modifications the robust tune offers (`Setup::free_parameters_for`
+//! with `robust`: the sign term or a boundary layer and its width, σ- or
+//! e-modification and its gain, a parameter bound); the same deterministic
+//! design (`tune::design`: the scenario's point, then a Halton sequence) and
+//! the same budget for every scheme.
 //!
 //! **Objective.** `Σ_j RMSE(q_j)` over the 10 s run. A candidate is
 //! infeasible when its run fails (the scenario's 1 rad error bound, a
-//! non-finite state) or when the scenario's torque limit (the URDF's effort
-//! limits) clips any sample: a tuning that needs more than the motors give is
-//! not a result. The earliest candidate wins a tie; when no candidate is
-//! feasible the scheme keeps its shipped values.
+//! non-finite state), when the scenario's torque limit (the URDF's effort
+//! limits) clips any sample (a tuning that needs more than the motors give
+//! is not a result), or when its torque chatters: the total variation
+//! `Σ_k |τ_j(t_k) − τ_j(t_(k−1))|` of some joint exceeds [`CHATTER_FACTOR`]
+//! times that of the exact inverse-dynamics torque along the reference
+//! ([`ideal_torque_variation`], what a perfect tracker applies). Total
+//! variation counts both failure modes RMSE hides: the sign term's
+//! `±μ` switching at the sample rate (`0.6 N·m` per sample at `μ = 0.3`,
+//! `6 000 N·m` over the run, against `0.5`–`180 N·m` for the ideal torque)
+//! and slow oscillation from adaptation. The factor `5` leaves room for the
+//! feedback a tracking error needs: PD, smooth but with errors ten times the
+//! neural controllers', reaches 3.7 on the UR5 and 2.7 on the Panda. The
+//! earliest candidate wins a tie; when no candidate is feasible the scheme
+//! keeps its shipped values, and the report says so.
 //!
 //! **Outputs.** `crates/sim/scenarios/{arm}-tuned.toml` (extends
 //! `{arm}.toml` with only the values that differ), the record
@@ -47,7 +60,10 @@ pub(crate) const RECORD: &str = "xtask/arms-record.json";
 /// Where the figures are written (committed, embedded by the report).
 pub(crate) const FIGURES: &str = "docs/figures/arms";
 /// Candidates per scheme and arm unless `--budget` says otherwise.
-pub(crate) const DEFAULT_BUDGET: usize = 32;
+pub(crate) const DEFAULT_BUDGET: usize = 48;
+/// How many times the ideal torque's total variation a candidate's torque
+/// may vary by, on every joint ([`chatter_bound`]).
+pub(crate) const CHATTER_FACTOR: f64 = 5.0;
 /// The prefix (s) of every run that `--check-regression` reruns.
 pub(crate) const PREFIX: f64 = 0.5;
 /// Every controller of an arm scenario, in the report's order.
@@ -73,6 +89,9 @@ pub(crate) struct ArmCandidate {
     pub(crate) rmse_q: Option<Vec<f64>>,
     /// Samples at which the torque limit clipped, summed over the joints.
     pub(crate) saturated: usize,
+    /// Total variation of `τ_j` (N·m), when the run completed.
+    #[serde(default)]
+    pub(crate) tau_variation: Option<Vec<f64>>,
     /// Why the candidate is infeasible, if it is.
     pub(crate) failure: Option<String>,
 }
@@ -117,6 +136,9 @@ pub(crate) struct ArmResult {
     pub(crate) rms_tau: Vec<f64>,
     /// Samples at which the torque limit clipped `τ_j`.
     pub(crate) limit_hits: Vec<usize>,
+    /// Total variation of `τ_j` (N·m).
+    #[serde(default)]
+    pub(crate) tau_variation: Vec<f64>,
     /// RMSE of `q_j` over the first [`PREFIX`] s (the regression guard).
     pub(crate) prefix_rmse_q: Vec<f64>,
 }
@@ -132,6 +154,10 @@ pub(crate) struct ArmRecord {
     pub(crate) dof: usize,
     /// The torque limit of the scenario (N·m per joint).
     pub(crate) torque_limit: Vec<f64>,
+    /// Total variation of the exact inverse-dynamics torque along the
+    /// reference (N·m per joint, [`ideal_torque_variation`]).
+    #[serde(default)]
+    pub(crate) ideal_tau_variation: Vec<f64>,
     /// One search per scheme.
     pub(crate) searches: Vec<ArmSearch>,
     /// Every controller on the tuned scenario.
@@ -149,6 +175,57 @@ pub(crate) struct ArmsRecord {
     pub(crate) arms: Vec<ArmRecord>,
 }
 
+/// Per joint, the total variation `Σ_k |τ*_j(t_k) − τ*_j(t_(k−1))|` (N·m)
+/// of the exact inverse-dynamics torque along the reference,
+/// `τ* = M(q_d) q̈_d + V(q_d, q̇_d) q̇_d + G(q_d) + F(q̇_d)`, on the loop's
+/// sample grid: what a controller that tracked perfectly would apply.
+pub(crate) fn ideal_torque_variation(setup: &Setup) -> Result<Vec<f64>, Error> {
+    struct Ideal<'a>(&'a sim::ScenarioSpec);
+    impl sim::spec::BodyVisitor for Ideal<'_> {
+        type Output = Result<Vec<f64>, robot_dynamics::DynamicsError>;
+        fn visit<R>(self, body: &R) -> Self::Output
+        where
+            R: robot_dynamics::RigidBody + Clone + Send + 'static,
+            R::Workspace: Send,
+        {
+            let spec = self.0;
+            let n = body.dof();
+            let mut ws = robot_dynamics::DynamicsWorkspace::new(body);
+            let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let (mut tau, mut prev) = (vec![0.0; n], vec![0.0; n]);
+            let mut tv = vec![0.0; n];
+            let steps = (spec.duration / spec.sample_time).round() as usize;
+            for k in 0..=steps {
+                let t = k as f64 * spec.sample_time;
+                spec.reference
+                    .trajectory()
+                    .sample_into(t, &mut q, &mut qd, &mut qdd);
+                robot_dynamics::inverse_dynamics_into(
+                    body,
+                    &spec.plant.friction,
+                    &mut ws,
+                    &q,
+                    &qd,
+                    &qdd,
+                    &mut tau,
+                )?;
+                if k > 0 {
+                    for j in 0..n {
+                        tv[j] += (tau[j] - prev[j]).abs();
+                    }
+                }
+                prev.copy_from_slice(&tau);
+            }
+            Ok(tv)
+        }
+    }
+    let spec = setup.scenario().spec();
+    spec.plant
+        .model
+        .visit(Ideal(spec))
+        .map_err(|e| Error::Invalid(format!("inverse dynamics along the reference: {e}")))
+}
+
 /// One run's statistics: RMSE per joint, peak and RMS torque, clipped
 /// samples per joint, and why it stopped (if it did).
 fn evaluate(setup: &Setup, controller: &str) -> Result<ArmResult, Error> {
@@ -163,9 +240,9 @@ fn evaluate(setup: &Setup, controller: &str) -> Result<ArmResult, Error> {
             });
         (peak, (sq / k.max(1) as f64).sqrt())
     };
-    let rmse_q = match &run.metrics {
-        Some(m) => m.rmse_q.clone(),
-        None => vec![f64::NAN; n],
+    let (rmse_q, tau_variation) = match &run.metrics {
+        Some(m) => (m.rmse_q.clone(), m.tau_total_variation.clone()),
+        None => (vec![f64::NAN; n], vec![f64::NAN; n]),
     };
     let prefix = setup.with_duration(PREFIX)?;
     let p = Experiment::new(prefix.scenario()).run(controller, RunOptions::new())?;
@@ -181,6 +258,7 @@ fn evaluate(setup: &Setup, controller: &str) -> Result<ArmResult, Error> {
         } else {
             run.saturated_samples.clone()
         },
+        tau_variation,
         prefix_rmse_q,
     })
 }
@@ -188,8 +266,8 @@ fn evaluate(setup: &Setup, controller: &str) -> Result<ArmResult, Error> {
 /// The search axes of `controller` on an arm: the nominal search's without
 /// the NN input (module docs), with the index of the input axis dropped.
 fn arm_axes(base: &Setup, controller: &str) -> (Vec<Axis>, Vec<f64>, Vec<f64>, Option<usize>) {
-    let (axes, start) = base.free_parameters(controller);
-    let input = axes.iter().position(|a| !a.choices.is_empty());
+    let (axes, start) = base.free_parameters_for(controller, true);
+    let input = axes.iter().position(|a| a.name == crate::setup::INPUT_AXIS);
     let (kept, kept_start): (Vec<Axis>, Vec<f64>) = axes
         .into_iter()
         .zip(start.iter().copied())
@@ -216,18 +294,26 @@ fn with_values(
         full.insert(k, full_start[k]);
     }
     let shipped = base.scenario().controller(controller)?.clone();
-    base.with_free_parameters(controller, &full)?.edited(|s| {
-        if let Some(c) = s.controllers.iter_mut().find(|c| c.name == controller) {
-            c.input = shipped.input;
-            if let (Some(a), Some(b)) = (&mut c.approximator, &shipped.approximator) {
-                *a.ranges_mut() = b.ranges().to_vec();
+    base.with_free_parameters_for(controller, &full, true)?
+        .edited(|s| {
+            if let Some(c) = s.controllers.iter_mut().find(|c| c.name == controller) {
+                c.input = shipped.input;
+                if let (Some(a), Some(b)) = (&mut c.approximator, &shipped.approximator) {
+                    *a.ranges_mut() = b.ranges().to_vec();
+                }
             }
-        }
-    })
+        })
 }
 
-/// Runs one candidate: feasible when the run completes without clipping.
-fn candidate(setup: Result<Setup, Error>, controller: &str, values: Vec<f64>) -> ArmCandidate {
+/// Runs one candidate: feasible when the run completes without clipping
+/// and no joint's torque varies by more than `max_variation` (N·m per
+/// joint, [`chatter_bound`]).
+fn candidate(
+    setup: Result<Setup, Error>,
+    controller: &str,
+    values: Vec<f64>,
+    max_variation: &[f64],
+) -> ArmCandidate {
     let run = setup.and_then(|s| {
         Experiment::new(s.scenario())
             .run(controller, RunOptions::new())
@@ -238,11 +324,18 @@ fn candidate(setup: Result<Setup, Error>, controller: &str, values: Vec<f64>) ->
             values,
             rmse_q: None,
             saturated: 0,
+            tau_variation: None,
             failure: Some(e.to_string()),
         },
         Ok(run) => {
             let saturated: usize = run.saturated_samples.iter().sum();
             let rmse_q = run.metrics.as_ref().map(|m| m.rmse_q.clone());
+            let tau_variation = run.metrics.as_ref().map(|m| m.tau_total_variation.clone());
+            let chatter = tau_variation.as_ref().and_then(|tv| {
+                tv.iter()
+                    .zip(max_variation)
+                    .position(|(v, max)| !(v <= max))
+            });
             let failure = if let Some(f) = &run.failure {
                 Some(f.to_string())
             } else if saturated > 0 {
@@ -252,6 +345,13 @@ fn candidate(setup: Result<Setup, Error>, controller: &str, values: Vec<f64>) ->
                 .is_none_or(|r| r.iter().any(|v| !v.is_finite()))
             {
                 Some("no finite RMSE".to_owned())
+            } else if let (Some(j), Some(tv)) = (chatter, &tau_variation) {
+                Some(format!(
+                    "the torque of joint {} varies by {:.4} N·m in all, above the bound {:.4}",
+                    j + 1,
+                    tv[j],
+                    max_variation[j]
+                ))
             } else {
                 None
             };
@@ -259,10 +359,17 @@ fn candidate(setup: Result<Setup, Error>, controller: &str, values: Vec<f64>) ->
                 values,
                 rmse_q,
                 saturated,
+                tau_variation,
                 failure,
             }
         }
     }
+}
+
+/// The chatter bound per joint: [`CHATTER_FACTOR`] times the ideal torque's
+/// total variation.
+pub(crate) fn chatter_bound(ideal: &[f64]) -> Vec<f64> {
+    ideal.iter().map(|v| CHATTER_FACTOR * v).collect()
 }
 
 /// The index of the lowest objective (the earliest wins a tie; `0` when
@@ -291,14 +398,27 @@ pub(crate) fn figures_only(root: &Path) -> Result<bool, Error> {
 pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Error> {
     let mut record = ArmsRecord {
         budget,
-        objective: "Σ_j RMSE(q_j) over the 10 s run (rad); infeasible when the run fails or the \
-                    torque limit (the URDF's effort limits) clips any sample"
-            .to_owned(),
+        objective: format!(
+            "Σ_j RMSE(q_j) over the 10 s run (rad); infeasible when the run fails, when the \
+             torque limit (the URDF's effort limits) clips any sample, or when the total \
+             variation of any joint's torque exceeds {CHATTER_FACTOR} times that of the exact \
+             inverse-dynamics torque along the reference"
+        ),
         arms: Vec::new(),
     };
     let mut figures = Vec::new();
     for (arm, label) in ARMS {
         let base = Setup::load_file(&root.join(scenario(arm)))?;
+        let ideal = ideal_torque_variation(&base)?;
+        let bound = chatter_bound(&ideal);
+        println!(
+            "{label}: total variation of the ideal torque {}",
+            ideal
+                .iter()
+                .map(|v| format!("{v:.3}"))
+                .collect::<Vec<_>>()
+                .join("/")
+        );
         let mut tuned = base.clone();
         let mut searches = Vec::new();
         for (name, scheme) in paper::SCHEMES {
@@ -308,7 +428,7 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
                 .into_par_iter()
                 .map(|values| {
                     let s = with_values(&base, name, &values, &full_start, input);
-                    candidate(s, name, values)
+                    candidate(s, name, values, &bound)
                 })
                 .collect();
             let best = best(&candidates);
@@ -347,9 +467,14 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
             .collect::<Result<Vec<_>, _>>()?;
         for r in &results {
             println!(
-                "{label} {:<16} Σ RMSE {:.5}  peak |τ| {}  limit hits {}{}",
+                "{label} {:<16} Σ RMSE {:.5}  TV τ {}  peak |τ| {}  limit hits {}{}",
                 r.controller,
                 r.rmse_q.iter().sum::<f64>(),
+                r.tau_variation
+                    .iter()
+                    .map(|v| format!("{v:.1}"))
+                    .collect::<Vec<_>>()
+                    .join("/"),
                 r.peak_tau
                     .iter()
                     .map(|v| format!("{v:.1}"))
@@ -373,6 +498,7 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
             label: label.to_owned(),
             dof: tuned.scenario().dof(),
             torque_limit,
+            ideal_tau_variation: ideal,
             searches,
             results,
         });
@@ -525,6 +651,7 @@ mod tests {
             values: vec![],
             rmse_q: rmse,
             saturated: 0,
+            tau_variation: None,
             failure: failure.map(str::to_owned),
         }
     }
@@ -545,6 +672,85 @@ mod tests {
         assert_eq!(best(&[cand(None, Some("x")), cand(None, Some("y"))]), 0);
     }
 
+    fn paper(duration: f64) -> Setup {
+        let path = crate::project_root().join("crates/sim/scenarios/paper.toml");
+        Setup::load_file(&path)
+            .unwrap()
+            .with_duration(duration)
+            .unwrap()
+    }
+
+    /// The ideal torque's variation against an independent sum: the dense
+    /// `M q̈_d + V q̇_d + G + F(q̇_d)` of the closed-form arm at every sample.
+    #[test]
+    fn the_ideal_variation_is_that_of_the_dense_inverse_dynamics() {
+        use robot_dynamics::{Coriolis, Friction, Gravity, Inertia};
+        let setup = paper(0.5);
+        let spec = setup.scenario().spec();
+        let arm = spec.plant.model.two_link().copied().unwrap();
+        let mut tv = [0.0; 2];
+        let mut prev: Option<[f64; 2]> = None;
+        let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        for k in 0..=500 {
+            let t = k as f64 * spec.sample_time;
+            spec.reference
+                .trajectory()
+                .sample_into(t, &mut q, &mut qd, &mut qdd);
+            let (m, v, g) = (
+                arm.inertia(&q).unwrap(),
+                arm.coriolis(&q, &qd).unwrap(),
+                arm.gravity(&q).unwrap(),
+            );
+            let mut f = [0.0; 2];
+            spec.plant.friction.friction_into(&qd, &mut f).unwrap();
+            let tau: [f64; 2] = std::array::from_fn(|i| {
+                (0..2)
+                    .map(|j| m[(i, j)] * qdd[j] + v[(i, j)] * qd[j])
+                    .sum::<f64>()
+                    + g[i]
+                    + f[i]
+            });
+            if let Some(p) = prev {
+                for j in 0..2 {
+                    tv[j] += (tau[j] - p[j]).abs();
+                }
+            }
+            prev = Some(tau);
+        }
+        let ours = ideal_torque_variation(&setup).unwrap();
+        for j in 0..2 {
+            approx::assert_relative_eq!(ours[j], tv[j], max_relative = 1e-9);
+        }
+        assert!(tv.iter().all(|v| *v > 0.1), "a moving reference: {tv:?}");
+    }
+
+    /// The chatter bound makes a candidate infeasible, naming the joint; an
+    /// unbounded one is feasible.
+    #[test]
+    fn a_torque_varying_beyond_the_bound_is_infeasible() {
+        let setup = paper(0.05);
+        let ok = candidate(Ok(setup.clone()), "pd", vec![], &[f64::INFINITY; 2]);
+        assert_eq!(ok.failure, None);
+        let tv = ok.tau_variation.clone().unwrap();
+        assert!(tv.iter().all(|v| *v > 0.0));
+        let tight = [f64::INFINITY, tv[1] * 0.999];
+        let bad = candidate(Ok(setup.clone()), "pd", vec![], &tight);
+        assert!(
+            bad.failure
+                .as_deref()
+                .is_some_and(|f| f.contains("joint 2 varies")),
+            "{:?}",
+            bad.failure
+        );
+        assert!(bad.objective().is_infinite());
+        let nan = candidate(Ok(setup), "pd", vec![], &[f64::NAN; 2]);
+        assert!(nan.failure.is_some(), "a NaN bound admits nothing");
+        assert_eq!(
+            chatter_bound(&[1.0, 2.0]),
+            vec![CHATTER_FACTOR, 2.0 * CHATTER_FACTOR]
+        );
+    }
+
     #[test]
     fn the_guard_fails_on_a_moved_missing_or_failed_prefix() {
         let result = ArmResult {
@@ -554,6 +760,7 @@ mod tests {
             peak_tau: vec![1.0, 2.0],
             rms_tau: vec![0.5, 0.5],
             limit_hits: vec![0, 0],
+            tau_variation: vec![3.0, 4.0],
             prefix_rmse_q: vec![1e-3, 2e-3],
         };
         let record = ArmsRecord {
@@ -564,6 +771,7 @@ mod tests {
                 label: "UR5".into(),
                 dof: 2,
                 torque_limit: vec![],
+                ideal_tau_variation: vec![1.0, 1.0],
                 searches: vec![],
                 results: vec![result],
             }],
@@ -585,7 +793,10 @@ mod tests {
         let root = crate::project_root();
         let base = Setup::load_file(&root.join(scenario("ur5"))).unwrap();
         let (axes, start, full, input) = arm_axes(&base, "tfcmac");
-        assert!(axes.iter().all(|a| a.choices.is_empty()));
+        assert!(axes.iter().all(|a| a.name != crate::setup::INPUT_AXIS));
+        assert!(input.is_some());
+        // The robust modifications are searched too.
+        assert!(axes.iter().any(|a| a.name.starts_with("options.robust (")));
         assert_eq!(axes.len() + usize::from(input.is_some()), full.len());
         // The shipped point is the shipped scenario, ranges included.
         let same = with_values(&base, "tfcmac", &start, &full, input).unwrap();

@@ -78,7 +78,7 @@ enum Free {
 impl Free {
     fn name(self) -> &'static str {
         match self {
-            Free::Input => "input (NN input vector X)",
+            Free::Input => INPUT_AXIS,
             Free::Eta1 => "rates.consequents (η₁)",
             Free::Eta2 => "rates.means (η₂)",
             Free::Eta3 => "rates.widths (η₃)",
@@ -95,6 +95,9 @@ impl Free {
         }
     }
 }
+
+/// The name of the NN-input axis ([`Free::Input`]).
+pub(crate) const INPUT_AXIS: &str = "input (NN input vector X)";
 
 /// The search box, the same for every scheme and fixed (so that re-running
 /// the tuner searches the same box; the scenario's current value is always

@@ -603,6 +603,21 @@ fn per_joint_cell(v: &[f64]) -> String {
         .join(" / ")
 }
 
+/// The largest ratio of a run's torque variation to the ideal torque's, over
+/// the joints, and the joint (`—` when either is missing).
+fn chatter_cell(tv: &[f64], ideal: &[f64]) -> String {
+    let worst = tv
+        .iter()
+        .zip(ideal)
+        .enumerate()
+        .map(|(j, (v, i))| (j, v / i))
+        .max_by(|x, y| x.1.total_cmp(&y.1));
+    match worst {
+        Some((j, r)) if tv.len() == ideal.len() => format!("{r:.1} (joint {})", j + 1),
+        _ => "—".to_owned(),
+    }
+}
+
 /// "Beyond the paper: 6- and 7-joint arms", from the committed record.
 fn arms(
     b: &mut Vec<Block>,
@@ -651,6 +666,7 @@ fn arms(
                     .collect::<Vec<_>>()
                     .join(" / "),
                 r.limit_hits.iter().sum::<usize>().to_string(),
+                chatter_cell(&r.tau_variation, &a.ideal_tau_variation),
                 tuned,
             ]);
         }
@@ -662,6 +678,7 @@ fn arms(
                 "peak |τ| per joint (N·m)",
                 "RMS τ per joint (N·m)",
                 "torque-limit hits (samples)",
+                "max_j TV(τ_j) ÷ TV(τ*_j)",
                 "tuned candidate",
             ]),
             rows,
@@ -677,16 +694,58 @@ fn arms(
                     .sum::<f64>()
                     .total_cmp(&y.rmse_q.iter().sum::<f64>())
             });
+        let pd_sum = a
+            .results
+            .iter()
+            .find(|r| r.controller == "pd")
+            .map(|r| r.rmse_q.iter().sum::<f64>());
         if let Some(best) = best {
+            let versus_pd = pd_sum.map_or(String::new(), |pd| {
+                format!(" (PD's ÷ its: {:.2})", pd / best.rmse_q.iter().sum::<f64>())
+            });
             b.push(para(&format!(
-                "On the {}, {} has the lowest Σ RMSE of the four schemes; the torque limit is \
-                 {} N·m.",
+                "On the {}, {} has the lowest Σ RMSE of the four schemes{versus_pd}; the torque limit is \
+                 {} N·m. TV(τ*) per joint, the total variation of the exact inverse-dynamics \
+                 torque along the reference (what a perfect tracker applies), is {} N·m; a \
+                 tuned candidate's torque may vary by at most {} times as much on every joint.",
                 a.label,
                 crate::arms::label_of(&best.controller),
-                torque_cell(&a.torque_limit)
+                torque_cell(&a.torque_limit),
+                a.ideal_tau_variation
+                    .iter()
+                    .map(|v| format!("{v:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(" / "),
+                crate::arms::CHATTER_FACTOR
             )));
         }
     }
+    // Whether every chosen, feasible candidate uses the boundary layer.
+    let layer = crate::setup::ROBUST_TERMS
+        .iter()
+        .position(|t| *t == "boundary_layer")
+        .map(|k| k as f64);
+    let all_layer = record.arms.iter().flat_map(|a| &a.searches).all(|s| {
+        let c = &s.candidates[s.best];
+        c.failure.is_some()
+            || s.axes
+                .iter()
+                .position(|x| x.name.starts_with("options.robust ("))
+                .is_some_and(|k| Some(c.values[k]) == layer)
+    });
+    let uses = if all_layer {
+        "Every chosen tuning uses the boundary layer the search offers."
+    } else {
+        "Not every chosen tuning uses the boundary layer the search offers."
+    };
+    b.push(para(&format!(
+        "The chatter bound is what separates these tunings from ones nobody would run: with \
+         the sign term `u_R = −μ sgn(α)` and small errors, `α` changes sign at almost every \
+         sample and the torque switches by `2μ` (0.6 N·m at the scenarios' `μ = 0.3`, a total \
+         variation near 6 000 N·m over the run against 0.5–180 N·m for `τ*`), and RMSE does \
+         not show it. {uses} The two baselines run as shipped, with the sign term: PD's \
+         errors keep `α` of one sign, computed torque's do not, hence its ratio."
+    )));
     for (caption, path, svg) in figures {
         b.push(Block::Figure {
             caption: caption.clone(),
