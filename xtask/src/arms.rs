@@ -39,6 +39,7 @@
 //! [`PREFIX`] s of every controller and requires the recorded prefix RMSE,
 //! so a stale record fails the gate.
 
+use std::cmp::Ordering;
 use std::path::Path;
 
 use rayon::prelude::*;
@@ -332,9 +333,10 @@ fn candidate(
             let rmse_q = run.metrics.as_ref().map(|m| m.rmse_q.clone());
             let tau_variation = run.metrics.as_ref().map(|m| m.tau_total_variation.clone());
             let chatter = tau_variation.as_ref().and_then(|tv| {
-                tv.iter()
-                    .zip(max_variation)
-                    .position(|(v, max)| !(v <= max))
+                tv.iter().zip(max_variation).position(|(v, max)| {
+                    // Beyond the bound, or NaN on either side.
+                    !matches!(v.partial_cmp(max), Some(Ordering::Less | Ordering::Equal))
+                })
             });
             let failure = if let Some(f) = &run.failure {
                 Some(f.to_string())
