@@ -55,7 +55,7 @@ const FACTORS: &[(&str, &str)] = &[
 ];
 
 /// Default sample counts: the Monte Carlo sweep and each one-factor sweep.
-pub(crate) const DEFAULT_SAMPLES: usize = 200;
+pub(crate) const DEFAULT_SAMPLES: usize = 1000;
 pub(crate) const DEFAULT_FACTOR_SAMPLES: usize = 100;
 /// The master seed of every sweep on the page.
 const SEED: u64 = 1;
