@@ -99,11 +99,12 @@ pub enum RobustTerm {
 }
 
 impl RobustTerm {
-    /// Checks `φ > 0` for the boundary layer.
+    /// Checks `φ > 0` for the boundary layer; the error names the key as
+    /// serialised (`robust.boundary_layer.phi`).
     pub fn validate(&self) -> Result<(), ControlError> {
         match *self {
             RobustTerm::Sign => Ok(()),
-            RobustTerm::BoundaryLayer { phi } => positive("robust.phi", phi),
+            RobustTerm::BoundaryLayer { phi } => positive("robust.boundary_layer.phi", phi),
         }
     }
 

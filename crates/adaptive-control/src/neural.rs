@@ -176,11 +176,13 @@ pub enum Leakage {
 }
 
 impl Leakage {
+    /// Checks the gain; an error names its key as serialised
+    /// (`leakage.sigma.sigma`, `leakage.e_modification.kappa`).
     fn validate(&self) -> Result<(), ControlError> {
         match *self {
             Leakage::None => Ok(()),
-            Leakage::Sigma { sigma } => non_negative("leakage.sigma", sigma),
-            Leakage::EModification { kappa } => non_negative("leakage.kappa", kappa),
+            Leakage::Sigma { sigma } => non_negative("leakage.sigma.sigma", sigma),
+            Leakage::EModification { kappa } => non_negative("leakage.e_modification.kappa", kappa),
         }
     }
 

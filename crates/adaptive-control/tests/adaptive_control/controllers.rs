@@ -821,7 +821,7 @@ fn bad_construction_is_a_typed_error() {
             robust: RobustTerm::BoundaryLayer { phi: -1.0 },
             ..d()
         }),
-        "robust.phi",
+        "robust.boundary_layer.phi",
     );
     expect_invalid(
         opts(AdaptOptions {
@@ -849,7 +849,14 @@ fn bad_construction_is_a_typed_error() {
             leakage: Leakage::Sigma { sigma: -1.0 },
             ..d()
         }),
-        "leakage.sigma",
+        "leakage.sigma.sigma",
+    );
+    expect_invalid(
+        opts(AdaptOptions {
+            leakage: Leakage::EModification { kappa: f64::NAN },
+            ..d()
+        }),
+        "leakage.e_modification.kappa",
     );
     expect_invalid(
         opts(AdaptOptions {
