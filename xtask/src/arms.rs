@@ -25,8 +25,8 @@
 //! `±μ` switching at the sample rate (`0.6 N·m` per sample at `μ = 0.3`,
 //! `6 000 N·m` over the run, against `0.5`–`180 N·m` for the ideal torque)
 //! and slow oscillation from adaptation. The factor `5` leaves room for the
-//! feedback a tracking error needs: PD, smooth but with errors ten times the
-//! neural controllers', reaches 3.7 on the UR5 and 2.7 on the Panda. The
+//! feedback a tracking error needs: PD, smooth but with the largest errors
+//! of the six, reaches 3.7 on the UR5 and 2.7 on the Panda. The
 //! earliest candidate wins a tie; when no candidate is feasible the scheme
 //! keeps its shipped values, and the report says so.
 //!
