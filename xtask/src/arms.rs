@@ -332,11 +332,20 @@ fn candidate(
             let saturated: usize = run.saturated_samples.iter().sum();
             let rmse_q = run.metrics.as_ref().map(|m| m.rmse_q.clone());
             let tau_variation = run.metrics.as_ref().map(|m| m.tau_total_variation.clone());
+            // The first joint beyond the bound (or NaN on either side).
             let chatter = tau_variation.as_ref().and_then(|tv| {
-                tv.iter().zip(max_variation).position(|(v, max)| {
-                    // Beyond the bound, or NaN on either side.
-                    !matches!(v.partial_cmp(max), Some(Ordering::Less | Ordering::Equal))
-                })
+                tv.iter()
+                    .zip(max_variation)
+                    .enumerate()
+                    .find(|(_, (v, max))| {
+                        !matches!(v.partial_cmp(max), Some(Ordering::Less | Ordering::Equal))
+                    })
+                    .map(|(j, (v, max))| {
+                        format!(
+                            "the torque of joint {} varies by {v:.4} N·m in all, above the bound {max:.4}",
+                            j + 1
+                        )
+                    })
             });
             let failure = if let Some(f) = &run.failure {
                 Some(f.to_string())
@@ -347,15 +356,8 @@ fn candidate(
                 .is_none_or(|r| r.iter().any(|v| !v.is_finite()))
             {
                 Some("no finite RMSE".to_owned())
-            } else if let (Some(j), Some(tv)) = (chatter, &tau_variation) {
-                Some(format!(
-                    "the torque of joint {} varies by {:.4} N·m in all, above the bound {:.4}",
-                    j + 1,
-                    tv[j],
-                    max_variation[j]
-                ))
             } else {
-                None
+                chatter
             };
             ArmCandidate {
                 values,
@@ -415,11 +417,7 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         let bound = chatter_bound(&ideal);
         println!(
             "{label}: total variation of the ideal torque {}",
-            ideal
-                .iter()
-                .map(|v| format!("{v:.3}"))
-                .collect::<Vec<_>>()
-                .join("/")
+            crate::format::joined(&ideal, "/", |v| format!("{v:.3}"))
         );
         let mut tuned = base.clone();
         let mut searches = Vec::new();
@@ -472,16 +470,8 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
                 "{label} {:<16} Σ RMSE {:.5}  TV τ {}  peak |τ| {}  limit hits {}{}",
                 r.controller,
                 r.rmse_q.iter().sum::<f64>(),
-                r.tau_variation
-                    .iter()
-                    .map(|v| format!("{v:.1}"))
-                    .collect::<Vec<_>>()
-                    .join("/"),
-                r.peak_tau
-                    .iter()
-                    .map(|v| format!("{v:.1}"))
-                    .collect::<Vec<_>>()
-                    .join("/"),
+                crate::format::joined(&r.tau_variation, "/", |v| format!("{v:.1}")),
+                crate::format::joined(&r.peak_tau, "/", |v| format!("{v:.1}")),
                 r.limit_hits.iter().sum::<usize>(),
                 r.failure
                     .as_ref()
@@ -798,7 +788,7 @@ mod tests {
         assert!(axes.iter().all(|a| a.name != crate::setup::INPUT_AXIS));
         assert!(input.is_some());
         // The robust modifications are searched too.
-        assert!(axes.iter().any(|a| a.name.starts_with("options.robust (")));
+        assert!(axes.iter().any(|a| a.name == crate::setup::ROBUST_AXIS));
         assert_eq!(axes.len() + usize::from(input.is_some()), full.len());
         // The shipped point is the shipped scenario, ranges included.
         let same = with_values(&base, "tfcmac", &start, &full, input).unwrap();

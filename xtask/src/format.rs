@@ -9,6 +9,12 @@ pub(crate) fn fmt_rmse(v: f64) -> String {
     format!("{v:.5}")
 }
 
+/// The values of `v`, each written by `one`, separated by `sep` (per-joint
+/// cells and console lines).
+pub(crate) fn joined(v: &[f64], sep: &str, one: impl Fn(f64) -> String) -> String {
+    v.iter().map(|x| one(*x)).collect::<Vec<_>>().join(sep)
+}
+
 /// `ours / theirs`, two decimals.
 pub(crate) fn ratio(ours: f64, theirs: f64) -> String {
     format!("{:.2}", ours / theirs)

@@ -87,7 +87,7 @@ impl Free {
             Free::Layers => "approximator.layers",
             Free::Blocks => "approximator.blocks",
             Free::Centres => "approximator.centres",
-            Free::Robust => "options.robust (u_R)",
+            Free::Robust => ROBUST_AXIS,
             Free::Phi => "options.robust.phi (boundary layer)",
             Free::Leakage => "options.leakage",
             Free::LeakageGain => "options.leakage gain (σ or κ)",
@@ -98,6 +98,10 @@ impl Free {
 
 /// The name of the NN-input axis ([`Free::Input`]).
 pub(crate) const INPUT_AXIS: &str = "input (NN input vector X)";
+
+/// The name of the robust-term axis ([`Free::Robust`], values
+/// [`ROBUST_TERMS`]).
+pub(crate) const ROBUST_AXIS: &str = "options.robust (u_R)";
 
 /// The search box, the same for every scheme and fixed (so that re-running
 /// the tuner searches the same box; the scenario's current value is always

@@ -224,10 +224,7 @@ fn peak_tau(o: &Outcome) -> Vec<f64> {
 
 /// `a / b` N·m cells.
 fn torque_cell(t: &[f64]) -> String {
-    t.iter()
-        .map(|v| format!("{v:.0}"))
-        .collect::<Vec<_>>()
-        .join(" / ")
+    crate::format::joined(t, " / ", |v| format!("{v:.0}"))
 }
 
 /// The robust-set score of candidate `k` of `s`: the worst RMSE sum, or
@@ -597,10 +594,7 @@ fn nominal_torque_ranks(t: &TuningRecord) -> String {
 
 /// `a / b / …` with three significant digits.
 fn per_joint_cell(v: &[f64]) -> String {
-    v.iter()
-        .map(|x| format!("{x:.2e}"))
-        .collect::<Vec<_>>()
-        .join(" / ")
+    crate::format::joined(v, " / ", |x| format!("{x:.2e}"))
 }
 
 /// The largest ratio of a run's torque variation to the ideal torque's, over
@@ -660,11 +654,7 @@ fn arms(
                 per_joint_cell(&r.rmse_q),
                 format!("{:.2e}", r.rmse_q.iter().sum::<f64>()),
                 torque_cell(&r.peak_tau),
-                r.rms_tau
-                    .iter()
-                    .map(|v| format!("{v:.1}"))
-                    .collect::<Vec<_>>()
-                    .join(" / "),
+                crate::format::joined(&r.rms_tau, " / ", |v| format!("{v:.1}")),
                 r.limit_hits.iter().sum::<usize>().to_string(),
                 chatter_cell(&r.tau_variation, &a.ideal_tau_variation),
                 tuned,
@@ -711,11 +701,7 @@ fn arms(
                 a.label,
                 crate::arms::label_of(&best.controller),
                 torque_cell(&a.torque_limit),
-                a.ideal_tau_variation
-                    .iter()
-                    .map(|v| format!("{v:.3}"))
-                    .collect::<Vec<_>>()
-                    .join(" / "),
+                crate::format::joined(&a.ideal_tau_variation, " / ", |v| format!("{v:.3}")),
                 crate::arms::CHATTER_FACTOR
             )));
         }
@@ -730,7 +716,7 @@ fn arms(
         c.failure.is_some()
             || s.axes
                 .iter()
-                .position(|x| x.name.starts_with("options.robust ("))
+                .position(|x| x.name == crate::setup::ROBUST_AXIS)
                 .is_some_and(|k| Some(c.values[k]) == layer)
     });
     let uses = if all_layer {
