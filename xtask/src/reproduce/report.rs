@@ -725,12 +725,14 @@ fn arms(
         "Not every chosen tuning uses the boundary layer the search offers."
     };
     b.push(para(&format!(
-        "The chatter bound is what separates these tunings from ones nobody would run: with \
+        "The chatter bound removes what RMSE hides about the sign term: with \
          the sign term `u_R = −μ sgn(α)` and small errors, `α` changes sign at almost every \
          sample and the torque switches by `2μ` (0.6 N·m at the scenarios' `μ = 0.3`, a total \
          variation near 6 000 N·m over the run against 0.5–180 N·m for `τ*`), and RMSE does \
-         not show it. {uses} The two baselines run as shipped, with the sign term: PD's \
-         errors keep `α` of one sign, computed torque's do not, hence its ratio."
+         not show it. {uses} Total variation does not catch a slow, small oscillation: read \
+         the torque figures with the table (`docs/robots.md` names the one tuning that \
+         oscillates). The two baselines run as shipped, with the sign term: PD's errors keep \
+         `α` of one sign, computed torque's do not, hence its ratio."
     )));
     for (caption, path, svg) in figures {
         b.push(Block::Figure {
