@@ -20,14 +20,22 @@
 //! is not a result), or when its torque chatters: the total variation
 //! `Σ_k |τ_j(t_k) − τ_j(t_(k−1))|` of some joint exceeds [`CHATTER_FACTOR`]
 //! times that of the exact inverse-dynamics torque along the reference
-//! ([`ideal_torque_variation`], what a perfect tracker applies). Total
-//! variation counts both failure modes RMSE hides: the sign term's
-//! `±μ` switching at the sample rate (`0.6 N·m` per sample at `μ = 0.3`,
-//! `6 000 N·m` over the run, against `0.5`–`180 N·m` for the ideal torque)
-//! and slow oscillation from adaptation. The factor `5` leaves room for the
-//! feedback a tracking error needs: PD, smooth but with the largest errors
-//! of the six, reaches 3.7 on the UR5 and 2.7 on the Panda. The
-//! earliest candidate wins a tie; when no candidate is feasible the scheme
+//! ([`ideal_torque_variation`], what a perfect tracker applies), over the
+//! whole run or over any of its [`CHATTER_WINDOWS`] equal windows but the
+//! first, each taken on its own ([`ChatterBound`]). Total variation counts
+//! both failure modes RMSE hides: the sign term's `±μ` switching at the
+//! sample rate (`0.6 N·m` per sample at `μ = 0.3`, `6 000 N·m` over the run,
+//! against `0.5`–`180 N·m` for the ideal torque) and oscillation from
+//! adaptation. The windows (2.5 s, one minimum-jerk move of the shipped
+//! arms) keep an oscillation that starts late from hiding in the whole
+//! run's sum: under the whole-run bound alone, the Panda's TFCMAC was chosen
+//! with a 2 Hz oscillation from t ≈ 7.5 s. The first window holds the
+//! start-up, where every controller raises its torque from `τ(0)` to carry
+//! the arm (PD too: 16–24 times the ideal variation there), and is left to
+//! the whole-run term. The factor `5` leaves room for the feedback a
+//! tracking error needs: PD, smooth but with the largest errors of the six,
+//! reaches 3.7 over the run (UR5; 2.7 on the Panda) and 2.3 in a later
+//! window. The earliest candidate wins a tie; when no candidate is feasible the scheme
 //! keeps its shipped values, and the report says so.
 //!
 //! **Outputs.** `crates/sim/scenarios/{arm}-tuned.toml` (extends
@@ -65,6 +73,9 @@ pub(crate) const DEFAULT_BUDGET: usize = 48;
 /// How many times the ideal torque's total variation a candidate's torque
 /// may vary by, on every joint ([`chatter_bound`]).
 pub(crate) const CHATTER_FACTOR: f64 = 5.0;
+/// How many consecutive windows of equal length the chatter bound is
+/// applied to, each on its own ([`windowed_variation`]).
+pub(crate) const CHATTER_WINDOWS: usize = 4;
 /// The prefix (s) of every run that `--check-regression` reruns.
 pub(crate) const PREFIX: f64 = 0.5;
 /// Every controller of an arm scenario, in the report's order.
@@ -93,6 +104,9 @@ pub(crate) struct ArmCandidate {
     /// Total variation of `τ_j` (N·m), when the run completed.
     #[serde(default)]
     pub(crate) tau_variation: Option<Vec<f64>>,
+    /// The same per window ([`windowed_variation`]), when the run completed.
+    #[serde(default)]
+    pub(crate) tau_variation_windows: Option<Vec<Vec<f64>>>,
     /// Why the candidate is infeasible, if it is.
     pub(crate) failure: Option<String>,
 }
@@ -140,6 +154,9 @@ pub(crate) struct ArmResult {
     /// Total variation of `τ_j` (N·m).
     #[serde(default)]
     pub(crate) tau_variation: Vec<f64>,
+    /// The same per window ([`windowed_variation`]).
+    #[serde(default)]
+    pub(crate) tau_variation_windows: Vec<Vec<f64>>,
     /// RMSE of `q_j` over the first [`PREFIX`] s (the regression guard).
     pub(crate) prefix_rmse_q: Vec<f64>,
 }
@@ -156,9 +173,12 @@ pub(crate) struct ArmRecord {
     /// The torque limit of the scenario (N·m per joint).
     pub(crate) torque_limit: Vec<f64>,
     /// Total variation of the exact inverse-dynamics torque along the
-    /// reference (N·m per joint, [`ideal_torque_variation`]).
+    /// reference (N·m per joint, the sum of the windows').
     #[serde(default)]
     pub(crate) ideal_tau_variation: Vec<f64>,
+    /// The same per window (N·m per joint, [`ideal_torque_variation`]).
+    #[serde(default)]
+    pub(crate) ideal_tau_variation_windows: Vec<Vec<f64>>,
     /// One search per scheme.
     pub(crate) searches: Vec<ArmSearch>,
     /// Every controller on the tuned scenario.
@@ -176,14 +196,35 @@ pub(crate) struct ArmsRecord {
     pub(crate) arms: Vec<ArmRecord>,
 }
 
-/// Per joint, the total variation `Σ_k |τ*_j(t_k) − τ*_j(t_(k−1))|` (N·m)
-/// of the exact inverse-dynamics torque along the reference,
+/// The total variation of a torque sequence per window and joint (N·m):
+/// `tau` holds `samples` rows of `dof` torques (row-major, as
+/// [`Trace::tau`]); the increments `k = 1..samples` are split into
+/// [`CHATTER_WINDOWS`] consecutive windows of (as nearly as possible) equal
+/// length, increment `k` to window `⌊(k − 1) W / (samples − 1)⌋`. The
+/// windows' sums per joint are the whole sequence's total variation.
+pub(crate) fn windowed_variation(tau: &[f64], dof: usize) -> [Vec<f64>; CHATTER_WINDOWS] {
+    let mut tv: [Vec<f64>; CHATTER_WINDOWS] = std::array::from_fn(|_| vec![0.0; dof]);
+    let rows = tau.len().checked_div(dof).unwrap_or(0);
+    let increments = rows.saturating_sub(1);
+    for k in 1..rows {
+        let w = (k - 1) * CHATTER_WINDOWS / increments;
+        let (prev, now) = (&tau[(k - 1) * dof..k * dof], &tau[k * dof..(k + 1) * dof]);
+        for ((acc, a), b) in tv[w].iter_mut().zip(prev).zip(now) {
+            *acc += (b - a).abs();
+        }
+    }
+    tv
+}
+
+/// Per window ([`windowed_variation`]) and joint, the total variation
+/// `Σ_k |τ*_j(t_k) − τ*_j(t_(k−1))|` (N·m) of the exact inverse-dynamics
+/// torque along the reference,
 /// `τ* = M(q_d) q̈_d + V(q_d, q̇_d) q̇_d + G(q_d) + F(q̇_d)`, on the loop's
 /// sample grid: what a controller that tracked perfectly would apply.
-pub(crate) fn ideal_torque_variation(setup: &Setup) -> Result<Vec<f64>, Error> {
+pub(crate) fn ideal_torque_variation(setup: &Setup) -> Result<[Vec<f64>; CHATTER_WINDOWS], Error> {
     struct Ideal<'a>(&'a sim::ScenarioSpec);
     impl sim::spec::BodyVisitor for Ideal<'_> {
-        type Output = Result<Vec<f64>, robot_dynamics::DynamicsError>;
+        type Output = Result<[Vec<f64>; CHATTER_WINDOWS], robot_dynamics::DynamicsError>;
         fn visit<R>(self, body: &R) -> Self::Output
         where
             R: robot_dynamics::RigidBody + Clone + Send + 'static,
@@ -193,10 +234,9 @@ pub(crate) fn ideal_torque_variation(setup: &Setup) -> Result<Vec<f64>, Error> {
             let n = body.dof();
             let mut ws = robot_dynamics::DynamicsWorkspace::new(body);
             let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            let (mut tau, mut prev) = (vec![0.0; n], vec![0.0; n]);
-            let mut tv = vec![0.0; n];
             let steps = (spec.duration / spec.sample_time).round() as usize;
-            for k in 0..=steps {
+            let mut tau = vec![0.0; n * (steps + 1)];
+            for (k, row) in tau.chunks_exact_mut(n.max(1)).enumerate() {
                 let t = k as f64 * spec.sample_time;
                 spec.reference
                     .trajectory()
@@ -208,16 +248,10 @@ pub(crate) fn ideal_torque_variation(setup: &Setup) -> Result<Vec<f64>, Error> {
                     &q,
                     &qd,
                     &qdd,
-                    &mut tau,
+                    row,
                 )?;
-                if k > 0 {
-                    for j in 0..n {
-                        tv[j] += (tau[j] - prev[j]).abs();
-                    }
-                }
-                prev.copy_from_slice(&tau);
             }
-            Ok(tv)
+            Ok(windowed_variation(&tau, n))
         }
     }
     let spec = setup.scenario().spec();
@@ -260,6 +294,7 @@ fn evaluate(setup: &Setup, controller: &str) -> Result<ArmResult, Error> {
             run.saturated_samples.clone()
         },
         tau_variation,
+        tau_variation_windows: windowed_variation(&tr.tau, n).to_vec(),
         prefix_rmse_q,
     })
 }
@@ -307,13 +342,12 @@ fn with_values(
 }
 
 /// Runs one candidate: feasible when the run completes without clipping
-/// and no joint's torque varies by more than `max_variation` (N·m per
-/// joint, [`chatter_bound`]).
+/// and its torque stays within `bound` ([`chatter_bound`]).
 fn candidate(
     setup: Result<Setup, Error>,
     controller: &str,
     values: Vec<f64>,
-    max_variation: &[f64],
+    bound: &ChatterBound,
 ) -> ArmCandidate {
     let run = setup.and_then(|s| {
         Experiment::new(s.scenario())
@@ -326,25 +360,47 @@ fn candidate(
             rmse_q: None,
             saturated: 0,
             tau_variation: None,
+            tau_variation_windows: None,
             failure: Some(e.to_string()),
         },
         Ok(run) => {
             let saturated: usize = run.saturated_samples.iter().sum();
             let rmse_q = run.metrics.as_ref().map(|m| m.rmse_q.clone());
             let tau_variation = run.metrics.as_ref().map(|m| m.tau_total_variation.clone());
-            // The first joint beyond the bound (or NaN on either side).
-            let chatter = tau_variation.as_ref().and_then(|tv| {
-                tv.iter()
-                    .zip(max_variation)
+            let windows = windowed_variation(&run.trace.tau, run.trace.dof);
+            let span = run.trace.t.last().copied().unwrap_or(0.0) / CHATTER_WINDOWS as f64;
+            // The first joint beyond a bound (or NaN on either side): the
+            // whole run's, then window by window.
+            let beyond = |tv: &[f64], max: &[f64]| {
+                tv.iter().zip(max).enumerate().find_map(|(j, (&v, &m))| {
+                    (!matches!(v.partial_cmp(&m), Some(Ordering::Less | Ordering::Equal)))
+                        .then_some((j, v, m))
+                })
+            };
+            let whole = tau_variation.as_ref().and_then(|tv| {
+                beyond(tv, &bound.whole).map(|(j, v, max)| {
+                    format!(
+                        "the torque of joint {} varies by {v:.4} N·m in all, above the bound {max:.4}",
+                        j + 1
+                    )
+                })
+            });
+            let chatter = whole.or_else(|| {
+                windows
+                    .iter()
+                    .zip(&bound.windows)
                     .enumerate()
-                    .find(|(_, (v, max))| {
-                        !matches!(v.partial_cmp(max), Some(Ordering::Less | Ordering::Equal))
-                    })
-                    .map(|(j, (v, max))| {
-                        format!(
-                            "the torque of joint {} varies by {v:.4} N·m in all, above the bound {max:.4}",
-                            j + 1
-                        )
+                    .find_map(|(w, (tv, max))| {
+                        beyond(tv, max).map(|(j, v, max)| {
+                            format!(
+                                "the torque of joint {} varies by {v:.4} N·m in window {} \
+                                 ({:.2}–{:.2} s), above the bound {max:.4}",
+                                j + 1,
+                                w + 1,
+                                w as f64 * span,
+                                (w + 1) as f64 * span
+                            )
+                        })
                     })
             });
             let failure = if let Some(f) = &run.failure {
@@ -364,16 +420,51 @@ fn candidate(
                 rmse_q,
                 saturated,
                 tau_variation,
+                tau_variation_windows: Some(windows.to_vec()),
                 failure,
             }
         }
     }
 }
 
-/// The chatter bound per joint: [`CHATTER_FACTOR`] times the ideal torque's
-/// total variation.
-pub(crate) fn chatter_bound(ideal: &[f64]) -> Vec<f64> {
-    ideal.iter().map(|v| CHATTER_FACTOR * v).collect()
+/// The chatter bound (N·m per joint), from the ideal torque's variation per
+/// window ([`ideal_torque_variation`]): [`CHATTER_FACTOR`] times the ideal
+/// torque's total variation over the whole run and, in every window after
+/// the first, over that window. The first window holds the start-up, where
+/// every controller (PD too: 16–24 times the ideal variation there on both
+/// arms) raises its torque from `τ(0)` to carry the arm; it is bounded by the
+/// whole-run term only.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ChatterBound {
+    /// The whole run's bound per joint.
+    pub(crate) whole: Vec<f64>,
+    /// Per window, the window's bound per joint (infinite in the first).
+    pub(crate) windows: Vec<Vec<f64>>,
+}
+
+/// The [`ChatterBound`] of an ideal torque variation per window.
+pub(crate) fn chatter_bound(ideal: &[Vec<f64>]) -> ChatterBound {
+    let scaled = |w: &[f64]| w.iter().map(|v| CHATTER_FACTOR * v).collect::<Vec<f64>>();
+    ChatterBound {
+        whole: scaled(&whole_run(ideal)),
+        windows: ideal
+            .iter()
+            .enumerate()
+            .map(|(w, v)| {
+                if w == 0 {
+                    vec![f64::INFINITY; v.len()]
+                } else {
+                    scaled(v)
+                }
+            })
+            .collect(),
+    }
+}
+
+/// The sum of the windows' variations per joint (the whole run's).
+pub(crate) fn whole_run(windows: &[Vec<f64>]) -> Vec<f64> {
+    let n = windows.first().map_or(0, Vec::len);
+    (0..n).map(|j| windows.iter().map(|w| w[j]).sum()).collect()
 }
 
 /// The index of the lowest objective (the earliest wins a tie; `0` when
@@ -404,20 +495,27 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         budget,
         objective: format!(
             "Σ_j RMSE(q_j) over the 10 s run (rad); infeasible when the run fails, when the \
-             torque limit (the URDF's effort limits) clips any sample, or when the total \
-             variation of any joint's torque exceeds {CHATTER_FACTOR} times that of the exact \
-             inverse-dynamics torque along the reference"
+             torque limit (the URDF's effort limits) clips any sample, or when, in any of \
+             {CHATTER_WINDOWS} equal windows of the run, the total variation of any joint's \
+             torque exceeds {CHATTER_FACTOR} times that of the exact inverse-dynamics torque \
+             along the reference in the same window"
         ),
         arms: Vec::new(),
     };
     let mut figures = Vec::new();
     for (arm, label) in ARMS {
         let base = Setup::load_file(&root.join(scenario(arm)))?;
-        let ideal = ideal_torque_variation(&base)?;
-        let bound = chatter_bound(&ideal);
+        let ideal_windows = ideal_torque_variation(&base)?;
+        let bound = chatter_bound(&ideal_windows);
+        let ideal = whole_run(&ideal_windows);
         println!(
-            "{label}: total variation of the ideal torque {}",
-            crate::format::joined(&ideal, "/", |v| format!("{v:.3}"))
+            "{label}: total variation of the ideal torque {} (per window: {})",
+            crate::format::joined(&ideal, "/", |v| format!("{v:.3}")),
+            ideal_windows
+                .iter()
+                .map(|w| crate::format::joined(w, "/", |v| format!("{v:.3}")))
+                .collect::<Vec<_>>()
+                .join("; ")
         );
         let mut tuned = base.clone();
         let mut searches = Vec::new();
@@ -491,6 +589,7 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
             dof: tuned.scenario().dof(),
             torque_limit,
             ideal_tau_variation: ideal,
+            ideal_tau_variation_windows: ideal_windows.to_vec(),
             searches,
             results,
         });
@@ -644,6 +743,7 @@ mod tests {
             rmse_q: rmse,
             saturated: 0,
             tau_variation: None,
+            tau_variation_windows: None,
             failure: failure.map(str::to_owned),
         }
     }
@@ -680,10 +780,11 @@ mod tests {
         let setup = paper(0.5);
         let spec = setup.scenario().spec();
         let arm = spec.plant.model.two_link().copied().unwrap();
-        let mut tv = [0.0; 2];
+        // 500 increments: window w holds increments 125 w + 1 ..= 125 (w + 1).
+        let mut tv = [[0.0; 2]; CHATTER_WINDOWS];
         let mut prev: Option<[f64; 2]> = None;
         let (mut q, mut qd, mut qdd) = ([0.0; 2], [0.0; 2], [0.0; 2]);
-        for k in 0..=500 {
+        for k in 0..=500usize {
             let t = k as f64 * spec.sample_time;
             spec.reference
                 .trajectory()
@@ -703,17 +804,78 @@ mod tests {
                     + f[i]
             });
             if let Some(p) = prev {
+                let w = (k - 1) / 125;
                 for j in 0..2 {
-                    tv[j] += (tau[j] - p[j]).abs();
+                    tv[w][j] += (tau[j] - p[j]).abs();
                 }
             }
             prev = Some(tau);
         }
         let ours = ideal_torque_variation(&setup).unwrap();
-        for j in 0..2 {
-            approx::assert_relative_eq!(ours[j], tv[j], max_relative = 1e-9);
+        for w in 0..CHATTER_WINDOWS {
+            for j in 0..2 {
+                approx::assert_relative_eq!(ours[w][j], tv[w][j], max_relative = 1e-9);
+            }
         }
-        assert!(tv.iter().all(|v| *v > 0.1), "a moving reference: {tv:?}");
+        assert!(
+            tv.iter().flatten().all(|v| *v > 0.01),
+            "a moving reference: {tv:?}"
+        );
+    }
+
+    /// Windows split the increments evenly and sum to the total variation.
+    #[test]
+    fn windows_split_the_increments_and_sum_to_the_whole() {
+        // 9 samples of one joint, 8 increments of 1, 2, …, 8: two per window.
+        let tau: Vec<f64> = (0..9).map(|k| (k * (k + 1) / 2) as f64).collect();
+        let tv = windowed_variation(&tau, 1);
+        assert_eq!(tv, [vec![3.0], vec![7.0], vec![11.0], vec![15.0]]);
+        assert_eq!(whole_run(&tv), vec![36.0]);
+        // Two joints, row-major; fewer increments than windows.
+        let tv = windowed_variation(&[0.0, 0.0, 1.0, -2.0, 0.0, 0.0], 2);
+        assert_eq!(whole_run(&tv), vec![2.0, 4.0]);
+        assert_eq!(
+            windowed_variation(&[], 3),
+            std::array::from_fn(|_| vec![0.0; 3])
+        );
+    }
+
+    /// What the windows are for: an oscillation that starts late is caught
+    /// in its window, while the whole run's variation stays within the
+    /// whole run's bound.
+    #[test]
+    fn a_late_oscillation_breaks_its_window_but_not_the_whole_run_bound() {
+        let n = 10_001;
+        let ideal: Vec<f64> = (0..n).map(|k| (k as f64 * 1e-3).sin()).collect();
+        // The ideal torque plus a ±1.5 oscillation at 2 Hz from t = 8 s.
+        let actual: Vec<f64> = (0..n)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                let late = if t >= 8.0 {
+                    1.5 * (4.0 * std::f64::consts::PI * t).sin()
+                } else {
+                    0.0
+                };
+                ideal[k] + late
+            })
+            .collect();
+        let (i, a) = (
+            windowed_variation(&ideal, 1),
+            windowed_variation(&actual, 1),
+        );
+        let bound = chatter_bound(&i);
+        assert!(
+            whole_run(&a)[0] <= bound.whole[0],
+            "the whole-run bound admits it"
+        );
+        let broken: Vec<usize> = (0..CHATTER_WINDOWS)
+            .filter(|&w| a[w][0] > bound.windows[w][0])
+            .collect();
+        assert_eq!(
+            broken,
+            vec![3],
+            "only the last window: {a:?} against {bound:?}"
+        );
     }
 
     /// The chatter bound makes a candidate infeasible, naming the joint; an
@@ -721,25 +883,51 @@ mod tests {
     #[test]
     fn a_torque_varying_beyond_the_bound_is_infeasible() {
         let setup = paper(0.05);
-        let ok = candidate(Ok(setup.clone()), "pd", vec![], &[f64::INFINITY; 2]);
+        let open = ChatterBound {
+            whole: vec![f64::INFINITY; 2],
+            windows: vec![vec![f64::INFINITY; 2]; CHATTER_WINDOWS],
+        };
+        let ok = candidate(Ok(setup.clone()), "pd", vec![], &open);
         assert_eq!(ok.failure, None);
         let tv = ok.tau_variation.clone().unwrap();
         assert!(tv.iter().all(|v| *v > 0.0));
-        let tight = [f64::INFINITY, tv[1] * 0.999];
+        let windows = ok.tau_variation_windows.clone().unwrap();
+        for j in 0..2 {
+            approx::assert_relative_eq!(whole_run(&windows)[j], tv[j], max_relative = 1e-12);
+        }
+        let mut tight = open.clone();
+        tight.windows[2][1] = windows[2][1] * 0.999;
         let bad = candidate(Ok(setup.clone()), "pd", vec![], &tight);
         assert!(
             bad.failure
                 .as_deref()
-                .is_some_and(|f| f.contains("joint 2 varies")),
+                .is_some_and(|f| f.contains("joint 2 varies") && f.contains("window 3")),
             "{:?}",
             bad.failure
         );
         assert!(bad.objective().is_infinite());
-        let nan = candidate(Ok(setup), "pd", vec![], &[f64::NAN; 2]);
+        let mut tight = open.clone();
+        tight.whole[0] = tv[0] * 0.999;
+        let bad = candidate(Ok(setup.clone()), "pd", vec![], &tight);
+        assert!(
+            bad.failure
+                .as_deref()
+                .is_some_and(|f| f.contains("joint 1 varies") && f.contains("in all")),
+            "{:?}",
+            bad.failure
+        );
+        let mut nan = open.clone();
+        nan.windows[1][0] = f64::NAN;
+        let nan = candidate(Ok(setup), "pd", vec![], &nan);
         assert!(nan.failure.is_some(), "a NaN bound admits nothing");
+        let b = chatter_bound(&[vec![1.0, 2.0], vec![3.0, 0.5]]);
+        assert_eq!(b.whole, vec![4.0 * CHATTER_FACTOR, 2.5 * CHATTER_FACTOR]);
         assert_eq!(
-            chatter_bound(&[1.0, 2.0]),
-            vec![CHATTER_FACTOR, 2.0 * CHATTER_FACTOR]
+            b.windows,
+            vec![
+                vec![f64::INFINITY; 2],
+                vec![3.0 * CHATTER_FACTOR, 0.5 * CHATTER_FACTOR]
+            ]
         );
     }
 
@@ -753,6 +941,7 @@ mod tests {
             rms_tau: vec![0.5, 0.5],
             limit_hits: vec![0, 0],
             tau_variation: vec![3.0, 4.0],
+            tau_variation_windows: vec![],
             prefix_rmse_q: vec![1e-3, 2e-3],
         };
         let record = ArmsRecord {
@@ -764,6 +953,7 @@ mod tests {
                 dof: 2,
                 torque_limit: vec![],
                 ideal_tau_variation: vec![1.0, 1.0],
+                ideal_tau_variation_windows: vec![],
                 searches: vec![],
                 results: vec![result],
             }],

@@ -600,6 +600,9 @@ fn per_joint_cell(v: &[f64]) -> String {
 /// The largest ratio of a run's torque variation to the ideal torque's, over
 /// the joints, and the joint (`—` when either is missing).
 fn chatter_cell(tv: &[f64], ideal: &[f64]) -> String {
+    if tv.len() != ideal.len() {
+        return "—".to_owned();
+    }
     let worst = tv
         .iter()
         .zip(ideal)
@@ -607,8 +610,36 @@ fn chatter_cell(tv: &[f64], ideal: &[f64]) -> String {
         .map(|(j, (v, i))| (j, v / i))
         .max_by(|x, y| x.1.total_cmp(&y.1));
     match worst {
-        Some((j, r)) if tv.len() == ideal.len() => format!("{r:.1} (joint {})", j + 1),
-        _ => "—".to_owned(),
+        Some((j, r)) => format!("{r:.1} (joint {})", j + 1),
+        None => "—".to_owned(),
+    }
+}
+
+/// The largest ratio per window after the first (the windows the chatter
+/// bound applies to one by one, `arms::ChatterBound`), over the joints, with
+/// the window and joint (`—` when either is missing).
+fn window_chatter_cell(tv: &[Vec<f64>], ideal: &[Vec<f64>]) -> String {
+    if tv.len() != ideal.len()
+        || tv.len() < 2
+        || tv.iter().zip(ideal).any(|(a, b)| a.len() != b.len())
+    {
+        return "—".to_owned();
+    }
+    let worst = tv
+        .iter()
+        .zip(ideal)
+        .enumerate()
+        .skip(1)
+        .flat_map(|(w, (v, i))| {
+            v.iter()
+                .zip(i)
+                .enumerate()
+                .map(move |(j, (v, i))| (w, j, v / i))
+        })
+        .max_by(|x, y| x.2.total_cmp(&y.2));
+    match worst {
+        Some((w, j, r)) => format!("{r:.1} (joint {}, window {})", j + 1, w + 1),
+        None => "—".to_owned(),
     }
 }
 
@@ -657,6 +688,7 @@ fn arms(
                 crate::format::joined(&r.rms_tau, " / ", |v| format!("{v:.1}")),
                 r.limit_hits.iter().sum::<usize>().to_string(),
                 chatter_cell(&r.tau_variation, &a.ideal_tau_variation),
+                window_chatter_cell(&r.tau_variation_windows, &a.ideal_tau_variation_windows),
                 tuned,
             ]);
         }
@@ -669,6 +701,7 @@ fn arms(
                 "RMS τ per joint (N·m)",
                 "torque-limit hits (samples)",
                 "max_j TV(τ_j) ÷ TV(τ*_j)",
+                "max_(j, w ≥ 2) TV_w(τ_j) ÷ TV_w(τ*_j)",
                 "tuned candidate",
             ]),
             rows,
@@ -697,12 +730,15 @@ fn arms(
                 "On the {}, {} has the lowest Σ RMSE of the four schemes{versus_pd}; the torque limit is \
                  {} N·m. TV(τ*) per joint, the total variation of the exact inverse-dynamics \
                  torque along the reference (what a perfect tracker applies), is {} N·m; a \
-                 tuned candidate's torque may vary by at most {} times as much on every joint.",
+                 tuned candidate's torque may vary by at most {} times as much on every joint, \
+                 over the whole run and, in each of the {} windows TV_w after the first, over \
+                 that window.",
                 a.label,
                 crate::arms::label_of(&best.controller),
                 torque_cell(&a.torque_limit),
                 crate::format::joined(&a.ideal_tau_variation, " / ", |v| format!("{v:.3}")),
-                crate::arms::CHATTER_FACTOR
+                crate::arms::CHATTER_FACTOR,
+                crate::arms::CHATTER_WINDOWS
             )));
         }
     }
@@ -729,9 +765,11 @@ fn arms(
          the sign term `u_R = −μ sgn(α)` and small errors, `α` changes sign at almost every \
          sample and the torque switches by `2μ` (0.6 N·m at the scenarios' `μ = 0.3`, a total \
          variation near 6 000 N·m over the run against 0.5–180 N·m for `τ*`), and RMSE does \
-         not show it. {uses} Total variation does not catch a slow, small oscillation: read \
-         the torque figures with the table (`docs/robots.md` names the one tuning that \
-         oscillates). The two baselines run as shipped, with the sign term: PD's errors keep \
+         not show it. {uses} The window column is what catches an oscillation that starts \
+         late, which the whole run's sum dilutes; the first window, the start-up (every \
+         controller raises its torque from τ(0) to carry the arm), is left to the whole-run \
+         bound. Read the torque figures with the table (`docs/robots.md` says what small \
+         ringing remains). The two baselines run as shipped, with the sign term: PD's errors keep \
          `α` of one sign, computed torque's do not, hence its ratio."
     )));
     for (caption, path, svg) in figures {
