@@ -1127,6 +1127,53 @@ mod tests {
         assert_ne!(fused.approximator().params(), &theta0[..], "{options:?}");
     }
 
+    /// The fused step with a width floor at the smallest initial width: it
+    /// binds (some width ends on it) and the step stays the unfused one.
+    fn fused_matches_unfused_at_the_floor<A: Approximator + Clone>(
+        approx: A,
+        input: InputVector,
+        rates: &LearningRates,
+    ) {
+        let Some(w) = approx.group(fcmac::ParamKind::Widths) else {
+            return;
+        };
+        let floor = approx.params()[w.clone()]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let options = AdaptOptions {
+            width_floor: Some(floor),
+            ..AdaptOptions::default()
+        };
+        fused_matches_unfused(approx.clone(), input, rates, &options);
+        let mk = |options| {
+            NeuralController::new(
+                approx.clone(),
+                input,
+                Gains::paper(),
+                rates.clone(),
+                options,
+            )
+            .unwrap()
+        };
+        let (mut floored, mut free) = (mk(options), mk(AdaptOptions::default()));
+        for k in 0..300 {
+            drive(&mut floored, k);
+            drive(&mut free, k);
+            let p = &floored.approximator().params()[w.clone()];
+            assert!(p.iter().all(|&v| v >= floor));
+        }
+        let (a, b) = (
+            &floored.approximator().params()[w.clone()],
+            &free.approximator().params()[w.clone()],
+        );
+        assert!(
+            b.iter().any(|&v| v < floor),
+            "without it a width goes below"
+        );
+        assert!(a.contains(&floor), "with it that width is held on it");
+    }
+
     #[test]
     fn fused_step_is_the_unfused_step_bit_for_bit() {
         use fcmac::{Cmac, CmacSpec, Rbf, RbfCentres, RbfSpec, RecurrentCmac, RecurrentCmacSpec};
@@ -1208,6 +1255,51 @@ mod tests {
             fused_matches_unfused(rbf(true), InputVector::State, &rbf_rates, o);
             fused_matches_unfused(rbf(false), InputVector::State, &rbf_rates, o);
         }
+        // Slow consequents, started negative: the widths' gradient keeps the
+        // sign `α` gives it and some widths shrink onto the floor (fast
+        // consequents align `w` with `α` and every width grows).
+        let neg = Init::Constant { value: -0.3 };
+        let slow = LearningRates::ratfc(1e-3, 0.5, 50.0);
+        let slow_rc = LearningRates::rcmac(1e-3, 0.5, 50.0, 0.8);
+        let tsk = |consequent| {
+            Tfcmac::from_spec(&TfcmacSpec {
+                ranges: ranges(10),
+                layers: 2,
+                blocks: 3,
+                n_outputs: 2,
+                width_scale: 2.0,
+                consequent,
+                init: neg,
+            })
+            .unwrap()
+        };
+        let cmac_neg = Cmac::from_spec(&CmacSpec {
+            ranges: ranges(10),
+            layers: 2,
+            blocks: 3,
+            n_outputs: 2,
+            width_scale: 2.0,
+            init: neg,
+        })
+        .unwrap();
+        let rcmac_neg = RecurrentCmac::from_spec(&RecurrentCmacSpec {
+            ranges: ranges(4),
+            layers: 2,
+            blocks: 3,
+            n_outputs: 2,
+            width_scale: 2.0,
+            init: neg,
+            recurrent_init: init,
+        })
+        .unwrap();
+        fused_matches_unfused_at_the_floor(
+            tsk(ConsequentForm::PaperLinear),
+            InputVector::Lewis,
+            &slow,
+        );
+        fused_matches_unfused_at_the_floor(tsk(ConsequentForm::Affine), InputVector::Lewis, &slow);
+        fused_matches_unfused_at_the_floor(cmac_neg, InputVector::Lewis, &slow);
+        fused_matches_unfused_at_the_floor(rcmac_neg, InputVector::State, &slow_rc);
     }
 
     /// The fused kernel applies the step when nothing can fail, and declines

@@ -121,6 +121,9 @@ pub struct ApproxWorkspace {
     cand_inv: Vec<f64>,
     /// Per-rule VJP scale 2 g_l r_l.
     gs: Vec<f64>,
+    /// `gs_l F_il`, rule-major (the fused step's common factor of the means,
+    /// widths and recurrent gradients).
+    sf: Vec<f64>,
     /// The X of the last `forward` (valid while `fwd` is).
     x: Vec<f64>,
     /// The network state (`Core::state`) whose `forward(x)` `f`, `r` and
@@ -166,6 +169,7 @@ impl ApproxWorkspace {
             cand: vec![0.0; n_theta],
             cand_inv: Vec::new(),
             gs: Vec::new(),
+            sf: Vec::new(),
             x: Vec::new(),
             fwd: NO_STAMP,
             w: Vec::new(),
@@ -465,6 +469,7 @@ impl Core {
             cand: vec![0.0; n_theta],
             cand_inv: vec![0.0; n_cand_inv],
             gs: vec![0.0; n_l],
+            sf: vec![0.0; n_l * n_i],
             x: vec![0.0; n_i],
             fwd: NO_STAMP,
             w: vec![0.0; n_o * n_l],
@@ -971,14 +976,14 @@ impl Core {
                 c,
                 rule,
                 |t, s| (t + s) - t,
-                move |t, s| (t + s).max(f) - t,
+                move |t, s| Self::above(t + s, f) - t,
             ),
             (Some(b), Some(f)) => self.fused_pass(
                 ws,
                 c,
                 rule,
                 move |t, s| (t + s).clamp(-b, b) - t,
-                move |t, s| (t + s).clamp(-b, b).max(f) - t,
+                move |t, s| Self::above((t + s).clamp(-b, b), f) - t,
             ),
         };
         let Some(sq) = ok else {
@@ -991,6 +996,16 @@ impl Core {
         self.sq_norm = sq;
         self.invalidate();
         Ok(true)
+    }
+
+    /// `max(u, f)` of the unfused projection wherever the fused pass keeps
+    /// its result: the two differ only when `u` or `f` is NaN or both are
+    /// zeros, and then the width is NaN or not positive, which the pass
+    /// flags (`bad`), so the unfused path runs. One `maxpd`, where
+    /// `f64::max`'s NaN rule takes five instructions.
+    #[inline(always)]
+    fn above(u: f64, f: f64) -> f64 {
+        if u > f { u } else { f }
     }
 
     /// The pass of [`Core::adapt_fused`]: the candidate θ into `ws.cand`
@@ -1029,19 +1044,36 @@ impl Core {
                 .chunks_exact_mut(n_l * n_t)
                 .zip(th_c.chunks_exact(n_l * n_t))
                 .zip(c);
-            for ((out_o, th_o), &co) in outputs {
-                let blocks = out_o
-                    .chunks_exact_mut(n_t)
-                    .zip(th_o.chunks_exact(n_t))
-                    .zip(r.iter().zip(gamma));
-                for ((out, th), (&rl, &gl)) in blocks {
-                    let cr = co * rl;
-                    bad |= !(cr.abs() * phi_max).is_finite();
-                    let gain = scale_c * gl;
-                    for ((out, &t), &ph) in out.iter_mut().zip(th).zip(phi) {
+            if n_t == 1 {
+                // One term (constant consequents): the same operations as
+                // below, as one loop over the rules of each output.
+                let ph = phi[0];
+                for ((out_o, th_o), &co) in outputs {
+                    let rules = out_o.iter_mut().zip(th_o).zip(r.iter().zip(gamma));
+                    for ((out, &t), (&rl, &gl)) in rules {
+                        let cr = co * rl;
+                        bad |= !(cr.abs() * phi_max).is_finite();
+                        let gain = scale_c * gl;
                         let d = cr * ph;
                         let s = proj(t, gain * (d - lk * t));
                         *out = t + s;
+                    }
+                }
+            } else {
+                for ((out_o, th_o), &co) in outputs {
+                    let blocks = out_o
+                        .chunks_exact_mut(n_t)
+                        .zip(th_o.chunks_exact(n_t))
+                        .zip(r.iter().zip(gamma));
+                    for ((out, th), (&rl, &gl)) in blocks {
+                        let cr = co * rl;
+                        bad |= !(cr.abs() * phi_max).is_finite();
+                        let gain = scale_c * gl;
+                        for ((out, &t), &ph) in out.iter_mut().zip(th).zip(phi) {
+                            let d = cr * ph;
+                            let s = proj(t, gain * (d - lk * t));
+                            *out = t + s;
+                        }
                     }
                 }
             }
@@ -1071,25 +1103,31 @@ impl Core {
                 rule.scale * rule.widths,
                 rule.scale * rule.recurrent,
             );
-            let f_all = &ws.f[..n_mem];
+            // sf = gs_l F_il: the first product of every gradient below
+            // (`(−gs_l) F_il` is `−sf` exactly), so that the three groups
+            // run as flat loops over all rules.
             let q_all = &self.inv_w[..n_mem];
-            let gs = &ws.gs[..n_l];
+            let sf = &mut ws.sf[..n_mem];
+            for ((row, fr), &sl) in sf
+                .chunks_exact_mut(n_i)
+                .zip(ws.f[..n_mem].chunks_exact(n_i))
+                .zip(&ws.gs[..n_l])
+            {
+                for (o, &f) in row.iter_mut().zip(fr) {
+                    *o = sl * f;
+                }
+            }
+            let sf = &ws.sf[..n_mem];
+            let f_all = &ws.f[..n_mem];
             if has_m {
                 let (th, out) = (
                     &theta[start..start + n_mem],
                     &mut cand[start..start + n_mem],
                 );
-                let rows = out
-                    .chunks_exact_mut(n_i)
-                    .zip(th.chunks_exact(n_i))
-                    .zip(f_all.chunks_exact(n_i).zip(q_all.chunks_exact(n_i)))
-                    .zip(gs);
-                for (((out, th), (fr, qr)), &sl) in rows {
-                    for (((o, &t), &f), &q) in out.iter_mut().zip(th).zip(fr).zip(qr) {
-                        let d = (sl * f) * q;
-                        bad |= !d.is_finite();
-                        *o = t + proj(t, gain_m * d);
-                    }
+                for (((o, &t), &s), &q) in out.iter_mut().zip(th).zip(sf).zip(q_all) {
+                    let d = s * q;
+                    bad |= !d.is_finite();
+                    *o = t + proj(t, gain_m * d);
                 }
                 start += n_mem;
             }
@@ -1099,23 +1137,20 @@ impl Core {
                     &mut cand[start..start + n_mem],
                 );
                 let inv = &mut ws.cand_inv[..n_mem];
-                let rows = out
-                    .chunks_exact_mut(n_i)
-                    .zip(inv.chunks_exact_mut(n_i))
-                    .zip(th.chunks_exact(n_i))
-                    .zip(f_all.chunks_exact(n_i).zip(q_all.chunks_exact(n_i)))
-                    .zip(gs);
-                for ((((out, inv), th), (fr, qr)), &sl) in rows {
-                    let entries = out.iter_mut().zip(inv).zip(th).zip(fr).zip(qr);
-                    for ((((o, qo), &t), &f), &q) in entries {
-                        let d = ((sl * f) * f) * q;
-                        bad |= !d.is_finite();
-                        let v = t + proj_w(t, gain_v * d);
-                        // Not positive, or NaN (as `apply_step`).
-                        bad |= v.is_nan() | (v <= 0.0);
-                        *o = v;
-                        *qo = 1.0 / v;
-                    }
+                let entries = out
+                    .iter_mut()
+                    .zip(inv.iter_mut())
+                    .zip(th)
+                    .zip(sf.iter().zip(f_all))
+                    .zip(q_all);
+                for ((((o, qo), &t), (&s, &f)), &q) in entries {
+                    let d = (s * f) * q;
+                    bad |= !d.is_finite();
+                    let v = t + proj_w(t, gain_v * d);
+                    // Not positive, or NaN (as `apply_step`).
+                    bad |= v.is_nan() | (v <= 0.0);
+                    *o = v;
+                    *qo = 1.0 / v;
                 }
                 start += n_mem;
             }
@@ -1125,20 +1160,11 @@ impl Core {
                     &mut cand[start..start + n_mem],
                 );
                 let prev = &self.memory[..n_mem];
-                for l in 0..n_l {
-                    let sl = gs[l];
-                    let span = l * n_i..(l + 1) * n_i;
-                    for ((((o, &t), &f), &q), &m) in out[span.clone()]
-                        .iter_mut()
-                        .zip(&th[span.clone()])
-                        .zip(&f_all[span.clone()])
-                        .zip(&q_all[span.clone()])
-                        .zip(&prev[span])
-                    {
-                        let d = -sl * f * q * m;
-                        bad |= !d.is_finite();
-                        *o = t + proj(t, gain_r * (d - lk * t));
-                    }
+                let entries = out.iter_mut().zip(th).zip(sf).zip(q_all).zip(prev);
+                for ((((o, &t), &s), &q), &m) in entries {
+                    let d = -s * q * m;
+                    bad |= !d.is_finite();
+                    *o = t + proj(t, gain_r * (d - lk * t));
                 }
                 start += n_mem;
             }
