@@ -10,11 +10,57 @@
 //! [`SerialChain`](crate::SerialChain) overrides them with its `O(n)`
 //! recursions (CRBA, RNEA, passivity RNEA).
 
-use nalgebra::{Cholesky, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
 use crate::{
     Coriolis, DynamicsError, Friction, Gravity, Inertia, Model, RigidBody, check_len, check_vector,
 };
+
+/// Runs `$body` (a closure-like `|n| expr`) with `n` a compile-time
+/// constant for 1 to 8 joints, so that the loops in it unroll, and with `n`
+/// as is beyond (the same expression either way, hence the same bits).
+macro_rules! with_dof {
+    ($n:expr, |$v:ident| $body:expr) => {
+        match $n {
+            1 => {
+                let $v = 1;
+                $body
+            }
+            2 => {
+                let $v = 2;
+                $body
+            }
+            3 => {
+                let $v = 3;
+                $body
+            }
+            4 => {
+                let $v = 4;
+                $body
+            }
+            5 => {
+                let $v = 5;
+                $body
+            }
+            6 => {
+                let $v = 6;
+                $body
+            }
+            7 => {
+                let $v = 7;
+                $body
+            }
+            8 => {
+                let $v = 8;
+                $body
+            }
+            other => {
+                let $v = other;
+                $body
+            }
+        }
+    };
+}
 
 /// Smallest admissible Cholesky pivot `L_jj²` relative to the largest diagonal
 /// entry of `M`; below it `M` is treated as singular.
@@ -37,6 +83,107 @@ pub enum CholeskyBackend {
     /// [`FAER_MIN_DOF`] joints). Needs the `faer` feature.
     #[cfg(feature = "faer")]
     Faer,
+}
+
+/// `nalgebra::Cholesky::new` of the symmetric `n × n` matrix in the
+/// column-major buffer `a`, with every entry's operations in its order, so
+/// that the factor is the same bits: `a_ij ← (−L_jk) L_ik + a_ij` for
+/// `k = 0, 1, …, j − 1` (its `axpy`, column by column there, entry by entry
+/// here: each entry sees the same sequence; `x + y` and `y + x` are the same
+/// bits), then `L_jj = √a_jj` and
+/// `L_ij = a_ij / L_jj` for `i > j`. Like nalgebra it reads and writes only
+/// the lower triangle. `false` (the buffer then partly factorised) where
+/// nalgebra refuses: a diagonal that is zero, negative or NaN.
+///
+/// Up to eight joints the size is a constant of the compiled loop
+/// ([`with_dof`]), which unrolls it: at `n = 7` the loops are a few steps
+/// each, and their set-up, not the arithmetic, was the cost.
+pub(crate) fn cholesky_in_place(n: usize, a: &mut [f64]) -> bool {
+    with_dof!(n, |n| cholesky_body(n, a))
+}
+
+/// The body of [`cholesky_in_place`] (inlined with `n` constant where
+/// [`with_dof`] gives it).
+#[inline(always)]
+fn cholesky_body(n: usize, a: &mut [f64]) -> bool {
+    let a = &mut a[..n * n];
+    for j in 0..n {
+        let mut diag = a[j * n + j];
+        for k in 0..j {
+            let l_jk = a[k * n + j];
+            diag += -l_jk * l_jk;
+        }
+        // `Cholesky::new`: zero, or no square root (negative, NaN).
+        if diag <= 0.0 || diag.is_nan() {
+            return false;
+        }
+        let denom = diag.sqrt();
+        a[j * n + j] = denom;
+        for i in j + 1..n {
+            let mut v = a[j * n + i];
+            for k in 0..j {
+                v += -a[k * n + j] * a[k * n + i];
+            }
+            a[j * n + i] = v / denom;
+        }
+    }
+    true
+}
+
+/// `nalgebra::Cholesky::solve_mut` with the factor of [`cholesky_in_place`]
+/// (column-major, lower triangle), every entry's operations in its order:
+/// `L y = b` (`y_r = ((−y_i) L_ri + ⋯ + b_r) / L_rr` over `i < r` in
+/// increasing order, its column `axpy`s entry by entry), then `Lᵀ x = y`
+/// from the last row (`x_i = (y_i − L_(i+1.., i) · x_(i+1..)) / L_ii`, the
+/// dot product in nalgebra's order, [`nalgebra_dot`]).
+pub(crate) fn cholesky_solve_in_place(n: usize, l: &[f64], b: &mut [f64]) {
+    with_dof!(n, |n| solve_body(n, l, b))
+}
+
+/// The body of [`cholesky_solve_in_place`].
+#[inline(always)]
+fn solve_body(n: usize, l: &[f64], b: &mut [f64]) {
+    let (l, b) = (&l[..n * n], &mut b[..n]);
+    for r in 0..n {
+        let mut v = b[r];
+        for i in 0..r {
+            v += -b[i] * l[i * n + r];
+        }
+        b[r] = v / l[r * n + r];
+    }
+    for i in (0..n).rev() {
+        let col = &l[i * n..(i + 1) * n];
+        let dot = nalgebra_dot(&col[i + 1..], &b[i + 1..]);
+        b[i] = (b[i] - dot) / col[i];
+    }
+}
+
+/// The dot product of two equally long slices in the order of nalgebra's
+/// `dot` for dynamically sized vectors (`Matrix::dotx`): eight lanes over
+/// whole chunks of eight, summed pairwise into a zero, then the rest one by
+/// one.
+#[inline(always)]
+fn nalgebra_dot(x: &[f64], y: &[f64]) -> f64 {
+    let mut res = 0.0;
+    let whole = x.len() / 8 * 8;
+    if whole > 0 {
+        let mut acc = [0.0f64; 8];
+        for (cx, cy) in x[..whole].chunks_exact(8).zip(y[..whole].chunks_exact(8)) {
+            for k in 0..8 {
+                acc[k] += cx[k] * cy[k];
+            }
+        }
+        res += acc[0] + acc[4];
+        res += acc[1] + acc[5];
+        res += acc[2] + acc[6];
+        res += acc[3] + acc[7];
+    }
+    // (Without a whole chunk the lanes are zeros, and `0 + (0 + 0)` leaves
+    // `res` at `+0`.)
+    for k in whole..x.len() {
+        res += x[k] * y[k];
+    }
+    res
 }
 
 /// Scratch memory for [`forward_dynamics_into`], [`inverse_dynamics_into`] and
@@ -117,23 +264,10 @@ impl DenseScratch {
         #[cfg(not(feature = "faer"))]
         let solved_by_faer = false;
         if !solved_by_faer {
-            // `Cholesky::new` consumes its matrix and factorises in place;
-            // `unpack_dirty` hands the buffer back, so that the workspace keeps its
-            // allocation.
-            let m = std::mem::replace(&mut self.m, DMatrix::zeros(0, 0));
-            let Some(chol) = Cholesky::new(m) else {
-                // Error path only: the consumed buffer is re-allocated.
-                self.m = DMatrix::zeros(n, n);
-                return Err(DynamicsError::SingularInertia);
-            };
-            let singular = is_singular(chol.l_dirty());
-            if !singular {
-                chol.solve_mut(&mut self.rhs);
-            }
-            self.m = chol.unpack_dirty();
-            if singular {
+            if !cholesky_in_place(n, self.m.as_mut_slice()) || is_singular(&self.m) {
                 return Err(DynamicsError::SingularInertia);
             }
+            cholesky_solve_in_place(n, self.m.as_slice(), self.rhs.as_mut_slice());
         }
         for (a, r) in qdd.iter_mut().zip(self.rhs.iter()) {
             *a = *r;
@@ -575,4 +709,91 @@ where
         out[i] = acc;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Cholesky;
+    use proptest::prelude::*;
+
+    /// nalgebra's factor and solution, or `None` where it refuses.
+    fn nalgebra_solve(m: &DMatrix<f64>, b: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+        let chol = Cholesky::new(m.clone())?;
+        let mut x = DVector::from_column_slice(b);
+        chol.solve_mut(&mut x);
+        Some((
+            chol.unpack_dirty().as_slice().to_vec(),
+            x.as_slice().to_vec(),
+        ))
+    }
+
+    fn ours(m: &DMatrix<f64>, b: &[f64]) -> Option<(Vec<f64>, Vec<f64>)> {
+        let n = m.nrows();
+        let mut a = m.as_slice().to_vec();
+        if !cholesky_in_place(n, &mut a) {
+            return None;
+        }
+        let mut x = b.to_vec();
+        cholesky_solve_in_place(n, &a, &mut x);
+        Some((a, x))
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// `A Aᵀ + d I`, with the entries of `A` that `zeros` marks set to zero
+    /// of either sign (so that products and sums meet signed zeros).
+    fn spd(n: usize, a: &[f64], zeros: &[i8], d: f64) -> DMatrix<f64> {
+        let a = DMatrix::from_fn(n, n, |i, j| match zeros[i * n + j] {
+            1 => 0.0,
+            -1 => -0.0,
+            _ => a[i * n + j],
+        });
+        &a * a.transpose() + DMatrix::identity(n, n) * d
+    }
+
+    proptest! {
+        /// The factor (lower triangle and the untouched upper one) and the
+        /// solution are nalgebra's, bit for bit, from 1 to 12 joints (past
+        /// the eight lanes of its dot product), including diagonals that are
+        /// refused (`d < 0` makes some `M` indefinite).
+        #[test]
+        fn the_in_place_cholesky_is_nalgebras_bit_for_bit(
+            n in 1usize..=12,
+            a in proptest::collection::vec(-3.0f64..3.0, 144),
+            zeros in proptest::collection::vec(prop_oneof![Just(0i8), Just(0), Just(1), Just(-1)], 144),
+            b in proptest::collection::vec(-10.0f64..10.0, 12),
+            d in -0.5f64..2.0,
+        ) {
+            let m = spd(n, &a, &zeros, d);
+            let (want, got) = (nalgebra_solve(&m, &b[..n]), ours(&m, &b[..n]));
+            prop_assert_eq!(want.is_some(), got.is_some());
+            if let (Some((lw, xw)), Some((lg, xg))) = (want, got) {
+                prop_assert_eq!(bits(&lw), bits(&lg));
+                prop_assert_eq!(bits(&xw), bits(&xg));
+            }
+        }
+    }
+
+    #[test]
+    fn zero_negative_and_nan_diagonals_are_refused_as_nalgebra_refuses_them() {
+        for d in [0.0, -0.0, -1.0, f64::NAN] {
+            let m = DMatrix::from_row_slice(2, 2, &[4.0, 2.0, 2.0, 1.0 + d]);
+            // [4 2; 2 1] is singular: the second pivot is 1 + d − 1 = d.
+            assert_eq!(
+                ours(&m, &[1.0, 1.0]).is_some(),
+                nalgebra_solve(&m, &[1.0, 1.0]).is_some()
+            );
+            assert!(ours(&m, &[1.0, 1.0]).is_none(), "{d}");
+        }
+        // A signed zero in the rhs and the factor: the dot product's leading
+        // `0 +` makes `−0` products `+0`, as in nalgebra.
+        let m = DMatrix::from_row_slice(3, 3, &[1.0, -0.0, 0.0, -0.0, 1.0, -0.0, 0.0, -0.0, 1.0]);
+        let b = [-0.0, 0.0, -0.0];
+        let (want, got) = (nalgebra_solve(&m, &b).unwrap(), ours(&m, &b).unwrap());
+        assert_eq!(bits(&want.1), bits(&got.1));
+        assert_eq!(bits(&want.0), bits(&got.0));
+    }
 }
