@@ -10,11 +10,17 @@
 //! [`SerialChain`](crate::SerialChain) overrides them with its `O(n)`
 //! recursions (CRBA, RNEA, passivity RNEA).
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Cholesky, DMatrix, DVector};
 
 use crate::{
     Coriolis, DynamicsError, Friction, Gravity, Inertia, Model, RigidBody, check_len, check_vector,
 };
+
+/// Up to how many joints forward dynamics solves by [`cholesky_in_place`]
+/// and [`cholesky_solve_in_place`] with the size a compile-time constant
+/// (unrolled); beyond it by `nalgebra::Cholesky` itself, whose loops the
+/// `solve` bench measures against faer. The same bits either way.
+pub(crate) const UNROLLED_MAX_DOF: usize = 8;
 
 /// Runs `$body` (a closure-like `|n| expr`) with `n` a compile-time
 /// constant for 1 to 8 joints, so that the loops in it unroll, and with `n`
@@ -77,7 +83,8 @@ pub const FAER_MIN_DOF: usize = 50;
 #[non_exhaustive]
 pub enum CholeskyBackend {
     /// `nalgebra::Cholesky` (faster below [`FAER_MIN_DOF`] joints; the only
-    /// backend without the `faer` feature).
+    /// backend without the `faer` feature). Up to 8 joints its operations
+    /// run in this crate's unrolled copy of them, the same bits.
     Nalgebra,
     /// `faer`'s in-place `LLᵀ` with a preallocated `MemBuffer` (faster from
     /// [`FAER_MIN_DOF`] joints). Needs the `faer` feature.
@@ -263,11 +270,29 @@ impl DenseScratch {
         };
         #[cfg(not(feature = "faer"))]
         let solved_by_faer = false;
-        if !solved_by_faer {
+        if !solved_by_faer && n <= UNROLLED_MAX_DOF {
             if !cholesky_in_place(n, self.m.as_mut_slice()) || is_singular(&self.m) {
                 return Err(DynamicsError::SingularInertia);
             }
             cholesky_solve_in_place(n, self.m.as_slice(), self.rhs.as_mut_slice());
+        } else if !solved_by_faer {
+            // `Cholesky::new` consumes its matrix and factorises in place;
+            // `unpack_dirty` hands the buffer back, so that the workspace keeps its
+            // allocation.
+            let m = std::mem::replace(&mut self.m, DMatrix::zeros(0, 0));
+            let Some(chol) = Cholesky::new(m) else {
+                // Error path only: the consumed buffer is re-allocated.
+                self.m = DMatrix::zeros(n, n);
+                return Err(DynamicsError::SingularInertia);
+            };
+            let singular = is_singular(chol.l_dirty());
+            if !singular {
+                chol.solve_mut(&mut self.rhs);
+            }
+            self.m = chol.unpack_dirty();
+            if singular {
+                return Err(DynamicsError::SingularInertia);
+            }
         }
         for (a, r) in qdd.iter_mut().zip(self.rhs.iter()) {
             *a = *r;
@@ -714,7 +739,6 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Cholesky;
     use proptest::prelude::*;
 
     /// nalgebra's factor and solution, or `None` where it refuses.
