@@ -3,11 +3,11 @@
 //! search for each scheme, recorded for the report.
 //!
 //! **Search.** For each arm and each of RBF, CMAC, RCMAC and TFCMAC: the
-//! free parameters of the nominal search (`Setup::free_parameters`: rates,
-//! widths, layers and blocks or centres) except the NN input, whose input
-//! box on an arm is derived from that arm's reference by the rule in the
-//! arm scenario's header (the paper arm's boxes do not apply), plus the
-//! robust modifications the robust tune offers (`Setup::free_parameters_for`
+//! free parameters of the nominal search (`Setup::free_parameters`: the NN
+//! input, rates, widths, layers and blocks or centres), with each input's box
+//! the one the arm scenario holds for it ([`input_box`]: derived from that
+//! arm's reference by the rule in the scenario's header; the paper arm's
+//! boxes do not apply), plus the robust modifications the robust tune offers (`Setup::free_parameters_for`
 //! with `robust`: the sign term or a boundary layer and its width, σ- or
 //! e-modification and its gain, a parameter bound); the same deterministic
 //! design (`tune::design`: the scenario's point, then a Halton sequence) and
@@ -299,11 +299,32 @@ fn evaluate(setup: &Setup, controller: &str) -> Result<ArmResult, Error> {
     })
 }
 
-/// The search axes of `controller` on an arm: the nominal search's without
-/// the NN input (module docs), with the index of the input axis dropped.
+/// The input box of `x` on the arm of `base`: the ranges of the first
+/// controller of the scenario whose input is `x` (the arm scenarios derive
+/// every controller's box from the reference by the rule in their header, so
+/// any controller with that input holds it); `None` when none has it.
+pub(crate) fn input_box(base: &Setup, x: adaptive_control::InputVector) -> Option<Vec<[f64; 2]>> {
+    base.scenario()
+        .controllers
+        .iter()
+        .filter(|c| c.input.unwrap_or_default() == x)
+        .find_map(|c| c.approximator.as_ref().map(|a| a.ranges().to_vec()))
+}
+
+/// The search axes of `controller` on an arm and its shipped point: the
+/// nominal search's with the robust modifications (module docs). The NN
+/// input is one of them when the scenario holds a box for every input
+/// ([`input_box`]); otherwise it is left out, and `Some(k)` names its index
+/// in the full point (with the shipped value there).
 fn arm_axes(base: &Setup, controller: &str) -> (Vec<Axis>, Vec<f64>, Vec<f64>, Option<usize>) {
     let (axes, start) = base.free_parameters_for(controller, true);
-    let input = axes.iter().position(|a| a.name == crate::setup::INPUT_AXIS);
+    let boxes = crate::setup::INPUTS
+        .iter()
+        .all(|(x, _)| input_box(base, *x).is_some());
+    let input = axes
+        .iter()
+        .position(|a| a.name == crate::setup::INPUT_AXIS)
+        .filter(|_| !boxes);
     let (kept, kept_start): (Vec<Axis>, Vec<f64>) = axes
         .into_iter()
         .zip(start.iter().copied())
@@ -314,10 +335,11 @@ fn arm_axes(base: &Setup, controller: &str) -> (Vec<Axis>, Vec<f64>, Vec<f64>, O
     (kept, kept_start, start, input)
 }
 
-/// The arm scenario with `controller`'s searched values set: the full
-/// point is the search's values with the shipped input put back, and the
-/// input and its ranges are restored from `base` (the nominal search derives
-/// ranges for the paper arm).
+/// The arm scenario with `controller`'s searched values set. The full point
+/// is the search's values, with the shipped input put back when the input is
+/// not searched (`input`, [`arm_axes`]); the input box is the arm's for the
+/// input the point names ([`input_box`]; the nominal search derives boxes for
+/// the paper arm), and the shipped box when the input is not searched.
 fn with_values(
     base: &Setup,
     controller: &str,
@@ -333,9 +355,15 @@ fn with_values(
     base.with_free_parameters_for(controller, &full, true)?
         .edited(|s| {
             if let Some(c) = s.controllers.iter_mut().find(|c| c.name == controller) {
-                c.input = shipped.input;
-                if let (Some(a), Some(b)) = (&mut c.approximator, &shipped.approximator) {
-                    *a.ranges_mut() = b.ranges().to_vec();
+                let ranges = match input {
+                    Some(_) => {
+                        c.input = shipped.input;
+                        shipped.approximator.as_ref().map(|a| a.ranges().to_vec())
+                    }
+                    None => input_box(base, c.input.unwrap_or_default()),
+                };
+                if let (Some(a), Some(r)) = (&mut c.approximator, ranges) {
+                    *a.ranges_mut() = r;
                 }
             }
         })
@@ -971,32 +999,67 @@ mod tests {
     }
 
     #[test]
-    fn arm_axes_leave_the_input_out_and_put_it_back() {
+    fn arm_axes_search_the_input_with_the_arms_own_boxes() {
+        use adaptive_control::InputVector;
         let root = crate::project_root();
         let base = Setup::load_file(&root.join(scenario("ur5"))).unwrap();
         let (axes, start, full, input) = arm_axes(&base, "tfcmac");
-        assert!(axes.iter().all(|a| a.name != crate::setup::INPUT_AXIS));
-        assert!(input.is_some());
+        let k = axes
+            .iter()
+            .position(|a| a.name == crate::setup::INPUT_AXIS)
+            .expect("the input is searched");
+        assert_eq!(input, None);
+        assert_eq!(axes.len(), full.len());
         // The robust modifications are searched too.
         assert!(axes.iter().any(|a| a.name == crate::setup::ROBUST_AXIS));
-        assert_eq!(axes.len() + usize::from(input.is_some()), full.len());
         // The shipped point is the shipped scenario, ranges included.
         let same = with_values(&base, "tfcmac", &start, &full, input).unwrap();
         assert_eq!(
             same.scenario().controller("tfcmac").unwrap(),
             base.scenario().controller("tfcmac").unwrap()
         );
-        // Another point changes the rates but never the input box.
-        let other: Vec<f64> = axes.iter().map(|a| a.lo).collect();
+        // The other input: the box the scenario holds for it (the RBF's,
+        // whose input is the state), 14 entries instead of 30.
+        let shipped = base.scenario().controller("tfcmac").unwrap();
+        assert_eq!(shipped.input.unwrap_or_default(), InputVector::Lewis);
+        let state = crate::setup::INPUTS
+            .iter()
+            .position(|(x, _)| *x == InputVector::State)
+            .unwrap() as f64;
+        let mut other = start.clone();
+        other[k] = state;
         let moved = with_values(&base, "tfcmac", &other, &full, input).unwrap();
-        let (a, b) = (
-            moved.scenario().controller("tfcmac").unwrap(),
-            base.scenario().controller("tfcmac").unwrap(),
+        let c = moved.scenario().controller("tfcmac").unwrap();
+        assert_eq!(c.input, Some(InputVector::State));
+        let rbf = base.scenario().controller("rbf").unwrap();
+        assert_eq!(rbf.input, Some(InputVector::State));
+        assert_eq!(
+            c.approximator.as_ref().unwrap().ranges(),
+            rbf.approximator.as_ref().unwrap().ranges()
         );
+        assert_eq!(c.approximator.as_ref().unwrap().ranges().len(), 2 * 6);
+        // Another point changes the rates but keeps the box of its input.
+        let low: Vec<f64> = axes
+            .iter()
+            .enumerate()
+            .map(|(j, a)| if j == k { start[k] } else { a.lo })
+            .collect();
+        let moved = with_values(&base, "tfcmac", &low, &full, input).unwrap();
+        let (a, b) = (moved.scenario().controller("tfcmac").unwrap(), shipped);
         assert_ne!(a, b);
         assert_eq!(
             a.approximator.as_ref().unwrap().ranges(),
             b.approximator.as_ref().unwrap().ranges()
         );
+        // Without a box for some input, the input is not searched.
+        let lewis_only = base
+            .edited(|s| {
+                s.controllers
+                    .retain(|c| c.input.unwrap_or_default() == InputVector::Lewis)
+            })
+            .unwrap();
+        let (axes, _, _, input) = arm_axes(&lewis_only, "tfcmac");
+        assert!(axes.iter().all(|a| a.name != crate::setup::INPUT_AXIS));
+        assert!(input.is_some());
     }
 }
