@@ -923,27 +923,24 @@ mod tests {
         for j in 0..2 {
             approx::assert_relative_eq!(whole_run(&windows)[j], tv[j], max_relative = 1e-12);
         }
+        // A bound just below the run's variation: infeasible, named.
+        let fails_with = |tight: &ChatterBound, words: [&str; 2]| {
+            let bad = candidate(Ok(setup.clone()), "pd", vec![], tight);
+            assert!(
+                bad.failure
+                    .as_deref()
+                    .is_some_and(|f| words.iter().all(|w| f.contains(w))),
+                "{:?}",
+                bad.failure
+            );
+            assert!(bad.objective().is_infinite());
+        };
         let mut tight = open.clone();
         tight.windows[2][1] = windows[2][1] * 0.999;
-        let bad = candidate(Ok(setup.clone()), "pd", vec![], &tight);
-        assert!(
-            bad.failure
-                .as_deref()
-                .is_some_and(|f| f.contains("joint 2 varies") && f.contains("window 3")),
-            "{:?}",
-            bad.failure
-        );
-        assert!(bad.objective().is_infinite());
+        fails_with(&tight, ["joint 2 varies", "window 3"]);
         let mut tight = open.clone();
         tight.whole[0] = tv[0] * 0.999;
-        let bad = candidate(Ok(setup.clone()), "pd", vec![], &tight);
-        assert!(
-            bad.failure
-                .as_deref()
-                .is_some_and(|f| f.contains("joint 1 varies") && f.contains("in all")),
-            "{:?}",
-            bad.failure
-        );
+        fails_with(&tight, ["joint 1 varies", "in all"]);
         let mut nan = open.clone();
         nan.windows[1][0] = f64::NAN;
         let nan = candidate(Ok(setup), "pd", vec![], &nan);

@@ -1044,19 +1044,24 @@ impl Core {
                 .chunks_exact_mut(n_l * n_t)
                 .zip(th_c.chunks_exact(n_l * n_t))
                 .zip(c);
+            // Per rule: `c_o r_l` (and whether a gradient entry may be
+            // non-finite) and the gain; per entry: the candidate.
+            let factors = |co: f64, rl: f64, gl: f64| {
+                let cr = co * rl;
+                (cr, scale_c * gl, !(cr.abs() * phi_max).is_finite())
+            };
+            let entry =
+                |t: f64, cr: f64, gain: f64, ph: f64| t + proj(t, gain * (cr * ph - lk * t));
             if n_t == 1 {
-                // One term (constant consequents): the same operations as
-                // below, as one loop over the rules of each output.
+                // One term (constant consequents): one loop over the rules of
+                // each output rather than a loop of length one per rule.
                 let ph = phi[0];
                 for ((out_o, th_o), &co) in outputs {
                     let rules = out_o.iter_mut().zip(th_o).zip(r.iter().zip(gamma));
                     for ((out, &t), (&rl, &gl)) in rules {
-                        let cr = co * rl;
-                        bad |= !(cr.abs() * phi_max).is_finite();
-                        let gain = scale_c * gl;
-                        let d = cr * ph;
-                        let s = proj(t, gain * (d - lk * t));
-                        *out = t + s;
+                        let (cr, gain, risky) = factors(co, rl, gl);
+                        bad |= risky;
+                        *out = entry(t, cr, gain, ph);
                     }
                 }
             } else {
@@ -1066,13 +1071,10 @@ impl Core {
                         .zip(th_o.chunks_exact(n_t))
                         .zip(r.iter().zip(gamma));
                     for ((out, th), (&rl, &gl)) in blocks {
-                        let cr = co * rl;
-                        bad |= !(cr.abs() * phi_max).is_finite();
-                        let gain = scale_c * gl;
+                        let (cr, gain, risky) = factors(co, rl, gl);
+                        bad |= risky;
                         for ((out, &t), &ph) in out.iter_mut().zip(th).zip(phi) {
-                            let d = cr * ph;
-                            let s = proj(t, gain * (d - lk * t));
-                            *out = t + s;
+                            *out = entry(t, cr, gain, ph);
                         }
                     }
                 }

@@ -27,39 +27,14 @@ pub(crate) const UNROLLED_MAX_DOF: usize = 8;
 /// as is beyond (the same expression either way, hence the same bits).
 macro_rules! with_dof {
     ($n:expr, |$v:ident| $body:expr) => {
+        with_dof!(@arms $n, $v, $body, 1 2 3 4 5 6 7 8)
+    };
+    (@arms $n:expr, $v:ident, $body:expr, $($k:literal)*) => {
         match $n {
-            1 => {
-                let $v = 1;
+            $($k => {
+                let $v = $k;
                 $body
-            }
-            2 => {
-                let $v = 2;
-                $body
-            }
-            3 => {
-                let $v = 3;
-                $body
-            }
-            4 => {
-                let $v = 4;
-                $body
-            }
-            5 => {
-                let $v = 5;
-                $body
-            }
-            6 => {
-                let $v = 6;
-                $body
-            }
-            7 => {
-                let $v = 7;
-                $body
-            }
-            8 => {
-                let $v = 8;
-                $body
-            }
+            })*
             other => {
                 let $v = other;
                 $body

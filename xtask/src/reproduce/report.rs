@@ -597,27 +597,30 @@ fn per_joint_cell(v: &[f64]) -> String {
     crate::format::joined(v, " / ", |x| format!("{x:.2e}"))
 }
 
-/// The largest ratio of a run's torque variation to the ideal torque's, over
-/// the joints, and the joint (`—` when either is missing).
-fn chatter_cell(tv: &[f64], ideal: &[f64]) -> String {
+/// The joint with the largest ratio of a run's torque variation to the ideal
+/// torque's, and the ratio (`None` when the lengths differ or are zero).
+fn worst_ratio(tv: &[f64], ideal: &[f64]) -> Option<(usize, f64)> {
     if tv.len() != ideal.len() {
-        return "—".to_owned();
+        return None;
     }
-    let worst = tv
-        .iter()
+    tv.iter()
         .zip(ideal)
+        .map(|(v, i)| v / i)
         .enumerate()
-        .map(|(j, (v, i))| (j, v / i))
-        .max_by(|x, y| x.1.total_cmp(&y.1));
-    match worst {
-        Some((j, r)) => format!("{r:.1} (joint {})", j + 1),
-        None => "—".to_owned(),
-    }
+        .max_by(|x, y| x.1.total_cmp(&y.1))
 }
 
-/// The largest ratio per window after the first (the windows the chatter
-/// bound applies to one by one, `arms::ChatterBound`), over the joints, with
-/// the window and joint (`—` when either is missing).
+/// [`worst_ratio`] over the whole run, with the joint (`—` when missing).
+fn chatter_cell(tv: &[f64], ideal: &[f64]) -> String {
+    worst_ratio(tv, ideal).map_or_else(
+        || "—".to_owned(),
+        |(j, r)| format!("{r:.1} (joint {})", j + 1),
+    )
+}
+
+/// [`worst_ratio`] over the windows after the first (those the chatter
+/// bound applies to one by one, `arms::ChatterBound`), with the window and
+/// joint (`—` when either side is missing or they do not match).
 fn window_chatter_cell(tv: &[Vec<f64>], ideal: &[Vec<f64>]) -> String {
     if tv.len() != ideal.len()
         || tv.len() < 2
@@ -630,12 +633,7 @@ fn window_chatter_cell(tv: &[Vec<f64>], ideal: &[Vec<f64>]) -> String {
         .zip(ideal)
         .enumerate()
         .skip(1)
-        .flat_map(|(w, (v, i))| {
-            v.iter()
-                .zip(i)
-                .enumerate()
-                .map(move |(j, (v, i))| (w, j, v / i))
-        })
+        .filter_map(|(w, (v, i))| worst_ratio(v, i).map(|(j, r)| (w, j, r)))
         .max_by(|x, y| x.2.total_cmp(&y.2));
     match worst {
         Some((w, j, r)) => format!("{r:.1} (joint {}, window {})", j + 1, w + 1),
