@@ -25,6 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::dual::{Dual, Real};
 use crate::recursive::{self, Bodies, LocalBody, LocalBuffers};
+use crate::rigid::Body;
 use crate::spatial::{BodyInertia, Motion};
 use crate::{
     Coriolis, DenseScratch, DynamicsError, Gravity, Inertia, InertiaDerivative, Model,
@@ -490,6 +491,70 @@ impl SerialChain {
     /// The description this chain was built from.
     pub fn spec(&self) -> &ChainSpec {
         &self.spec
+    }
+
+    /// The same chain with a point mass of `mass` kg rigidly attached to link
+    /// `link` at `at` (m, in that link's frame): a payload in the gripper, a
+    /// tool, a sensor. The link becomes the composite rigid body: mass
+    /// `m + m_p`, centre of mass `(m c + m_p at)/(m + m_p)`, inertia about it
+    /// by the parallel-axis theorem (the arithmetic that merges the links of
+    /// fixed URDF joints). A mass of zero gives an equal chain.
+    ///
+    /// ```
+    /// use robot_dynamics::SerialChain;
+    /// // The paper's arm with 1 kg more at the tip of link 2 (at l2 = 1 m).
+    /// let arm = SerialChain::paper_arm();
+    /// let loaded = arm.with_point_mass(1, 1.0, [1.0, 0.0, 0.0]).unwrap();
+    /// assert_eq!(loaded.spec().links[1].mass, arm.spec().links[1].mass + 1.0);
+    /// assert!(arm.with_point_mass(2, 1.0, [0.0; 3]).is_err()); // no link 2
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`DynamicsError::InvalidParameter`] naming `link` when the chain has
+    /// no such link, `mass` when it is negative or not finite, `at[i]` when a
+    /// coordinate is not finite; and any error of [`SerialChain::new`] for
+    /// the composite chain.
+    pub fn with_point_mass(
+        &self,
+        link: usize,
+        mass: f64,
+        at: [f64; 3],
+    ) -> Result<Self, DynamicsError> {
+        let n = self.spec.links.len();
+        if link >= n {
+            return Err(invalid(
+                "link".to_owned(),
+                link as f64,
+                "is not a link of the chain (links are numbered from 0, base to tip)",
+            ));
+        }
+        if !(mass.is_finite() && mass >= 0.0) {
+            return Err(invalid(
+                "mass".to_owned(),
+                mass,
+                "must be finite and non-negative",
+            ));
+        }
+        check_finite("at", &at)?;
+        let l = &self.spec.links[link];
+        let mut body = Body {
+            mass: l.mass,
+            com: l.com,
+            inertia: l.inertia,
+        };
+        body.merge(&Body {
+            mass,
+            com: at,
+            inertia: [[0.0; 3]; 3],
+        });
+        let mut spec = self.spec.clone();
+        spec.links[link] = LinkSpec {
+            mass: body.mass,
+            com: body.com,
+            inertia: body.inertia,
+        };
+        Self::new(spec)
     }
 }
 

@@ -9,6 +9,7 @@ mod error;
 mod faer_backend;
 mod friction;
 mod recursive;
+mod rigid;
 mod spatial;
 mod two_link;
 #[cfg(feature = "urdf")]

@@ -6,9 +6,9 @@ use std::collections::HashMap;
 use urdf_rs::{Joint, JointType, Link, Robot};
 
 use super::error::UrdfError;
-use super::rigid::{Body, M3, Pose, V3, norm, project_inertia};
 use super::types::{JointLimits, UrdfChain, UrdfNote, UrdfOptions};
 use crate::chain::validate_inertia;
+use crate::rigid::{Body, M3, Pose, V3, norm, project_inertia};
 use crate::{ChainSpec, DynamicsError, JointKind, JointSpec, LinkSpec, Origin, SerialChain};
 
 /// Parses `xml` and builds the chain (errors carry no file name).

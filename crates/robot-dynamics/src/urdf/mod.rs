@@ -29,7 +29,6 @@
 
 mod error;
 mod load;
-mod rigid;
 mod types;
 
 use std::path::Path;

@@ -665,3 +665,91 @@ fn long_chain_uses_faer_and_agrees_with_nalgebra() {
         assert!((back[i] - tau[i]).abs() <= 1e-8 * (1.0 + amax), "joint {i}");
     }
 }
+
+/// A point mass at the tip of either link of the paper's arm (its point masses
+/// sit there) is the closed-form arm with that mass added to `m1` or `m2`.
+#[test]
+fn point_mass_at_a_link_tip_matches_the_heavier_closed_form_arm() {
+    let arm = TwoLinkArm::new(0.9, 0.7, 1.3, 0.6, 9.81).unwrap();
+    let chain = SerialChain::from_two_link_arm(&arm).unwrap();
+    for (link, at, heavier) in [
+        (
+            1,
+            [arm.l2, 0.0, 0.0],
+            TwoLinkArm {
+                m2: arm.m2 + 0.4,
+                ..arm
+            },
+        ),
+        (
+            0,
+            [arm.l1, 0.0, 0.0],
+            TwoLinkArm {
+                m1: arm.m1 + 0.4,
+                ..arm
+            },
+        ),
+    ] {
+        let loaded = chain.with_point_mass(link, 0.4, at).unwrap();
+        let mut ws = loaded.workspace();
+        let (mut m, mut v, mut g) = (DMatrix::zeros(2, 2), DMatrix::zeros(2, 2), [0.0; 2]);
+        for k in 0..20 {
+            let t = f64::from(k);
+            let q = [(1.3 * t).sin() * 3.0, (0.7 * t + 1.0).cos() * 3.0];
+            let qd = [(0.3 * t).cos() * 4.0, (1.1 * t).sin() * 4.0];
+            loaded.inertia_into(&mut ws, &q, &mut m).unwrap();
+            loaded.coriolis_into(&mut ws, &q, &qd, &mut v).unwrap();
+            loaded.gravity_into(&mut ws, &q, &mut g).unwrap();
+            assert!(
+                (&m - heavier.inertia(&q).unwrap()).amax() < 1e-12,
+                "link {link}"
+            );
+            assert!((&v - heavier.coriolis(&q, &qd).unwrap()).amax() < 1e-12);
+            let gc = heavier.gravity(&q).unwrap();
+            assert!((g[0] - gc[0]).abs() < 1e-12 && (g[1] - gc[1]).abs() < 1e-12);
+        }
+    }
+}
+
+/// Off the tip, the composite body holds the payload's first and second
+/// moments: on link 2 at `r`, `G₂ = (m₂ l₂ + m_p r) g cos(q₁ + q₂)` and
+/// `M₂₂ = m₂ l₂² + m_p r²` (both point masses on link 2's `x` axis).
+#[test]
+fn point_mass_off_the_tip_adds_its_moments() {
+    let arm = TwoLinkArm::paper();
+    let (mp, r) = (0.7, 0.3 * arm.l2);
+    let loaded = SerialChain::from_two_link_arm(&arm)
+        .unwrap()
+        .with_point_mass(1, mp, [r, 0.0, 0.0])
+        .unwrap();
+    let spec = &loaded.spec().links[1];
+    assert!((spec.mass - (arm.m2 + mp)).abs() < 1e-15);
+    for q in [[0.3, -0.4], [1.2, 2.0], [-2.5, 0.1]] {
+        let g = loaded.gravity(&q).unwrap();
+        let want = (arm.m2 * arm.l2 + mp * r) * arm.g * (q[0] + q[1]).cos();
+        assert!((g[1] - want).abs() < 1e-12, "{} vs {want}", g[1]);
+        let m = loaded.inertia(&q).unwrap();
+        let want = arm.m2 * arm.l2 * arm.l2 + mp * r * r;
+        assert!((m[(1, 1)] - want).abs() < 1e-12, "{} vs {want}", m[(1, 1)]);
+    }
+}
+
+#[test]
+fn point_mass_of_zero_is_the_same_chain_and_bad_ones_are_named() {
+    let chain = SerialChain::paper_arm();
+    assert_eq!(
+        chain.with_point_mass(1, 0.0, [0.2, 0.0, 0.0]).unwrap(),
+        chain
+    );
+    let name = |r: Result<SerialChain, DynamicsError>| match r {
+        Err(DynamicsError::InvalidParameter { name, .. }) => name,
+        other => panic!("expected InvalidParameter, got {other:?}"),
+    };
+    assert_eq!(name(chain.with_point_mass(2, 1.0, [0.0; 3])), "link");
+    assert_eq!(name(chain.with_point_mass(0, -1.0, [0.0; 3])), "mass");
+    assert_eq!(name(chain.with_point_mass(0, f64::NAN, [0.0; 3])), "mass");
+    assert_eq!(
+        name(chain.with_point_mass(0, 1.0, [0.0, f64::INFINITY, 0.0])),
+        "at[1]"
+    );
+}

@@ -1,11 +1,14 @@
-//! Rigid placements and rigid-body inertias: the arithmetic of merging links.
+//! Rigid placements and rigid-body inertias: the arithmetic of merging links
+//! (fixed URDF joints, [`crate::SerialChain::with_point_mass`]).
+// Without `urdf`, only the chain's point-mass merge uses this module.
+#![cfg_attr(not(feature = "urdf"), allow(dead_code))]
 
 use nalgebra::Matrix3;
 
 use crate::chain::rpy_matrix;
 
-pub(super) type V3 = [f64; 3];
-pub(super) type M3 = [[f64; 3]; 3];
+pub(crate) type V3 = [f64; 3];
+pub(crate) type M3 = [[f64; 3]; 3];
 
 const IDENTITY: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -27,26 +30,26 @@ fn rotate_tensor(rot: &M3, i: &M3) -> M3 {
     })
 }
 
-pub(super) fn norm(v: &V3) -> f64 {
+pub(crate) fn norm(v: &V3) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
 /// A rigid placement of a child frame in a parent frame:
 /// `x_parent = rot · x_child + pos`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Pose {
-    pub(super) rot: M3,
-    pub(super) pos: V3,
+pub(crate) struct Pose {
+    pub(crate) rot: M3,
+    pub(crate) pos: V3,
 }
 
 impl Pose {
-    pub(super) const IDENTITY: Self = Self {
+    pub(crate) const IDENTITY: Self = Self {
         rot: IDENTITY,
         pos: [0.0; 3],
     };
 
     /// A URDF `<origin xyz rpy>` (`rot = Rz(yaw) Ry(pitch) Rx(roll)`).
-    pub(super) fn from_xyz_rpy(xyz: V3, rpy: V3) -> Self {
+    pub(crate) fn from_xyz_rpy(xyz: V3, rpy: V3) -> Self {
         Self {
             rot: rpy_matrix(rpy),
             pos: xyz,
@@ -54,7 +57,7 @@ impl Pose {
     }
 
     /// Rotation by `angle` about the unit `axis` (Rodrigues).
-    pub(super) fn rotation(axis: &V3, angle: f64) -> Self {
+    pub(crate) fn rotation(axis: &V3, angle: f64) -> Self {
         let (s, c) = angle.sin_cos();
         let k = axis;
         let skew = [[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]];
@@ -68,7 +71,7 @@ impl Pose {
     }
 
     /// Translation by `d`.
-    pub(super) fn translation(d: V3) -> Self {
+    pub(crate) fn translation(d: V3) -> Self {
         Self {
             rot: IDENTITY,
             pos: d,
@@ -76,7 +79,7 @@ impl Pose {
     }
 
     /// `self ∘ child`: the placement of `child`'s frame in `self`'s parent.
-    pub(super) fn then(&self, child: &Self) -> Self {
+    pub(crate) fn then(&self, child: &Self) -> Self {
         let p = mat_vec(&self.rot, &child.pos);
         Self {
             rot: mat_mul(&self.rot, &child.rot),
@@ -84,7 +87,7 @@ impl Pose {
         }
     }
 
-    pub(super) fn apply(&self, v: &V3) -> V3 {
+    pub(crate) fn apply(&self, v: &V3) -> V3 {
         let p = mat_vec(&self.rot, v);
         [p[0] + self.pos[0], p[1] + self.pos[1], p[2] + self.pos[2]]
     }
@@ -93,7 +96,7 @@ impl Pose {
     /// `[−π/2, π/2]`. Roll is computed from the rows that stay well
     /// conditioned at `pitch = ±π/2` (after yaw), so the angles reproduce
     /// `rot` to round-off everywhere, gimbal lock included.
-    pub(super) fn rpy(&self) -> V3 {
+    pub(crate) fn rpy(&self) -> V3 {
         let r = &self.rot;
         let yaw = r[1][0].atan2(r[0][0]);
         let pitch = (-r[2][0]).atan2(r[0][0].hypot(r[1][0]));
@@ -106,10 +109,10 @@ impl Pose {
 /// Mass, centre of mass and inertia about the centre of mass of a rigid body,
 /// in some body frame.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(super) struct Body {
-    pub(super) mass: f64,
-    pub(super) com: V3,
-    pub(super) inertia: M3,
+pub(crate) struct Body {
+    pub(crate) mass: f64,
+    pub(crate) com: V3,
+    pub(crate) inertia: M3,
 }
 
 /// `|d|² 1 − d dᵀ`: the parallel-axis term per unit mass.
@@ -125,7 +128,7 @@ impl Body {
 
     /// The same body seen from a frame in which this body's frame sits at
     /// `pose`: `com ← pose · com`, `I ← R I Rᵀ`.
-    pub(super) fn placed(&self, pose: &Pose) -> Self {
+    pub(crate) fn placed(&self, pose: &Pose) -> Self {
         Self {
             mass: self.mass,
             com: pose.apply(&self.com),
@@ -139,7 +142,7 @@ impl Body {
     /// `I = Σ_k I_k + m_k (|d_k|² 1 − d_k d_kᵀ)` with `d_k = c_k − c`.
     /// Massless bodies add their rotational inertia only; merging into an
     /// empty body copies the other exactly.
-    pub(super) fn merge(&mut self, other: &Self) {
+    pub(crate) fn merge(&mut self, other: &Self) {
         if other.is_empty() {
             return;
         }
@@ -183,7 +186,7 @@ impl Body {
 /// physical tensor is returned unchanged (up to round-off of the eigen
 /// decomposition). Returns the projected tensor and the Frobenius norm of the
 /// change.
-pub(super) fn project_inertia(i: &M3) -> (M3, f64) {
+pub(crate) fn project_inertia(i: &M3) -> (M3, f64) {
     let sym = Matrix3::from_fn(|r, c| 0.5 * (i[r][c] + i[c][r]));
     let half_trace = 0.5 * sym.trace();
     let sigma = Matrix3::identity() * half_trace - sym;
