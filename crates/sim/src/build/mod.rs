@@ -119,7 +119,7 @@ pub trait BodySource: Sync + private::Sealed {
         model: &ModelSpec,
         faults: &FaultSpec,
         v: V,
-    ) -> V::Output;
+    ) -> Result<V::Output, SimError>;
 }
 
 mod private {
@@ -161,7 +161,7 @@ impl BodySource for ScenarioModel {
         model: &ModelSpec,
         faults: &FaultSpec,
         v: V,
-    ) -> V::Output {
+    ) -> Result<V::Output, SimError> {
         match model {
             ModelSpec::TwoLink(arm) => {
                 let after = faults.payload.map(|p| {
@@ -173,26 +173,26 @@ impl BodySource for ScenarioModel {
                     (p.at, heavier)
                 });
                 let scaled = faults.controller_model.map(|s| s.apply(arm));
-                v.visit(Bodies {
+                Ok(v.visit(Bodies {
                     plant: arm,
                     after,
                     model: scaled.as_ref().unwrap_or(arm),
-                })
+                }))
             }
-            // Payload and model scaling need a two-link plant (checked when
-            // the scenario was made).
-            ModelSpec::Chain(chain) => v.visit(Bodies {
-                plant: chain,
-                after: None,
-                model: chain,
-            }),
-            ModelSpec::Urdf(urdf) => {
-                let chain = &urdf.chain().chain;
-                v.visit(Bodies {
+            // Model scaling needs a two-link plant (checked when the
+            // scenario was made); a chain's payload is a point mass on its
+            // last link.
+            ModelSpec::Chain(_) | ModelSpec::Urdf(_) => {
+                let chain = model.chain().expect("a chain model");
+                let after = match faults.payload {
+                    Some(p) => Some((p.at, p.loaded(chain)?)),
+                    None => None,
+                };
+                Ok(v.visit(Bodies {
                     plant: chain,
-                    after: None,
+                    after,
                     model: chain,
-                })
+                }))
             }
         }
     }
@@ -203,12 +203,17 @@ where
     R: RigidBody + Clone + Send + Sync + 'static,
     R::Workspace: Send,
 {
-    fn with_bodies<V: BodiesVisitor>(&self, _: &ModelSpec, _: &FaultSpec, v: V) -> V::Output {
-        v.visit(Bodies {
+    fn with_bodies<V: BodiesVisitor>(
+        &self,
+        _: &ModelSpec,
+        _: &FaultSpec,
+        v: V,
+    ) -> Result<V::Output, SimError> {
+        Ok(v.visit(Bodies {
             plant: &self.0,
             after: None,
             model: &self.0,
-        })
+        }))
     }
 }
 
@@ -323,7 +328,7 @@ impl<B: BodySource> Experiment<'_, B> {
                 faults: &faults,
                 progress,
             },
-        )
+        )?
     }
 
     /// The controller called `name`, built exactly as [`Experiment::run`]
@@ -369,7 +374,7 @@ impl<B: BodySource> Experiment<'_, B> {
                 index,
                 faults: &faults,
             },
-        )
+        )?
     }
 
     fn index_of(&self, controller: &str) -> Result<usize, SimError> {

@@ -5,7 +5,7 @@
 //!
 //! | key | meaning | default |
 //! |---|---|---|
-//! | `faults.payload` | `{ at = t, m1_factor = s1, m2_factor = s2 }`: from the first sample `t_k ≥ at` the plant's point masses are `m1·s1`, `m2·s2` (a payload change; `two_link` plants only) | none |
+//! | `faults.payload` | a payload change from the first sample `t_k ≥ at`: on a `two_link` plant `{ at = t, m1_factor = s1, m2_factor = s2 }`, the point masses become `m1·s1`, `m2·s2`; on a `chain` or `urdf` plant `{ at = t, mass = m, com = [x, y, z] }`, a point mass of `m` kg at `com` (m, in the tip link's frame; default the frame's origin) joins the last link (`robot_dynamics::SerialChain::with_point_mass`) | none |
 //! | `faults.controller_model` | `{ l1_factor, l2_factor, m1_factor, m2_factor }` scale factors of the rigid-body model the `computed-torque` controller uses (plant/model mismatch; `two_link` only; each defaults to `1.0`) | exact model |
 //! | `faults.controller_friction` | friction model (`robot_dynamics::FrictionModel`) the `computed-torque` controller uses instead of the plant's | the plant's |
 //! | `faults.disturbances` | list of `{ start, duration?, torque = [...], frequency? }`: `τ_d += torque·cos(frequency·(t − start))` on `start ≤ t < start + duration` (a step when `frequency = 0`, a burst when `duration` is finite) | none |
@@ -19,7 +19,7 @@
 //! the build layer (`Experiment`) makes the faulted plant and controller
 //! from this table.
 
-use robot_dynamics::{Friction, FrictionModel, TwoLinkArm};
+use robot_dynamics::{Friction, FrictionModel, Model, SerialChain, TwoLinkArm};
 use serde::{Deserialize, Serialize};
 
 use super::ModelSpec;
@@ -68,20 +68,48 @@ impl FaultSpec {
     }
 }
 
-/// A step change of the plant's point masses at time `at`.
+/// A step change of the plant's masses at time `at`: the two-link arm's
+/// point masses scaled (`m1_factor`, `m2_factor`), or a point mass added to
+/// a chain's last link (`mass`, `com`). Which keys apply depends on the
+/// plant; the others must keep their defaults (checked with the scenario).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PayloadChange {
     /// Time of the change (s); applies from the first sample `t_k ≥ at`.
     pub at: f64,
     /// Factor on `m1` (key `m1_factor`; `m1` is read as its former
-    /// name). Default `1.0`.
+    /// name). Default `1.0`. Two-link plants only.
     #[serde(default = "one", rename = "m1_factor", alias = "m1")]
     pub m1: f64,
     /// Factor on `m2` (key `m2_factor`; `m2` is read as its former
-    /// name). Default `1.0`.
+    /// name). Default `1.0`. Two-link plants only.
     #[serde(default = "one", rename = "m2_factor", alias = "m2")]
     pub m2: f64,
+    /// The point mass joining a chain's last link (kg). Default `0`.
+    /// Chain and URDF plants only.
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub mass: f64,
+    /// Where that mass sits, in the last link's frame (m). Default the
+    /// frame's origin.
+    #[serde(default, skip_serializing_if = "is_origin")]
+    pub com: [f64; 3],
+}
+
+fn is_zero_f64(v: &f64) -> bool {
+    *v == 0.0
+}
+
+fn is_origin(v: &[f64; 3]) -> bool {
+    v.iter().all(|&x| x == 0.0)
+}
+
+impl PayloadChange {
+    /// `chain` after the change: the point mass on its last link.
+    pub(crate) fn loaded(&self, chain: &SerialChain) -> Result<SerialChain, SimError> {
+        chain
+            .with_point_mass(chain.dof() - 1, self.mass, self.com)
+            .map_err(|e| dynamics_key("faults.payload", e))
+    }
 }
 
 /// Scale factors of a two-link model's parameters.
@@ -161,12 +189,6 @@ pub(crate) fn validate(f: &FaultSpec, model: &ModelSpec, intervals: usize) -> Re
         }
     };
     if let Some(p) = &f.payload {
-        if !two_link {
-            return Err(SimError::invalid(
-                "faults.payload",
-                "needs a plant.model.two_link plant",
-            ));
-        }
         if !(p.at.is_finite() && p.at >= 0.0) {
             return Err(SimError::invalid(
                 "faults.payload.at",
@@ -175,6 +197,35 @@ pub(crate) fn validate(f: &FaultSpec, model: &ModelSpec, intervals: usize) -> Re
         }
         pos("faults.payload.m1_factor", p.m1)?;
         pos("faults.payload.m2_factor", p.m2)?;
+        if !(p.mass.is_finite() && p.mass >= 0.0) {
+            return Err(SimError::invalid(
+                "faults.payload.mass",
+                format!("must be finite and non-negative, got {}", p.mass),
+            ));
+        }
+        if let Some(i) = p.com.iter().position(|c| !c.is_finite()) {
+            return Err(SimError::invalid(
+                format!("faults.payload.com[{i}]"),
+                format!("must be finite, got {}", p.com[i]),
+            ));
+        }
+        let unused = if two_link {
+            [("mass", p.mass != 0.0), ("com", !is_origin(&p.com))]
+                .into_iter()
+                .find(|(_, set)| *set)
+                .map(|(k, _)| (k, "is for chain and URDF plants; on a two_link plant scale its masses with m1_factor and m2_factor"))
+        } else {
+            [("m1_factor", p.m1 != 1.0), ("m2_factor", p.m2 != 1.0)]
+                .into_iter()
+                .find(|(_, set)| *set)
+                .map(|(k, _)| (k, "is for two_link plants; on a chain or URDF plant add a point mass with mass and com"))
+        };
+        if let Some((key, why)) = unused {
+            return Err(SimError::invalid(format!("faults.payload.{key}"), why));
+        }
+        if let Some(chain) = model.chain() {
+            p.loaded(chain)?;
+        }
     }
     if let Some(m) = &f.controller_model {
         if !two_link {

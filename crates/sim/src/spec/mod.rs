@@ -419,6 +419,15 @@ impl ModelSpec {
         }
     }
 
+    /// The serial chain, when the model is one (`chain`, or `urdf` loaded).
+    pub fn chain(&self) -> Option<&SerialChain> {
+        match self {
+            Self::TwoLink(_) => None,
+            Self::Chain(c) => Some(c),
+            Self::Urdf(u) => Some(&u.chain().chain),
+        }
+    }
+
     /// The URDF model, when the model is one.
     pub fn urdf(&self) -> Option<&UrdfModel> {
         match self {

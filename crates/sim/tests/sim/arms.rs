@@ -330,6 +330,101 @@ fn every_controller_runs_one_second_and_computed_torque_tracks() {
     }
 }
 
+/// `faults.payload` on a URDF plant: until `at` the trace's `f*` is that of
+/// the URDF chain, from the first sample at or after it that of the chain
+/// with the point mass on its last link; each against the other shows the
+/// check can fail. The bad keys are named.
+#[test]
+fn a_payload_joins_the_last_link_at_the_stated_time() {
+    let (mass, com) = (2.0, [0.0, 0.0, 0.2]);
+    let s = load("panda")
+        .edit(|s| {
+            s.duration = 0.3;
+            let f = s.faults.get_or_insert_with(Default::default);
+            f.payload = Some(sim::spec::PayloadChange {
+                at: 0.15,
+                m1: 1.0,
+                m2: 1.0,
+                mass,
+                com,
+            });
+        })
+        .unwrap();
+    let chain = s.plant.model.chain().unwrap().clone();
+    let loaded = chain.with_point_mass(6, mass, com).unwrap();
+    let out = run(&s, "pd").unwrap();
+    let tr = &out.trace;
+    let n = 7;
+    let lambda = &s.controller("pd").unwrap().gains.lambda;
+    let f_star = |body: &robot_dynamics::SerialChain, k: usize| {
+        let p = sim::engine::Plant {
+            body: body.clone(),
+            friction: s.plant.friction.clone(),
+            disturbance: sim::engine::NoDisturbance,
+        };
+        let mut ws = p.workspace();
+        let (q, qd) = (&tr.q[n * k..n * (k + 1)], &tr.dq[n * k..n * (k + 1)]);
+        let (mut qr, mut dqr, mut ddqr) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        s.reference
+            .trajectory()
+            .sample_into(tr.t[k], &mut qr, &mut dqr, &mut ddqr);
+        let dq_r: Vec<f64> = (0..n)
+            .map(|j| dqr[j] + lambda[j] * (qr[j] - q[j]))
+            .collect();
+        let ddq_r: Vec<f64> = (0..n)
+            .map(|j| ddqr[j] + lambda[j] * (dqr[j] - qd[j]))
+            .collect();
+        let mut f = vec![0.0; n];
+        p.f_star_into(&mut ws, q, qd, &dq_r, &ddq_r, &mut f)
+            .unwrap();
+        f
+    };
+    let k_change = 150;
+    for k in [0, 100, k_change - 1, k_change, 200, 300] {
+        let (want, other) = if k >= k_change {
+            (&loaded, &chain)
+        } else {
+            (&chain, &loaded)
+        };
+        let rec = &tr.f_star[n * k..n * (k + 1)];
+        let (w, o) = (f_star(want, k), f_star(other, k));
+        for j in 0..n {
+            approx::assert_relative_eq!(rec[j], w[j], max_relative = 1e-12, epsilon = 1e-12);
+        }
+        // 2 kg 0.2 m out on the flange weighs on the shoulder (joint 2).
+        assert!(
+            (rec[1] - o[1]).abs() > 0.1,
+            "k = {k}: {} vs {}",
+            rec[1],
+            o[1]
+        );
+    }
+    let bad = |p: sim::spec::PayloadChange| {
+        let e = s.edit(|s| s.faults.as_mut().unwrap().payload = Some(p));
+        match e {
+            Err(SimError::InvalidScenario { key, reason, .. }) => (key, reason),
+            other => panic!("{p:?}: expected InvalidScenario, got {other:?}"),
+        }
+    };
+    let good = sim::spec::PayloadChange {
+        at: 0.1,
+        m1: 1.0,
+        m2: 1.0,
+        mass,
+        com,
+    };
+    let (key, reason) = bad(sim::spec::PayloadChange { m2: 1.5, ..good });
+    assert_eq!(key, "faults.payload.m2_factor");
+    assert!(reason.contains("two_link"), "{reason}");
+    let (key, _) = bad(sim::spec::PayloadChange { mass: -1.0, ..good });
+    assert_eq!(key, "faults.payload.mass");
+    let (key, _) = bad(sim::spec::PayloadChange {
+        com: [0.0, f64::NAN, 0.0],
+        ..good
+    });
+    assert_eq!(key, "faults.payload.com[1]");
+}
+
 /// A scenario written back keeps the `urdf` table (not the chain), with the
 /// file that was read, and reads back to the same scenario.
 #[test]

@@ -249,6 +249,8 @@ fn with_body_rejects_bad_input_with_typed_errors() {
                     at: 0.05,
                     m1: 1.0,
                     m2: 2.0,
+                    mass: 0.0,
+                    com: [0.0; 3],
                 }),
                 ..Default::default()
             });

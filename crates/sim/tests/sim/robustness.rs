@@ -135,6 +135,8 @@ fn payload_step_changes_the_plant_at_the_stated_time() {
                 at: 0.25,
                 m1: 1.0,
                 m2: 1.5,
+                mass: 0.0,
+                com: [0.0; 3],
             }),
             ..FaultSpec::default()
         },

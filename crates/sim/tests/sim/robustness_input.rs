@@ -72,6 +72,16 @@ fn bad_fault_tables_name_their_key() {
         "positive",
     );
     rejected(
+        "[faults]\npayload = { at = 1.0, mass = 2.0 }",
+        "faults.payload.mass",
+        "chain and URDF plants",
+    );
+    rejected(
+        "[faults]\npayload = { at = 1.0, com = [0.0, 0.1, 0.0] }",
+        "faults.payload.com",
+        "chain and URDF plants",
+    );
+    rejected(
         "[faults]\ncontroller_model = { l1 = -1.0 }",
         "faults.controller_model.l1_factor",
         "positive",
