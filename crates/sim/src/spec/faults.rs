@@ -209,6 +209,8 @@ pub(crate) fn validate(f: &FaultSpec, model: &ModelSpec, intervals: usize) -> Re
                 format!("must be finite, got {}", p.com[i]),
             ));
         }
+        // Exact: a key left at its default (written or not) is unused.
+        #[allow(clippy::float_cmp, reason = "the defaults 0 and 1 are exact")]
         let unused = if two_link {
             [("mass", p.mass != 0.0), ("com", !is_origin(&p.com))]
                 .into_iter()
