@@ -14,7 +14,11 @@
 //! the same budget for every scheme.
 //!
 //! **Objective.** `Σ_j RMSE(q_j)` over the 10 s run. A candidate is
-//! infeasible when its run fails (the scenario's 1 rad error bound, a
+//! infeasible when it fails any of the perturbed runs of [`ROBUST_CHECKS`]
+//! (the start off the reference, half the rated payload, measurement delays
+//! of 2 and 5 ms; `arms_robust` defines them and what passes: completing,
+//! and the chatter bound below in every window but the first), or when its
+//! nominal run fails (the scenario's 1 rad error bound, a
 //! non-finite state), when the scenario's torque limit (the URDF's effort
 //! limits) clips any sample (a tuning that needs more than the motors give
 //! is not a result), or when its torque chatters: the total variation
@@ -55,6 +59,7 @@ use serde::{Deserialize, Serialize};
 use sim::plot::{self, Labelled};
 use sim::{Experiment, RunOptions, Trace};
 
+use crate::arms_robust::Perturbation;
 use crate::check::{DEFAULT_ABS_TOL, DEFAULT_REL_TOL, Failure};
 use crate::error::Error;
 use crate::files;
@@ -68,14 +73,23 @@ pub(crate) const ARMS: [(&str, &str); 2] = [("ur5", "UR5"), ("panda", "Franka Pa
 pub(crate) const RECORD: &str = "xtask/arms-record.json";
 /// Where the figures are written (committed, embedded by the report).
 pub(crate) const FIGURES: &str = "docs/figures/arms";
-/// Candidates per scheme and arm unless `--budget` says otherwise.
-pub(crate) const DEFAULT_BUDGET: usize = 48;
+/// Candidates per scheme and arm unless `--budget` says otherwise: twice the
+/// nominal search's 48, because the perturbed runs of [`ROBUST_CHECKS`]
+/// leave few feasible points (with 48, none of any scheme on the Panda).
+pub(crate) const DEFAULT_BUDGET: usize = 96;
 /// How many times the ideal torque's total variation a candidate's torque
 /// may vary by, on every joint ([`chatter_bound`]).
 pub(crate) const CHATTER_FACTOR: f64 = 5.0;
 /// How many consecutive windows of equal length the chatter bound is
 /// applied to, each on its own ([`windowed_variation`]).
 pub(crate) const CHATTER_WINDOWS: usize = 4;
+/// The perturbed runs every feasible candidate must pass too (module docs).
+pub(crate) const ROBUST_CHECKS: [Perturbation; 4] = [
+    Perturbation::Offset,
+    Perturbation::Payload(0.5),
+    Perturbation::Delay(2),
+    Perturbation::Delay(5),
+];
 /// The prefix (s) of every run that `--check-regression` reruns.
 pub(crate) const PREFIX: f64 = 0.5;
 /// Every controller of an arm scenario, in the report's order.
@@ -220,45 +234,71 @@ pub(crate) fn windowed_variation(tau: &[f64], dof: usize) -> [Vec<f64>; CHATTER_
 /// `Σ_k |τ*_j(t_k) − τ*_j(t_(k−1))|` (N·m) of the exact inverse-dynamics
 /// torque along the reference,
 /// `τ* = M(q_d) q̈_d + V(q_d, q̇_d) q̇_d + G(q_d) + F(q̇_d)`, on the loop's
-/// sample grid: what a controller that tracked perfectly would apply.
+/// sample grid: what a controller that tracked perfectly would apply. With a
+/// `faults.payload` on a chain plant, `τ*` is the loaded chain's from the
+/// first sample `t_k ≥ at` (the plant's rule), so the step the payload
+/// demands counts as ideal.
 pub(crate) fn ideal_torque_variation(setup: &Setup) -> Result<[Vec<f64>; CHATTER_WINDOWS], Error> {
     struct Ideal<'a>(&'a sim::ScenarioSpec);
     impl sim::spec::BodyVisitor for Ideal<'_> {
-        type Output = Result<[Vec<f64>; CHATTER_WINDOWS], robot_dynamics::DynamicsError>;
+        type Output = Result<Vec<f64>, robot_dynamics::DynamicsError>;
         fn visit<R>(self, body: &R) -> Self::Output
         where
             R: robot_dynamics::RigidBody + Clone + Send + 'static,
             R::Workspace: Send,
         {
-            let spec = self.0;
-            let n = body.dof();
-            let mut ws = robot_dynamics::DynamicsWorkspace::new(body);
-            let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            let steps = (spec.duration / spec.sample_time).round() as usize;
-            let mut tau = vec![0.0; n * (steps + 1)];
-            for (k, row) in tau.chunks_exact_mut(n.max(1)).enumerate() {
-                let t = k as f64 * spec.sample_time;
-                spec.reference
-                    .trajectory()
-                    .sample_into(t, &mut q, &mut qd, &mut qdd);
-                robot_dynamics::inverse_dynamics_into(
-                    body,
-                    &spec.plant.friction,
-                    &mut ws,
-                    &q,
-                    &qd,
-                    &qdd,
-                    row,
-                )?;
-            }
-            Ok(windowed_variation(&tau, n))
+            ideal_torque(self.0, body)
         }
     }
     let spec = setup.scenario().spec();
-    spec.plant
-        .model
-        .visit(Ideal(spec))
-        .map_err(|e| Error::Invalid(format!("inverse dynamics along the reference: {e}")))
+    let err = |e: robot_dynamics::DynamicsError| {
+        Error::Invalid(format!("inverse dynamics along the reference: {e}"))
+    };
+    let mut tau = spec.plant.model.visit(Ideal(spec)).map_err(err)?;
+    let n = setup.scenario().dof();
+    let payload = spec.faults.as_ref().and_then(|f| f.payload);
+    if let (Some(p), Some(chain)) = (payload, spec.plant.model.chain()) {
+        let loaded = chain.with_point_mass(n - 1, p.mass, p.com).map_err(err)?;
+        let after = ideal_torque(spec, &loaded).map_err(err)?;
+        for (k, (row, new)) in tau
+            .chunks_exact_mut(n)
+            .zip(after.chunks_exact(n))
+            .enumerate()
+        {
+            if k as f64 * spec.sample_time >= p.at {
+                row.copy_from_slice(new);
+            }
+        }
+    }
+    Ok(windowed_variation(&tau, n))
+}
+
+/// `τ*` of `body` at every sample of `spec`'s reference, row-major.
+fn ideal_torque<R: robot_dynamics::RigidBody>(
+    spec: &sim::ScenarioSpec,
+    body: &R,
+) -> Result<Vec<f64>, robot_dynamics::DynamicsError> {
+    let n = body.dof();
+    let mut ws = robot_dynamics::DynamicsWorkspace::new(body);
+    let (mut q, mut qd, mut qdd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let steps = (spec.duration / spec.sample_time).round() as usize;
+    let mut tau = vec![0.0; n * (steps + 1)];
+    for (k, row) in tau.chunks_exact_mut(n.max(1)).enumerate() {
+        let t = k as f64 * spec.sample_time;
+        spec.reference
+            .trajectory()
+            .sample_into(t, &mut q, &mut qd, &mut qdd);
+        robot_dynamics::inverse_dynamics_into(
+            body,
+            &spec.plant.friction,
+            &mut ws,
+            &q,
+            &qd,
+            &qdd,
+            row,
+        )?;
+    }
+    Ok(tau)
 }
 
 /// One run's statistics: RMSE per joint, peak and RMS torque, clipped
@@ -376,12 +416,69 @@ fn candidate(
     controller: &str,
     values: Vec<f64>,
     bound: &ChatterBound,
+    checks: &RobustChecks<'_>,
 ) -> ArmCandidate {
-    let run = setup.and_then(|s| {
-        Experiment::new(s.scenario())
-            .run(controller, RunOptions::new())
-            .map_err(Error::from)
-    });
+    let mut c = nominal_candidate(setup.as_ref(), controller, values, bound);
+    if c.failure.is_none()
+        && let Ok(setup) = &setup
+    {
+        c.failure = checks.failure(setup, controller);
+    }
+    c
+}
+
+/// The perturbed runs a feasible candidate must also pass
+/// ([`ROBUST_CHECKS`], judged as `arms_robust` judges them), with their
+/// bounds, on one arm.
+pub(crate) struct RobustChecks<'a> {
+    set: &'a crate::arms_robust::ArmSet,
+    runs: Vec<(Perturbation, ChatterBound, Vec<Vec<f64>>)>,
+}
+
+impl<'a> RobustChecks<'a> {
+    /// The checks of [`ROBUST_CHECKS`] on the arm of `base`.
+    pub(crate) fn new(base: &Setup, arm: &str) -> Result<Self, Error> {
+        let set = crate::arms_robust::SETS
+            .iter()
+            .find(|s| s.arm == arm)
+            .ok_or_else(|| Error::Invalid(format!("no perturbation set for the arm {arm}")))?;
+        let mut runs = Vec::new();
+        for p in ROBUST_CHECKS {
+            let ideal = ideal_torque_variation(&p.apply(base, set)?)?.to_vec();
+            runs.push((p, chatter_bound(&ideal), ideal));
+        }
+        Ok(Self { set, runs })
+    }
+
+    /// Why `controller` of `setup` fails a check, if it does (the first
+    /// failing check, named).
+    fn failure(&self, setup: &Setup, controller: &str) -> Option<String> {
+        self.runs.iter().find_map(|(p, bound, ideal)| {
+            let label = p.label(self.set);
+            match p.apply(setup, self.set) {
+                Err(e) => Some(format!("{label}: {e}")),
+                Ok(s) => crate::arms_robust::outcome(&s, controller, bound, ideal, true)
+                    .failure
+                    .map(|f| format!("{label}: {f}")),
+            }
+        })
+    }
+}
+
+/// A candidate judged on the nominal run alone.
+fn nominal_candidate(
+    setup: Result<&Setup, &Error>,
+    controller: &str,
+    values: Vec<f64>,
+    bound: &ChatterBound,
+) -> ArmCandidate {
+    let run = setup
+        .map_err(|e| Error::Invalid(e.to_string()))
+        .and_then(|s| {
+            Experiment::new(s.scenario())
+                .run(controller, RunOptions::new())
+                .map_err(Error::from)
+        });
     match run {
         Err(e) => ArmCandidate {
             values,
@@ -397,14 +494,8 @@ fn candidate(
             let tau_variation = run.metrics.as_ref().map(|m| m.tau_total_variation.clone());
             let windows = windowed_variation(&run.trace.tau, run.trace.dof);
             let span = run.trace.t.last().copied().unwrap_or(0.0) / CHATTER_WINDOWS as f64;
-            // The first joint beyond a bound (or NaN on either side): the
-            // whole run's, then window by window.
-            let beyond = |tv: &[f64], max: &[f64]| {
-                tv.iter().zip(max).enumerate().find_map(|(j, (&v, &m))| {
-                    (!matches!(v.partial_cmp(&m), Some(Ordering::Less | Ordering::Equal)))
-                        .then_some((j, v, m))
-                })
-            };
+            // The first joint beyond a bound: the whole run's, then window
+            // by window.
             let whole = tau_variation.as_ref().and_then(|tv| {
                 beyond(tv, &bound.whole).map(|(j, v, max)| {
                     format!(
@@ -413,24 +504,7 @@ fn candidate(
                     )
                 })
             });
-            let chatter = whole.or_else(|| {
-                windows
-                    .iter()
-                    .zip(&bound.windows)
-                    .enumerate()
-                    .find_map(|(w, (tv, max))| {
-                        beyond(tv, max).map(|(j, v, max)| {
-                            format!(
-                                "the torque of joint {} varies by {v:.4} N·m in window {} \
-                                 ({:.2}–{:.2} s), above the bound {max:.4}",
-                                j + 1,
-                                w + 1,
-                                w as f64 * span,
-                                (w + 1) as f64 * span
-                            )
-                        })
-                    })
-            });
+            let chatter = whole.or_else(|| window_chatter(&windows, bound, span));
             let failure = if let Some(f) = &run.failure {
                 Some(f.to_string())
             } else if saturated > 0 {
@@ -453,6 +527,79 @@ fn candidate(
             }
         }
     }
+}
+
+/// The first joint and window (in window order) whose torque variation
+/// `windows` exceeds the window's bound (NaN on either side too), described;
+/// `span` is a window's length (s).
+pub(crate) fn window_chatter(
+    windows: &[Vec<f64>],
+    bound: &ChatterBound,
+    span: f64,
+) -> Option<String> {
+    windows
+        .iter()
+        .zip(&bound.windows)
+        .enumerate()
+        .find_map(|(w, (tv, max))| {
+            beyond(tv, max).map(|(j, v, max)| {
+                format!(
+                    "the torque of joint {} varies by {v:.4} N·m in window {} \
+                     ({:.2}–{:.2} s), above the bound {max:.4}",
+                    j + 1,
+                    w + 1,
+                    w as f64 * span,
+                    (w + 1) as f64 * span
+                )
+            })
+        })
+}
+
+/// The first joint whose `tv` is not below or at `max` (NaN on either side
+/// too): the joint, its variation and the bound.
+fn beyond(tv: &[f64], max: &[f64]) -> Option<(usize, f64, f64)> {
+    tv.iter().zip(max).enumerate().find_map(|(j, (&v, &m))| {
+        (!matches!(v.partial_cmp(&m), Some(Ordering::Less | Ordering::Equal))).then_some((j, v, m))
+    })
+}
+
+/// The joint with the largest ratio of a run's torque variation to the ideal
+/// torque's, and the ratio (`None` when the lengths differ or are zero).
+pub(crate) fn worst_ratio(tv: &[f64], ideal: &[f64]) -> Option<(usize, f64)> {
+    if tv.len() != ideal.len() {
+        return None;
+    }
+    tv.iter()
+        .zip(ideal)
+        .map(|(v, i)| v / i)
+        .enumerate()
+        .max_by(|x, y| x.1.total_cmp(&y.1))
+}
+
+/// [`worst_ratio`] over the windows after the first (those the chatter bound
+/// applies to one by one): window, joint and ratio (`None` when either side
+/// is missing or they do not match).
+pub(crate) fn worst_later_window(
+    tv: &[Vec<f64>],
+    ideal: &[Vec<f64>],
+) -> Option<(usize, usize, f64)> {
+    if tv.len() != ideal.len()
+        || tv.len() < 2
+        || tv.iter().zip(ideal).any(|(a, b)| a.len() != b.len())
+    {
+        return None;
+    }
+    tv.iter()
+        .zip(ideal)
+        .enumerate()
+        .skip(1)
+        .filter_map(|(w, (v, i))| worst_ratio(v, i).map(|(j, r)| (w, j, r)))
+        .max_by(|x, y| x.2.total_cmp(&y.2))
+}
+
+/// The ratio of [`worst_later_window`] alone.
+pub(crate) fn later_window_ratio(tv: &[Vec<f64>], ideal: &[Vec<f64>]) -> Option<f64> {
+    worst_later_window(tv, ideal).map(|(_, _, r)| r)
 }
 
 /// The chatter bound (N·m per joint), from the ideal torque's variation per
@@ -526,7 +673,17 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
              torque limit (the URDF's effort limits) clips any sample, or when, in any of \
              {CHATTER_WINDOWS} equal windows of the run, the total variation of any joint's \
              torque exceeds {CHATTER_FACTOR} times that of the exact inverse-dynamics torque \
-             along the reference in the same window"
+             along the reference in the same window; and infeasible when it fails any of \
+             the perturbed runs {} (judged as `cargo xtask arms-robustness` judges them)",
+            ROBUST_CHECKS
+                .iter()
+                .map(|p| format!(
+                    "`{}`",
+                    p.label(&crate::arms_robust::SETS[0])
+                        .replace(" (± per joint)", "")
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
         arms: Vec::new(),
     };
@@ -534,6 +691,7 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
     for (arm, label) in ARMS {
         let base = Setup::load_file(&root.join(scenario(arm)))?;
         let ideal_windows = ideal_torque_variation(&base)?;
+        let checks = RobustChecks::new(&base, arm)?;
         let bound = chatter_bound(&ideal_windows);
         let ideal = whole_run(&ideal_windows);
         println!(
@@ -554,7 +712,7 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
                 .into_par_iter()
                 .map(|values| {
                     let s = with_values(&base, name, &values, &full_start, input);
-                    candidate(s, name, values, &bound)
+                    candidate(s, name, values, &bound, &checks)
                 })
                 .collect();
             let best = best(&candidates);
@@ -906,6 +1064,27 @@ mod tests {
         );
     }
 
+    /// The perturbed runs make a candidate infeasible, naming the run: PD on
+    /// the Panda with `K_v` of joints 1 and 3 uncapped (`20 M_jj(q(0))`)
+    /// oscillates at the torque limit with a 2 ms measurement delay; with
+    /// the shipped, capped gains it passes every check.
+    #[test]
+    fn a_candidate_that_fails_a_perturbed_run_is_infeasible() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let base = Setup::load_file(&root.join(scenario("panda"))).unwrap();
+        let checks = RobustChecks::new(&base, "panda").unwrap();
+        assert_eq!(checks.failure(&base, "pd"), None);
+        let uncapped = base
+            .edited(|s| {
+                let pd = s.controllers.iter_mut().find(|c| c.name == "pd").unwrap();
+                pd.gains.kv[0] = 10.5;
+                pd.gains.kv[2] = 19.6;
+            })
+            .unwrap();
+        let f = checks.failure(&uncapped, "pd").expect("infeasible");
+        assert!(f.starts_with("delay 2 ms: the torque of joint"), "{f}");
+    }
+
     /// The chatter bound makes a candidate infeasible, naming the joint; an
     /// unbounded one is feasible.
     #[test]
@@ -915,7 +1094,7 @@ mod tests {
             whole: vec![f64::INFINITY; 2],
             windows: vec![vec![f64::INFINITY; 2]; CHATTER_WINDOWS],
         };
-        let ok = candidate(Ok(setup.clone()), "pd", vec![], &open);
+        let ok = nominal_candidate(Ok(&setup), "pd", vec![], &open);
         assert_eq!(ok.failure, None);
         let tv = ok.tau_variation.clone().unwrap();
         assert!(tv.iter().all(|v| *v > 0.0));
@@ -925,7 +1104,7 @@ mod tests {
         }
         // A bound just below the run's variation: infeasible, named.
         let fails_with = |tight: &ChatterBound, words: [&str; 2]| {
-            let bad = candidate(Ok(setup.clone()), "pd", vec![], tight);
+            let bad = nominal_candidate(Ok(&setup), "pd", vec![], tight);
             assert!(
                 bad.failure
                     .as_deref()
@@ -943,7 +1122,7 @@ mod tests {
         fails_with(&tight, ["joint 1 varies", "in all"]);
         let mut nan = open.clone();
         nan.windows[1][0] = f64::NAN;
-        let nan = candidate(Ok(setup), "pd", vec![], &nan);
+        let nan = nominal_candidate(Ok(&setup), "pd", vec![], &nan);
         assert!(nan.failure.is_some(), "a NaN bound admits nothing");
         let b = chatter_bound(&[vec![1.0, 2.0], vec![3.0, 0.5]]);
         assert_eq!(b.whole, vec![4.0 * CHATTER_FACTOR, 2.5 * CHATTER_FACTOR]);

@@ -196,6 +196,12 @@ pub(crate) enum Failure {
         /// What differs.
         detail: String,
     },
+    /// The arms' robustness record was run on other controllers than the
+    /// tuned scenarios now hold.
+    ArmsRobustnessStale {
+        /// The arm's scenario stem.
+        arm: String,
+    },
     /// A stated parameter in the scenario differs from the paper's.
     NotPaperSetting {
         /// Which parameter.
@@ -274,6 +280,13 @@ impl std::fmt::Display for Failure {
             Failure::RobustNotRecorded => write!(
                 f,
                 "regression: the expected results record no robust-tuned table (bless the file)"
+            ),
+            Failure::ArmsRobustnessStale { arm } => write!(
+                f,
+                "regression: {} was run on other controllers than those of {}; rerun \
+                 `cargo xtask arms-robustness`",
+                crate::arms_robust::RECORD,
+                crate::arms::tuned_scenario(arm)
             ),
             Failure::ArmsStale {
                 arm,

@@ -22,6 +22,7 @@
 //!   `--shard i/n --shard-out FILE` and finished with `--merge FILE…`.
 
 mod arms;
+mod arms_robust;
 mod check;
 mod doc;
 mod errata;
@@ -101,6 +102,15 @@ enum Command {
         /// Only redraw the figures from the committed tuned scenarios.
         #[arg(long, conflicts_with_all = ["dry_run", "budget"])]
         figures_only: bool,
+    },
+    /// Run every controller of the tuned arm scenarios under a start off
+    /// the reference, a payload, measurement noise and measurement delays,
+    /// and write the record (with each delay margin) that `reproduce-paper`
+    /// reports.
+    ArmsRobustness {
+        /// Run, but write nothing.
+        #[arg(long)]
+        dry_run: bool,
     },
     /// Run the fault scenarios, the Monte Carlo sweep and its
     /// one-factor-at-a-time variants, and write `docs/robustness.md`.
@@ -214,6 +224,7 @@ fn main() -> ExitCode {
                 })
             }
         },
+        Command::ArmsRobustness { dry_run } => arms_robust::arms_robustness(&root, dry_run),
         Command::Arms {
             budget,
             dry_run,

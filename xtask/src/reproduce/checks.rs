@@ -64,8 +64,13 @@ impl Checks {
         setup: &Setup,
         runs: &Runs,
         arms: Option<&crate::arms::ArmsRecord>,
+        arms_robust: Option<&crate::arms_robust::Record>,
         bless: bool,
     ) -> Result<Self, Error> {
+        let robust_stale = match arms_robust {
+            Some(r) => crate::arms_robust::stale(root, r)?,
+            None => Vec::new(),
+        };
         let table = runs.table();
         let ranking = check::ranking(&table);
         let stated = setup.stated_mismatches();
@@ -105,6 +110,7 @@ impl Checks {
                         .collect();
                     failures.extend(crate::arms::regression(record, &reruns));
                 }
+                failures.extend(robust_stale.iter().cloned());
                 Regression {
                     expected,
                     failures,

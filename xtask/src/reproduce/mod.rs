@@ -50,10 +50,19 @@ pub(crate) fn reproduce(
             .collect::<Result<Vec<_>, _>>()?,
         None => Vec::new(),
     };
+    let arms_robust: Option<crate::arms_robust::Record> =
+        files::read_json_if_present(&root.join(crate::arms_robust::RECORD))?;
     let batch = runs::Batch::run(&setup, robust, &arm_setups)?;
     eprintln!("runs: {:.2} s", start.elapsed().as_secs_f64());
     let runs = batch.collect(&setup)?;
-    let checks = checks::Checks::judge(root, &setup, &runs, arms_record.as_ref(), bless)?;
+    let checks = checks::Checks::judge(
+        root,
+        &setup,
+        &runs,
+        arms_record.as_ref(),
+        arms_robust.as_ref(),
+        bless,
+    )?;
     let tuning: Option<TuningRecord> =
         files::read_json_if_present(&files::tuning_record_path(root))?;
     let robust_tuning: Option<TuningRecord> =
@@ -107,6 +116,7 @@ pub(crate) fn reproduce(
             pareto_nominal: pareto_nominal.as_ref(),
             figures: &figures,
             arms: arms_record.as_ref(),
+            arms_robust: arms_robust.as_ref(),
             arm_figures: &arm_figures,
         },
     )?;

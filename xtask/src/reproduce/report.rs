@@ -40,6 +40,9 @@ pub(crate) struct Input<'a> {
     pub(crate) figures: &'a [Figure],
     /// The arms' record (`cargo xtask arms`), if committed.
     pub(crate) arms: Option<&'a crate::arms::ArmsRecord>,
+    /// The arms' robustness record (`cargo xtask arms-robustness`), if
+    /// committed.
+    pub(crate) arms_robust: Option<&'a crate::arms_robust::Record>,
     /// The arms' figures copied next to the report: caption, path relative
     /// to the report, SVG text.
     pub(crate) arm_figures: &'a [(String, String, String)],
@@ -79,6 +82,9 @@ fn blocks(r: &Input<'_>) -> Result<Vec<Block>, Error> {
     }
     if let Some(a) = r.arms {
         arms(&mut b, a, r.arm_figures);
+        if let Some(rob) = r.arms_robust {
+            arms_robustness(&mut b, rob);
+        }
     }
     figures(&mut b, r.figures)?;
     b.extend(collapsed(|s| parameters(s, r.setup))?);
@@ -597,47 +603,99 @@ fn per_joint_cell(v: &[f64]) -> String {
     crate::format::joined(v, " / ", |x| format!("{x:.2e}"))
 }
 
-/// The joint with the largest ratio of a run's torque variation to the ideal
-/// torque's, and the ratio (`None` when the lengths differ or are zero).
-fn worst_ratio(tv: &[f64], ideal: &[f64]) -> Option<(usize, f64)> {
-    if tv.len() != ideal.len() {
-        return None;
-    }
-    tv.iter()
-        .zip(ideal)
-        .map(|(v, i)| v / i)
-        .enumerate()
-        .max_by(|x, y| x.1.total_cmp(&y.1))
-}
-
-/// [`worst_ratio`] over the whole run, with the joint (`—` when missing).
+/// `arms::worst_ratio` over the whole run, with the joint (`—` when missing).
 fn chatter_cell(tv: &[f64], ideal: &[f64]) -> String {
-    worst_ratio(tv, ideal).map_or_else(
+    crate::arms::worst_ratio(tv, ideal).map_or_else(
         || "—".to_owned(),
         |(j, r)| format!("{r:.1} (joint {})", j + 1),
     )
 }
 
-/// [`worst_ratio`] over the windows after the first (those the chatter
+/// `arms::worst_ratio` over the windows after the first (those the chatter
 /// bound applies to one by one, `arms::ChatterBound`), with the window and
 /// joint (`—` when either side is missing or they do not match).
 fn window_chatter_cell(tv: &[Vec<f64>], ideal: &[Vec<f64>]) -> String {
-    if tv.len() != ideal.len()
-        || tv.len() < 2
-        || tv.iter().zip(ideal).any(|(a, b)| a.len() != b.len())
-    {
-        return "—".to_owned();
-    }
-    let worst = tv
-        .iter()
-        .zip(ideal)
-        .enumerate()
-        .skip(1)
-        .filter_map(|(w, (v, i))| worst_ratio(v, i).map(|(j, r)| (w, j, r)))
-        .max_by(|x, y| x.2.total_cmp(&y.2));
-    match worst {
+    match crate::arms::worst_later_window(tv, ideal) {
         Some((w, j, r)) => format!("{r:.1} (joint {}, window {})", j + 1, w + 1),
         None => "—".to_owned(),
+    }
+}
+
+/// "Robustness on the arms", from the committed record of `cargo xtask
+/// arms-robustness`.
+fn arms_robustness(b: &mut Vec<Block>, record: &crate::arms_robust::Record) {
+    b.push(heading(3, "Robustness on the arms"));
+    b.push(para(&format!(
+        "Every controller of the tuned arm scenarios once more, with one thing changed per \
+         row (`cargo xtask arms-robustness`, read from `{}`; `--check-regression` fails when \
+         the tuned scenarios no longer hold the controllers it ran): the start {} rad off the \
+         reference on every joint, half and all of the arm's rated payload joining the last \
+         link at t = {} s (the computed torque keeps the model without it), measurement noise, \
+         and measurement delays. Each cell is Σ_j RMSE(q_j) (rad), with the torque-limit hits \
+         in brackets when there are any, or why the run does not pass: {}",
+        crate::arms_robust::RECORD,
+        crate::arms_robust::OFFSET,
+        crate::arms_robust::PAYLOAD_AT,
+        record.criterion
+    )));
+    let names: Vec<String> = crate::arms::CONTROLLERS
+        .iter()
+        .map(|c| crate::arms::label_of(c))
+        .collect();
+    for a in &record.arms {
+        b.push(heading(4, &a.label));
+        b.push(para(&format!("Payload: {}.", a.payload)));
+        let mut titles = vec!["run".to_owned()];
+        titles.extend(names.iter().cloned());
+        let rows = a
+            .rows
+            .iter()
+            .map(|r| {
+                let mut row = vec![r.perturbation.clone()];
+                row.extend(r.outcomes.iter().map(|o| match (&o.failure, o.rmse_sum) {
+                    (None, Some(s)) if !r.judged => format!(
+                        "{s:.2e}; TV_w {}× TV_w(τ*){}",
+                        o.window_ratio.map_or("—".to_owned(), |w| format!("{w:.0}")),
+                        if o.limit_hits > 0 {
+                            format!(" ({} hits)", o.limit_hits)
+                        } else {
+                            String::new()
+                        }
+                    ),
+                    (None, Some(s)) if o.limit_hits > 0 => {
+                        format!("{s:.2e} ({} hits)", o.limit_hits)
+                    }
+                    (None, Some(s)) => format!("{s:.2e}"),
+                    (Some(f), _) if f.contains("varies by") => format!(
+                        "chatters: {}{}",
+                        o.window_ratio
+                            .map_or(String::new(), |w| format!("{w:.0}× TV_w(τ*), ")),
+                        if o.limit_hits > 0 {
+                            format!("{} hits", o.limit_hits)
+                        } else {
+                            "no hits".to_owned()
+                        }
+                    ),
+                    (Some(f), _) => format!("stopped: {f}"),
+                    (None, None) => "—".to_owned(),
+                }));
+                row
+            })
+            .collect();
+        b.push(Block::Table {
+            header: titles,
+            rows,
+        });
+        b.push(para(&format!(
+            "Delay margin on the {} (ms): {}.",
+            a.label,
+            names
+                .iter()
+                .zip(&a.delay_margin)
+                .map(|(n, d)| format!("{n} {d}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
     }
 }
 

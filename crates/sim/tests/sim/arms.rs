@@ -241,11 +241,24 @@ fn rule_problems(s: &Scenario) -> Vec<String> {
                     .map(|v| [-(1.2 * half(v) + 0.5), 1.2 * half(v) + 0.5]),
             )
             .collect();
+        // m_j = 1 / (M⁻¹)_jj, the inertia joint j moves with the others
+        // free, at its smallest along the reference (every sample).
+        let mut m_free = vec![f64::INFINITY; n];
+        for k in 0..q[0].len() {
+            let qk: Vec<f64> = (0..n).map(|j| q[j][k]).collect();
+            let inv = body.inertia(&qk).unwrap().try_inverse().unwrap();
+            for (j, m) in m_free.iter_mut().enumerate() {
+                *m = m.min(1.0 / inv[(j, j)]);
+            }
+        }
         for c in &s.controllers {
             for (j, (&kv, &mj)) in c.gains.kv.iter().zip(&mjj).enumerate() {
-                let want = 20.0 * mj;
+                let want = (20.0 * mj).min(100.0 * m_free[j]);
                 if (kv - want).abs() > 5e-3 * want {
-                    out.push(format!("{} kv[{j}] = {kv}, 20 M_jj = {want}", c.name));
+                    out.push(format!(
+                        "{} kv[{j}] = {kv}, min(20 M_jj, 100 m_j) = {want}",
+                        c.name
+                    ));
                 }
             }
             if c.gains.lambda.iter().any(|&l| l != 40.0) || c.gains.mu != 0.3 {
