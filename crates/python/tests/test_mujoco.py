@@ -129,6 +129,6 @@ def test_ratfc_closed_loop_on_mujoco_tracks_as_in_our_simulator(mj):
     np.testing.assert_allclose(on_mujoco["e"][:300], in_sim["e"][:300], rtol=0, atol=1e-12)
     # ... but the adaptive loop (large learning rates) amplifies a rounding
     # difference about tenfold every 50 ms until it saturates near 1e-5 rad,
-    # so the RMSE agree to 0.1 % on the joints that move (RMSE 5e-3 to
-    # 2e-2 rad) and to 1e-5 rad absolute on joint 7 (RMSE 1.3e-4 rad).
+    # so the RMSE agree to 0.1 % on the joints that move (RMSE 1e-2 to
+    # 7e-2 rad) and to 1e-5 rad absolute on joint 7 (RMSE 1.6e-4 rad).
     np.testing.assert_allclose(on_mujoco["rmse_q"], ours, rtol=2e-3, atol=3e-5)

@@ -667,9 +667,9 @@ fn arms_robustness(b: &mut Vec<Block>, record: &crate::arms_robust::Record) {
                     }
                     (None, Some(s)) => format!("{s:.2e}"),
                     (Some(f), _) if f.contains("varies by") => format!(
-                        "chatters: {}{}",
+                        "fails the chatter bound: {}{}",
                         o.window_ratio
-                            .map_or(String::new(), |w| format!("{w:.0}× TV_w(τ*), ")),
+                            .map_or(String::new(), |w| format!("TV_w {w:.0}× TV_w(τ*), ")),
                         if o.limit_hits > 0 {
                             format!("{} hits", o.limit_hits)
                         } else {
