@@ -73,10 +73,14 @@ pub(crate) const ARMS: [(&str, &str); 2] = [("ur5", "UR5"), ("panda", "Franka Pa
 pub(crate) const RECORD: &str = "xtask/arms-record.json";
 /// Where the figures are written (committed, embedded by the report).
 pub(crate) const FIGURES: &str = "docs/figures/arms";
-/// Candidates per scheme and arm unless `--budget` says otherwise: twice the
-/// nominal search's 48, because the perturbed runs of [`ROBUST_CHECKS`]
-/// leave few feasible points (with 48, none of any scheme on the Panda).
-pub(crate) const DEFAULT_BUDGET: usize = 96;
+/// Candidates per scheme and arm unless `--budget` says otherwise: four
+/// times the nominal search's 48, because the perturbed runs of
+/// [`ROBUST_CHECKS`] leave few feasible points. With 48 no Panda candidate
+/// of any scheme was feasible; with 96 every scheme had one, but the chosen
+/// Panda candidates were among the last of the design (67–92 of 96), and 192
+/// improved three of the eight choices (the design is nested: its first 96
+/// points are those of 96, so a larger budget never chooses worse).
+pub(crate) const DEFAULT_BUDGET: usize = 192;
 /// How many times the ideal torque's total variation a candidate's torque
 /// may vary by, on every joint ([`chatter_bound`]).
 pub(crate) const CHATTER_FACTOR: f64 = 5.0;
