@@ -37,11 +37,14 @@
 //! controller's **delay margin** is the largest `d` of [`DELAYS`] such that
 //! it passes with every delay up to `d`.
 //!
-//! # Staleness
+//! # Regression
 //!
-//! The record keeps the tuned controllers it ran; `reproduce-paper
-//! --check-regression` fails when they are no longer the tuned scenarios'
-//! (`stale`), so a retune without a rerun of this command fails the gate.
+//! The record keeps the tuned controllers it ran and, for [`PREFIX_RUNS`],
+//! every controller's RMSE per joint over the first `arms::PREFIX` s.
+//! `reproduce-paper --check-regression` ([`regression`]) fails when the
+//! tuned scenarios hold other controllers (a retune without a rerun of this
+//! command) or when those prefixes, rerun, differ from the record (a change
+//! of the code or of the perturbations).
 
 use std::path::Path;
 
@@ -50,7 +53,7 @@ use serde::{Deserialize, Serialize};
 use sim::{Experiment, RunOptions};
 
 use crate::arms::{self, ChatterBound};
-use crate::check::Failure;
+use crate::check::{DEFAULT_ABS_TOL, DEFAULT_REL_TOL, Failure};
 use crate::error::Error;
 use crate::files;
 use crate::setup::Setup;
@@ -69,6 +72,14 @@ pub(crate) const NOISE_DQ: f64 = 1e-3;
 pub(crate) const NOISE_SEED: u64 = 7;
 /// The measurement delays tried (samples of 1 ms), in increasing order.
 pub(crate) const DELAYS: [usize; 8] = [1, 2, 3, 4, 5, 6, 8, 10];
+/// The perturbations whose first `arms::PREFIX` s `--check-regression`
+/// reruns: one of each kind.
+pub(crate) const PREFIX_RUNS: [Perturbation; 4] = [
+    Perturbation::Offset,
+    Perturbation::Payload(1.0),
+    Perturbation::Noise,
+    Perturbation::Delay(5),
+];
 
 /// What is specific to one arm.
 pub(crate) struct ArmSet {
@@ -212,6 +223,30 @@ pub(crate) struct ArmRobustness {
     /// Per controller ([`arms::CONTROLLERS`]), the delay margin in samples
     /// (`0` when even [`DELAYS`]`[0]` fails).
     pub(crate) delay_margin: Vec<usize>,
+    /// Per perturbation of [`PREFIX_RUNS`], its label and per controller
+    /// the RMSE per joint over the first `arms::PREFIX` s (`None`: the
+    /// prefix did not complete).
+    pub(crate) prefix: Vec<(String, Vec<Option<Vec<f64>>>)>,
+}
+
+/// Per controller ([`arms::CONTROLLERS`]), the RMSE per joint of the first
+/// `arms::PREFIX` s of `p` on `tuned` (`None` when it did not complete).
+fn prefix_rmse(
+    tuned: &Setup,
+    set: &ArmSet,
+    p: Perturbation,
+) -> Result<Vec<Option<Vec<f64>>>, Error> {
+    let short = p.apply(&tuned.with_duration(arms::PREFIX)?, set)?;
+    Ok(arms::CONTROLLERS
+        .par_iter()
+        .map(|c| {
+            Experiment::new(short.scenario())
+                .run(c, RunOptions::new())
+                .ok()
+                .filter(|r| r.failure.is_none())
+                .and_then(|r| r.metrics.map(|m| m.rmse_q))
+        })
+        .collect())
 }
 
 /// The committed record ([`RECORD`]).
@@ -380,6 +415,10 @@ pub(crate) fn arms_robustness(root: &Path, dry_run: bool) -> Result<bool, Error>
             controllers: controllers_json(&tuned)?,
             rows,
             delay_margin,
+            prefix: PREFIX_RUNS
+                .iter()
+                .map(|&p| Ok((p.label(set), prefix_rmse(&tuned, set, p)?)))
+                .collect::<Result<Vec<_>, Error>>()?,
         });
     }
     if dry_run {
@@ -398,14 +437,54 @@ fn controllers_json(setup: &Setup) -> Result<serde_json::Value, Error> {
         .map_err(|e| Error::Invalid(format!("the tuned controllers as JSON: {e}")))
 }
 
-/// The staleness check of `reproduce-paper --check-regression`: one failure
-/// per arm whose tuned controllers are not those the record ran.
-pub(crate) fn stale(root: &Path, record: &Record) -> Result<Vec<Failure>, Error> {
+/// The check of `reproduce-paper --check-regression` (module docs): one
+/// failure per arm whose tuned controllers are not those the record ran, and
+/// one per prefix run that differs from the record (relative `1e-6`, absolute
+/// `1e-10`, as every regression check; `None` on one side only differs).
+pub(crate) fn regression(root: &Path, record: &Record) -> Result<Vec<Failure>, Error> {
     let mut failures = Vec::new();
     for a in &record.arms {
+        let stale = |detail: String| Failure::ArmsRobustnessStale {
+            arm: a.arm.clone(),
+            detail,
+        };
         let tuned = Setup::load_file(&root.join(arms::tuned_scenario(&a.arm)))?;
         if controllers_json(&tuned)? != a.controllers {
-            failures.push(Failure::ArmsRobustnessStale { arm: a.arm.clone() });
+            failures.push(stale(format!(
+                "it was run on other controllers than those of {}",
+                arms::tuned_scenario(&a.arm)
+            )));
+            continue;
+        }
+        let Some(set) = SETS.iter().find(|s| s.arm == a.arm) else {
+            failures.push(stale("no perturbation set for this arm".to_owned()));
+            continue;
+        };
+        for &p in &PREFIX_RUNS {
+            let label = p.label(set);
+            let Some((_, recorded)) = a.prefix.iter().find(|(l, _)| *l == label) else {
+                failures.push(stale(format!("no prefix recorded for `{label}`")));
+                continue;
+            };
+            let now = prefix_rmse(&tuned, set, p)?;
+            for ((c, n), r) in arms::CONTROLLERS.iter().zip(&now).zip(recorded) {
+                let agrees = match (n, r) {
+                    (Some(n), Some(r)) => {
+                        n.len() == r.len()
+                            && n.iter().zip(r).all(|(x, y)| {
+                                (x - y).abs() <= DEFAULT_REL_TOL * y.abs() + DEFAULT_ABS_TOL
+                            })
+                    }
+                    (None, None) => true,
+                    _ => false,
+                };
+                if !agrees {
+                    failures.push(stale(format!(
+                        "`{label}`, {c}: RMSE over the first {} s is {n:?}, recorded {r:?}",
+                        arms::PREFIX
+                    )));
+                }
+            }
         }
     }
     Ok(failures)
@@ -535,6 +614,24 @@ mod tests {
         assert_eq!(arms::ideal_torque_variation(&none).unwrap(), plain);
     }
 
+    /// The record's gate, run on the committed record: it passes; a
+    /// recorded prefix moved by 1e-4 relative fails, naming the run; a
+    /// record of other controllers fails.
+    #[test]
+    fn the_committed_record_passes_its_gate_and_a_changed_one_fails() {
+        let root = root();
+        let record: Record = files::read_json_if_present(&root.join(RECORD))
+            .unwrap()
+            .expect("the record is committed");
+        assert_eq!(regression(&root, &record).unwrap(), vec![]);
+        let mut moved = record.clone();
+        let cell = moved.arms[0].prefix[0].1[0].as_mut().unwrap();
+        cell[1] *= 1.0 + 1e-4;
+        let f = regression(&root, &moved).unwrap();
+        assert_eq!(f.len(), 1, "{f:?}");
+        assert!(f[0].to_string().contains("start 0.2 rad off"), "{}", f[0]);
+    }
+
     #[test]
     fn a_record_of_other_controllers_is_stale() {
         let root = root();
@@ -548,9 +645,13 @@ mod tests {
                 controllers: controllers_json(&tuned).unwrap(),
                 rows: vec![],
                 delay_margin: vec![],
+                prefix: vec![],
             }],
         };
-        assert!(stale(&root, &record).unwrap().is_empty());
+        // Right controllers, no prefixes recorded: each missing one is named.
+        let missing = regression(&root, &record).unwrap();
+        assert_eq!(missing.len(), PREFIX_RUNS.len());
+        assert!(missing[0].to_string().contains("no prefix recorded"));
         let retuned = tuned
             .edited(|s| {
                 let c = s
@@ -562,7 +663,7 @@ mod tests {
             })
             .unwrap();
         record.arms[0].controllers = controllers_json(&retuned).unwrap();
-        let failures = stale(&root, &record).unwrap();
+        let failures = regression(&root, &record).unwrap();
         assert_eq!(failures.len(), 1);
         assert!(
             failures[0].to_string().contains("arms-robustness"),

@@ -201,6 +201,8 @@ pub(crate) enum Failure {
     ArmsRobustnessStale {
         /// The arm's scenario stem.
         arm: String,
+        /// What differs.
+        detail: String,
     },
     /// A stated parameter in the scenario differs from the paper's.
     NotPaperSetting {
@@ -281,12 +283,10 @@ impl std::fmt::Display for Failure {
                 f,
                 "regression: the expected results record no robust-tuned table (bless the file)"
             ),
-            Failure::ArmsRobustnessStale { arm } => write!(
+            Failure::ArmsRobustnessStale { arm, detail } => write!(
                 f,
-                "regression: {} was run on other controllers than those of {}; rerun \
-                 `cargo xtask arms-robustness`",
-                crate::arms_robust::RECORD,
-                crate::arms::tuned_scenario(arm)
+                "regression: {arm}: {detail}; {} is stale (rerun `cargo xtask arms-robustness`)",
+                crate::arms_robust::RECORD
             ),
             Failure::ArmsStale {
                 arm,

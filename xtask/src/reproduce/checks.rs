@@ -68,7 +68,7 @@ impl Checks {
         bless: bool,
     ) -> Result<Self, Error> {
         let robust_stale = match arms_robust {
-            Some(r) => crate::arms_robust::stale(root, r)?,
+            Some(r) => crate::arms_robust::regression(root, r)?,
             None => Vec::new(),
         };
         let table = runs.table();

@@ -629,10 +629,12 @@ fn arms_robustness(b: &mut Vec<Block>, record: &crate::arms_robust::Record) {
         "Every controller of the tuned arm scenarios once more, with one thing changed per \
          row (`cargo xtask arms-robustness`, read from `{}`; `--check-regression` fails when \
          the tuned scenarios no longer hold the controllers it ran): the start {} rad off the \
-         reference on every joint, half and all of the arm's rated payload joining the last \
-         link at t = {} s (the computed torque keeps the model without it), measurement noise, \
-         and measurement delays. Each cell is Σ_j RMSE(q_j) (rad), with the torque-limit hits \
-         in brackets when there are any, or why the run does not pass: {}",
+         reference on every joint, half and all of the arm's rated payload carried on the \
+         last link from t = {} s and unknown to every controller (the computed torque keeps \
+         the model without it), measurement noise, and measurement delays. Each cell is \
+         Σ_j RMSE(q_j) (rad), with the torque-limit hits in brackets when there are any, or \
+         why the run does not pass; the delay margin closes each table (`docs/robots.md` \
+         discusses the findings). The criterion: {}",
         crate::arms_robust::RECORD,
         crate::arms_robust::OFFSET,
         crate::arms_robust::PAYLOAD_AT,
