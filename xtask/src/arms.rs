@@ -1087,6 +1087,18 @@ mod tests {
             .unwrap();
         let f = checks.failure(&uncapped, "pd").expect("infeasible");
         assert!(f.starts_with("delay 2 ms: the torque of joint"), "{f}");
+        // The search's candidate applies the checks after the nominal run.
+        let open = ChatterBound {
+            whole: vec![f64::INFINITY; 7],
+            windows: vec![vec![f64::INFINITY; 7]; CHATTER_WINDOWS],
+        };
+        let c = candidate(Ok(uncapped), "pd", vec![], &open, &checks);
+        assert!(c.rmse_q.is_some() && c.objective().is_infinite());
+        assert!(
+            c.failure
+                .as_deref()
+                .is_some_and(|f| f.starts_with("delay 2 ms"))
+        );
     }
 
     /// The chatter bound makes a candidate infeasible, naming the joint; an
