@@ -60,7 +60,7 @@ use sim::plot::{self, Labelled};
 use sim::{Experiment, RunOptions, Trace};
 
 use crate::arms_robust::Perturbation;
-use crate::check::{DEFAULT_ABS_TOL, DEFAULT_REL_TOL, Failure};
+use crate::check::Failure;
 use crate::error::Error;
 use crate::files;
 use crate::paper;
@@ -262,8 +262,7 @@ pub(crate) fn ideal_torque_variation(setup: &Setup) -> Result<[Vec<f64>; CHATTER
     let n = setup.scenario().dof();
     let payload = spec.faults.as_ref().and_then(|f| f.payload);
     if let (Some(p), Some(chain)) = (payload, spec.plant.model.chain()) {
-        let loaded = chain.with_point_mass(n - 1, p.mass, p.com).map_err(err)?;
-        let after = ideal_torque(spec, &loaded).map_err(err)?;
+        let after = ideal_torque(spec, &p.loaded(chain)?).map_err(err)?;
         for (k, (row, new)) in tau
             .chunks_exact_mut(n)
             .zip(after.chunks_exact(n))
@@ -496,8 +495,7 @@ fn nominal_candidate(
             let saturated: usize = run.saturated_samples.iter().sum();
             let rmse_q = run.metrics.as_ref().map(|m| m.rmse_q.clone());
             let tau_variation = run.metrics.as_ref().map(|m| m.tau_total_variation.clone());
-            let windows = windowed_variation(&run.trace.tau, run.trace.dof);
-            let span = run.trace.t.last().copied().unwrap_or(0.0) / CHATTER_WINDOWS as f64;
+            let (windows, span) = chatter_windows(&run.trace);
             // The first joint beyond a bound: the whole run's, then window
             // by window.
             let whole = tau_variation.as_ref().and_then(|tv| {
@@ -531,6 +529,13 @@ fn nominal_candidate(
             }
         }
     }
+}
+
+/// The torque variation of `trace` per window ([`windowed_variation`])
+/// and a window's length (s).
+pub(crate) fn chatter_windows(trace: &Trace) -> ([Vec<f64>; CHATTER_WINDOWS], f64) {
+    let span = trace.t.last().copied().unwrap_or(0.0) / CHATTER_WINDOWS as f64;
+    (windowed_variation(&trace.tau, trace.dof), span)
 }
 
 /// The first joint and window (in window order) whose torque variation
@@ -906,10 +911,7 @@ pub(crate) fn regression(record: &ArmsRecord, runs: &[Rerun]) -> Vec<Failure> {
                         continue;
                     }
                     for (j, (n, e)) in now.iter().zip(&r.prefix_rmse_q).enumerate() {
-                        let tol = DEFAULT_REL_TOL * e.abs() + DEFAULT_ABS_TOL;
-                        // NaN on either side fails too.
-                        let agrees = (n - e).abs() <= tol;
-                        if !agrees {
+                        if !crate::check::agrees(*n, *e) {
                             failures.push(stale(format!(
                                 "RMSE of q{} over the first {PREFIX} s is {n:e}, recorded {e:e}",
                                 j + 1

@@ -53,7 +53,7 @@ use serde::{Deserialize, Serialize};
 use sim::{Experiment, RunOptions};
 
 use crate::arms::{self, ChatterBound};
-use crate::check::{DEFAULT_ABS_TOL, DEFAULT_REL_TOL, Failure};
+use crate::check::Failure;
 use crate::error::Error;
 use crate::files;
 use crate::setup::Setup;
@@ -161,13 +161,11 @@ impl Perturbation {
                     }
                 }
                 Self::Payload(f) => {
-                    faults.payload = Some(sim::spec::PayloadChange {
-                        at: PAYLOAD_AT,
-                        m1: 1.0,
-                        m2: 1.0,
-                        mass: f * set.rated_payload,
-                        com: set.tool_point,
-                    });
+                    faults.payload = Some(sim::spec::PayloadChange::point_mass(
+                        PAYLOAD_AT,
+                        f * set.rated_payload,
+                        set.tool_point,
+                    ));
                 }
                 Self::Noise => {
                     faults.noise = Some(sim::engine::NoiseSpec {
@@ -292,8 +290,7 @@ pub(crate) fn outcome(
         .as_ref()
         .map(|m| m.rmse_q.iter().sum::<f64>())
         .filter(|s| s.is_finite());
-    let windows = arms::windowed_variation(&run.trace.tau, run.trace.dof);
-    let span = run.trace.t.last().copied().unwrap_or(0.0) / arms::CHATTER_WINDOWS as f64;
+    let (windows, span) = arms::chatter_windows(&run.trace);
     let failure = if rmse_sum.is_none() {
         Some("no finite RMSE".to_owned())
     } else if judge {
@@ -471,9 +468,7 @@ pub(crate) fn regression(root: &Path, record: &Record) -> Result<Vec<Failure>, E
                 let agrees = match (n, r) {
                     (Some(n), Some(r)) => {
                         n.len() == r.len()
-                            && n.iter().zip(r).all(|(x, y)| {
-                                (x - y).abs() <= DEFAULT_REL_TOL * y.abs() + DEFAULT_ABS_TOL
-                            })
+                            && n.iter().zip(r).all(|(x, y)| crate::check::agrees(*x, *y))
                     }
                     (None, None) => true,
                     _ => false,
@@ -589,14 +584,9 @@ mod tests {
         let plain = arms::ideal_torque_variation(&tuned).unwrap();
         let heavy = tuned
             .edited(|s| {
-                s.faults.get_or_insert_with(Default::default).payload =
-                    Some(sim::spec::PayloadChange {
-                        at: 5.0,
-                        m1: 1.0,
-                        m2: 1.0,
-                        mass: set.rated_payload,
-                        com: set.tool_point,
-                    });
+                s.faults.get_or_insert_with(Default::default).payload = Some(
+                    sim::spec::PayloadChange::point_mass(5.0, set.rated_payload, set.tool_point),
+                );
             })
             .unwrap();
         let loaded = arms::ideal_torque_variation(&heavy).unwrap();

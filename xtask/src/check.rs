@@ -79,6 +79,14 @@ pub(crate) const DEFAULT_REL_TOL: f64 = 1e-6;
 /// Absolute tolerance written into a fresh file (rad).
 pub(crate) const DEFAULT_ABS_TOL: f64 = 1e-10;
 
+/// Whether a rerun value `now` agrees with the `recorded` one within the
+/// default tolerances, `|now − recorded| ≤ DEFAULT_ABS_TOL + DEFAULT_REL_TOL
+/// · |recorded|` (NaN on either side does not): the check of the records
+/// that carry no tolerances of their own (the arms').
+pub(crate) fn agrees(now: f64, recorded: f64) -> bool {
+    (now - recorded).abs() <= DEFAULT_ABS_TOL + DEFAULT_REL_TOL * recorded.abs()
+}
+
 impl ExpectedResults {
     /// Expected results recording `rmse_q` and its verdicts with the default
     /// tolerances.

@@ -104,8 +104,32 @@ fn is_origin(v: &[f64; 3]) -> bool {
 }
 
 impl PayloadChange {
-    /// `chain` after the change: the point mass on its last link.
-    pub(crate) fn loaded(&self, chain: &SerialChain) -> Result<SerialChain, SimError> {
+    /// The change of a chain or URDF plant: a point mass of `mass` kg at
+    /// `com` (m, in the last link's frame) from `at` s; the two-link factors
+    /// at their defaults.
+    ///
+    /// ```
+    /// let p = sim::spec::PayloadChange::point_mass(5.0, 1.5, [0.0, 0.0, 0.21]);
+    /// assert_eq!((p.m1, p.m2, p.mass), (1.0, 1.0, 1.5));
+    /// ```
+    pub fn point_mass(at: f64, mass: f64, com: [f64; 3]) -> Self {
+        Self {
+            at,
+            m1: 1.0,
+            m2: 1.0,
+            mass,
+            com,
+        }
+    }
+
+    /// `chain` after the change: the point mass on its last link, as the
+    /// plant of a run carries it from `at` on.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::InvalidScenario`] under `faults.payload` when the chain
+    /// refuses the composite body (`robot_dynamics::SerialChain::with_point_mass`).
+    pub fn loaded(&self, chain: &SerialChain) -> Result<SerialChain, SimError> {
         chain
             .with_point_mass(chain.dof() - 1, self.mass, self.com)
             .map_err(|e| dynamics_key("faults.payload", e))

@@ -354,13 +354,7 @@ fn a_payload_joins_the_last_link_at_the_stated_time() {
         .edit(|s| {
             s.duration = 0.3;
             let f = s.faults.get_or_insert_with(Default::default);
-            f.payload = Some(sim::spec::PayloadChange {
-                at: 0.15,
-                m1: 1.0,
-                m2: 1.0,
-                mass,
-                com,
-            });
+            f.payload = Some(sim::spec::PayloadChange::point_mass(0.15, mass, com));
         })
         .unwrap();
     let chain = s.plant.model.chain().unwrap().clone();
@@ -419,13 +413,7 @@ fn a_payload_joins_the_last_link_at_the_stated_time() {
             other => panic!("{p:?}: expected InvalidScenario, got {other:?}"),
         }
     };
-    let good = sim::spec::PayloadChange {
-        at: 0.1,
-        m1: 1.0,
-        m2: 1.0,
-        mass,
-        com,
-    };
+    let good = sim::spec::PayloadChange::point_mass(0.1, mass, com);
     let (key, reason) = bad(sim::spec::PayloadChange { m2: 1.5, ..good });
     assert_eq!(key, "faults.payload.m2_factor");
     assert!(reason.contains("two_link"), "{reason}");
