@@ -10,8 +10,15 @@
 //! boxes do not apply), plus the robust modifications the robust tune offers (`Setup::free_parameters_for`
 //! with `robust`: the sign term or a boundary layer and its width, σ- or
 //! e-modification and its gain, a parameter bound); the same deterministic
-//! design (`tune::design`: the scenario's point, then a Halton sequence) and
-//! the same budget for every scheme.
+//! design and the same budget for every scheme, in two stages. The global
+//! stage is `tune::design` over the whole box (the scenario's point, then a
+//! Halton sequence; [`DEFAULT_BUDGET`] points). The local stage
+//! ([`local_design`], [`DEFAULT_LOCAL_BUDGET`] points) is the same kind of
+//! design in a box around the global stage's best feasible candidate, a
+//! quarter of each axis's range wide with that candidate's categories held;
+//! it runs only when some global candidate is feasible. Few global
+//! candidates are feasible on the arms (3–28 of 192 per scheme), and the
+//! local stage spends its points where they are.
 //!
 //! **Objective.** `Σ_j RMSE(q_j)` over the 10 s run. A candidate is
 //! infeasible when it fails any of the perturbed runs of [`ROBUST_CHECKS`]
@@ -73,14 +80,23 @@ pub(crate) const ARMS: [(&str, &str); 2] = [("ur5", "UR5"), ("panda", "Franka Pa
 pub(crate) const RECORD: &str = "xtask/arms-record.json";
 /// Where the figures are written (committed, embedded by the report).
 pub(crate) const FIGURES: &str = "docs/figures/arms";
-/// Candidates per scheme and arm unless `--budget` says otherwise: four
-/// times the nominal search's 48, because the perturbed runs of
-/// [`ROBUST_CHECKS`] leave few feasible points. With 48 no Panda candidate
-/// of any scheme was feasible; with 96 every scheme had one, but the chosen
-/// Panda candidates were among the last of the design (67–92 of 96), and 192
-/// improved three of the eight choices (the design is nested: its first 96
-/// points are those of 96, so a larger budget never chooses worse).
+/// Candidates of the global stage per scheme and arm unless `--budget`
+/// says otherwise: four times the nominal search's 48, because the
+/// perturbed runs of [`ROBUST_CHECKS`] leave few feasible points. With 48 no
+/// Panda candidate of any scheme was feasible; with 96 every scheme had one,
+/// but the chosen Panda candidates were among the last of the design (67–92
+/// of 96), and 192 improved three of the eight choices (the design is
+/// nested: its first 96 points are those of 96, so a larger budget never
+/// chooses worse).
 pub(crate) const DEFAULT_BUDGET: usize = 192;
+/// Candidates of the local stage per scheme and arm unless `--local` says
+/// otherwise: half the global budget, spent around the global stage's best
+/// feasible candidate ([`local_design`]).
+pub(crate) const DEFAULT_LOCAL_BUDGET: usize = 96;
+/// Half the local box's extent on every searched axis, as a fraction of
+/// the axis's range (on a log scale for a continuous axis): the box spans a
+/// quarter of each range ([`local_axes`]).
+pub(crate) const LOCAL_SPAN: f64 = 0.125;
 /// How many times the ideal torque's total variation a candidate's torque
 /// may vary by, on every joint ([`chatter_bound`]).
 pub(crate) const CHATTER_FACTOR: f64 = 5.0;
@@ -146,8 +162,15 @@ pub(crate) struct ArmSearch {
     pub(crate) controller: String,
     /// The free parameters searched.
     pub(crate) axes: Vec<Axis>,
-    /// Every candidate, the shipped point first.
+    /// Every candidate: the global stage's (the shipped point first), then
+    /// the local stage's.
     pub(crate) candidates: Vec<ArmCandidate>,
+    /// How many of `candidates` the global stage evaluated.
+    pub(crate) global: usize,
+    /// The global candidate the local stage searched around (the global
+    /// stage's best), `None` when no global candidate was feasible and there
+    /// was no local stage.
+    pub(crate) local_centre: Option<usize>,
     /// The chosen candidate (lowest objective; the earliest wins a tie; `0`
     /// when none is feasible).
     pub(crate) best: usize,
@@ -206,8 +229,10 @@ pub(crate) struct ArmRecord {
 /// The committed record ([`RECORD`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub(crate) struct ArmsRecord {
-    /// Candidates per scheme and arm.
+    /// Candidates of the global stage per scheme and arm.
     pub(crate) budget: usize,
+    /// Candidates of the local stage per scheme and arm (when it runs).
+    pub(crate) local_budget: usize,
     /// What is minimised, and what makes a candidate infeasible.
     pub(crate) objective: String,
     /// One record per arm.
@@ -651,6 +676,47 @@ pub(crate) fn whole_run(windows: &[Vec<f64>]) -> Vec<f64> {
     (0..n).map(|j| windows.iter().map(|w| w[j]).sum()).collect()
 }
 
+/// The axes of the local stage around `at` (the values of a feasible
+/// candidate, in the order of `axes`), each within its own range: a
+/// continuous axis `[at · ρ⁻¹, at · ρ]` with `ρ = (hi / lo)^LOCAL_SPAN`; an
+/// integer axis `at ± max(1, round(LOCAL_SPAN · (hi − lo)))`; a categorical
+/// axis (the NN input, the kind of robust term or leakage) held at `at`'s
+/// choice, so that the local stage refines one structure and does not
+/// re-search the global stage's categories.
+pub(crate) fn local_axes(axes: &[Axis], at: &[f64]) -> Vec<Axis> {
+    axes.iter()
+        .zip(at)
+        .map(|(a, &v)| {
+            let (lo, hi) = if !a.choices.is_empty() {
+                (v, v)
+            } else if a.integer {
+                let step = (LOCAL_SPAN * (a.hi - a.lo)).round().max(1.0);
+                ((v - step).max(a.lo), (v + step).min(a.hi))
+            } else {
+                let rho = (a.hi / a.lo).powf(LOCAL_SPAN);
+                ((v / rho).max(a.lo), (v * rho).min(a.hi))
+            };
+            Axis {
+                name: a.name.clone(),
+                lo,
+                hi,
+                integer: a.integer,
+                choices: Vec::new(),
+            }
+        })
+        .collect()
+}
+
+/// The local stage's `n` points: the design of [`local_axes`] around `at`
+/// (`tune::design`, the same Halton sequence), without its first point,
+/// `at` itself, which the global stage evaluated.
+pub(crate) fn local_design(axes: &[Axis], at: &[f64], n: usize) -> Vec<Vec<f64>> {
+    tune::design(&local_axes(axes, at), at, n + 1)
+        .into_iter()
+        .skip(1)
+        .collect()
+}
+
 /// The index of the lowest objective (the earliest wins a tie; `0` when
 /// every candidate is infeasible).
 pub(crate) fn best(candidates: &[ArmCandidate]) -> usize {
@@ -674,9 +740,10 @@ pub(crate) fn figures_only(root: &Path) -> Result<bool, Error> {
 }
 
 /// Searches, runs and records every arm; writes nothing when `dry_run`.
-pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Error> {
+pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> Result<bool, Error> {
     let mut record = ArmsRecord {
         budget,
+        local_budget: local,
         objective: format!(
             "Σ_j RMSE(q_j) over the 10 s run (rad); infeasible when the run fails, when the \
              torque limit (the URDF's effort limits) clips any sample, or when, in any of \
@@ -716,19 +783,30 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         let mut searches = Vec::new();
         for (name, scheme) in paper::SCHEMES {
             let (axes, start, full_start, input) = arm_axes(&base, name);
-            let points = tune::design(&axes, &start, budget);
-            let candidates: Vec<ArmCandidate> = points
-                .into_par_iter()
-                .map(|values| {
-                    let s = with_values(&base, name, &values, &full_start, input);
-                    candidate(s, name, values, &bound, &checks)
-                })
-                .collect();
+            let run = |points: Vec<Vec<f64>>| -> Vec<ArmCandidate> {
+                points
+                    .into_par_iter()
+                    .map(|values| {
+                        let s = with_values(&base, name, &values, &full_start, input);
+                        candidate(s, name, values, &bound, &checks)
+                    })
+                    .collect()
+            };
+            let mut candidates = run(tune::design(&axes, &start, budget));
+            let global = candidates.len();
+            let centre = Some(best(&candidates)).filter(|&k| candidates[k].failure.is_none());
+            if let Some(k) = centre {
+                let points = local_design(&axes, &candidates[k].values, local);
+                candidates.extend(run(points));
+            }
             let best = best(&candidates);
             let c = &candidates[best];
             println!(
-                "{label} {scheme}: candidate {best} of {}, Σ RMSE {:.5}{}",
+                "{label} {scheme}: candidate {best} of {} ({}), Σ RMSE {:.5}{}",
                 candidates.len(),
+                centre.map_or("no local stage".to_owned(), |k| format!(
+                    "the local stage around candidate {k}"
+                )),
                 c.objective(),
                 c.failure
                     .as_ref()
@@ -751,6 +829,8 @@ pub(crate) fn arms(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
                 controller: (*name).to_owned(),
                 axes,
                 candidates,
+                global,
+                local_centre: centre,
                 best,
             });
         }
@@ -928,6 +1008,7 @@ pub(crate) fn regression(record: &ArmsRecord, runs: &[Rerun]) -> Vec<Failure> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_relative_eq;
 
     fn cand(rmse: Option<Vec<f64>>, failure: Option<&str>) -> ArmCandidate {
         ArmCandidate {
@@ -938,6 +1019,109 @@ mod tests {
             tau_variation_windows: None,
             failure: failure.map(str::to_owned),
         }
+    }
+
+    #[test]
+    fn the_local_box_spans_a_quarter_of_each_range_and_holds_the_categories() {
+        let axes = vec![
+            Axis::log("rates.eta1", 0.1, 1e3),
+            Axis::int("approximator.layers", 2, 8),
+            Axis::int("approximator.centres", 4, 64),
+            Axis::categorical("input", &["reference", "state"]),
+        ];
+        // Inside the ranges: ρ = (1e4)^(1/8) = 10^0.5 each side.
+        let local = local_axes(&axes, &[10.0, 5.0, 30.0, 1.0]);
+        let rho = 10f64.sqrt();
+        assert_relative_eq!(local[0].lo, 10.0 / rho, max_relative = 1e-12);
+        assert_relative_eq!(local[0].hi, 10.0 * rho, max_relative = 1e-12);
+        assert_eq!((local[1].lo, local[1].hi), (4.0, 6.0)); // step max(1, round(0.75))
+        assert_eq!((local[2].lo, local[2].hi), (22.0, 38.0)); // step round(7.5) = 8
+        assert_eq!((local[3].lo, local[3].hi), (1.0, 1.0));
+        assert!(
+            local[3].choices.is_empty(),
+            "a held category offers no other choice"
+        );
+        // At the ends the box is cut at the range.
+        let edge = local_axes(&axes, &[1e3, 2.0, 64.0, 0.0]);
+        assert_eq!((edge[0].hi, edge[1].lo, edge[2].hi), (1e3, 2.0, 64.0));
+        assert_relative_eq!(edge[0].lo, 1e3 / rho, max_relative = 1e-12);
+        // The design: n points, none the centre, every value in its box, the
+        // category never changed.
+        let at = [10.0, 5.0, 30.0, 1.0];
+        let points = local_design(&axes, &at, 20);
+        assert_eq!(points.len(), 20);
+        for p in &points {
+            assert_ne!(p.as_slice(), at.as_slice());
+            for (v, a) in p.iter().zip(&local) {
+                assert!(
+                    (a.lo..=a.hi).contains(v),
+                    "{} = {v} outside [{}, {}]",
+                    a.name,
+                    a.lo,
+                    a.hi
+                );
+            }
+            assert_eq!(p[3].to_bits(), 1f64.to_bits(), "the category held");
+        }
+    }
+
+    /// Why a search of the record is not the two-stage search the module
+    /// docs specify, if it is not.
+    fn stage_error(s: &ArmSearch, local_budget: usize) -> Option<String> {
+        let global = s.candidates.get(..s.global)?;
+        let g_best = best(global);
+        let feasible = global[g_best].failure.is_none();
+        match s.local_centre {
+            None if feasible => Some("a feasible global stage without a local one".into()),
+            None => {
+                (s.candidates.len() != s.global).then(|| "local candidates without a centre".into())
+            }
+            Some(k) if k != g_best || !feasible => Some(format!(
+                "centre {k}, but the global stage's best is {g_best}"
+            )),
+            Some(k) => {
+                if s.candidates.len() - s.global != local_budget {
+                    return Some(format!(
+                        "{} local candidates",
+                        s.candidates.len() - s.global
+                    ));
+                }
+                let expected = local_design(&s.axes, &global[k].values, local_budget);
+                let got: Vec<&Vec<f64>> =
+                    s.candidates[s.global..].iter().map(|c| &c.values).collect();
+                (got.iter().zip(&expected).any(|(a, b)| *a != b))
+                    .then(|| "local candidates other than the local design".into())
+                    .or_else(|| {
+                        (s.best != best(&s.candidates))
+                            .then(|| format!("best {} is not the lowest of both stages", s.best))
+                    })
+            }
+        }
+    }
+
+    #[test]
+    fn the_committed_searches_are_a_global_then_a_local_stage() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let record: ArmsRecord =
+            serde_json::from_str(&std::fs::read_to_string(root.join(RECORD)).unwrap()).unwrap();
+        assert_eq!(record.budget, DEFAULT_BUDGET);
+        assert_eq!(record.local_budget, DEFAULT_LOCAL_BUDGET);
+        for a in &record.arms {
+            for s in &a.searches {
+                assert_eq!(s.global, record.budget, "{} {}", a.arm, s.controller);
+                let e = stage_error(s, record.local_budget);
+                assert!(e.is_none(), "{} {}: {e:?}", a.arm, s.controller);
+            }
+        }
+        // The check fails on a search whose local stage is not the design
+        // around the global best, or is centred elsewhere.
+        let mut s = record.arms[0].searches[0].clone();
+        let last = s.candidates.len() - 1;
+        s.candidates[last].values[1] *= 1.5;
+        assert!(stage_error(&s, record.local_budget).is_some());
+        let mut s = record.arms[0].searches[0].clone();
+        s.local_centre = Some(0);
+        assert!(stage_error(&s, record.local_budget).is_some());
     }
 
     #[test]
@@ -1168,6 +1352,7 @@ mod tests {
         };
         let record = ArmsRecord {
             budget: 1,
+            local_budget: 0,
             objective: String::new(),
             arms: vec![ArmRecord {
                 arm: "ur5".into(),

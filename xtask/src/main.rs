@@ -93,14 +93,18 @@ enum Command {
     /// budget each), run every controller there, and write the record, the
     /// tuned scenarios and the figures that `reproduce-paper` reports.
     Arms {
-        /// Candidates per scheme and arm.
+        /// Candidates of the global stage per scheme and arm.
         #[arg(long, default_value_t = arms::DEFAULT_BUDGET)]
         budget: usize,
+        /// Candidates of the local stage (around the global stage's best
+        /// feasible candidate) per scheme and arm; 0 for none.
+        #[arg(long, default_value_t = arms::DEFAULT_LOCAL_BUDGET)]
+        local: usize,
         /// Search and run, but write nothing.
         #[arg(long)]
         dry_run: bool,
         /// Only redraw the figures from the committed tuned scenarios.
-        #[arg(long, conflicts_with_all = ["dry_run", "budget"])]
+        #[arg(long, conflicts_with_all = ["dry_run", "budget", "local"])]
         figures_only: bool,
     },
     /// Run every controller of the tuned arm scenarios under a start off
@@ -227,13 +231,14 @@ fn main() -> ExitCode {
         Command::ArmsRobustness { dry_run } => arms_robust::arms_robustness(&root, dry_run),
         Command::Arms {
             budget,
+            local,
             dry_run,
             figures_only,
         } => {
             if figures_only {
                 arms::figures_only(&root)
             } else {
-                arms::arms(&root, budget, dry_run)
+                arms::arms(&root, budget, local, dry_run)
             }
         }
         Command::Robustness {

@@ -713,12 +713,14 @@ fn arms(
          (`crates/sim/scenarios/{{ur5,panda}}.toml`, `docs/robots.md`: minimum-jerk moves \
          through five waypoints in 10 s, gravity, the URDF's friction and its effort limits \
          as a torque saturation). Each of RBF, CMAC, RCMAC and TFCMAC was tuned on each arm \
-         by `cargo xtask arms` with the same design and budget ({} runs per scheme and arm; \
+         by `cargo xtask arms` with the same design and budget ({} runs per scheme and arm \
+         over the whole box, then {} in a box around the best feasible of them; \
          objective: {}); the tuned scenarios are `crates/sim/scenarios/{{ur5,panda}}-tuned.toml`. \
          The table is read from `xtask/arms-record.json`, not rerun here (the runs take longer \
          than this report): `--check-regression` reruns the first {} s of every controller \
          and fails when they differ from the record.",
         record.budget,
+        record.local_budget,
         record.objective,
         crate::arms::PREFIX
     )));
@@ -731,7 +733,12 @@ fn arms(
                 if s.candidates[s.best].failure.is_some() {
                     format!("none feasible of {}", s.candidates.len())
                 } else {
-                    format!("{} of {}", s.best, s.candidates.len())
+                    let stage = if s.best >= s.global {
+                        "local"
+                    } else {
+                        "global"
+                    };
+                    format!("{} of {} ({stage} stage)", s.best, s.candidates.len())
                 }
             });
             let mut name = crate::arms::label_of(&r.controller);
