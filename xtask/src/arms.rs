@@ -259,6 +259,60 @@ pub(crate) fn windowed_variation(tau: &[f64], dof: usize) -> [Vec<f64>; CHATTER_
     tv
 }
 
+/// The length (s) of the centred moving average that [`fast_share`]
+/// subtracts: content above about `1 / FAST_AVERAGE` (10 Hz) is fast, the
+/// reference's minimum-jerk moves (2.5 s each) and their transients are not.
+pub(crate) const FAST_AVERAGE: f64 = 0.1;
+
+/// How much of a torque's variation is fast, the measure that separates
+/// oscillation and chatter from a torque that is merely larger (a heavier
+/// load, larger errors): per joint and window of [`windowed_variation`],
+/// `TV(τ_j − τ̄_j) ÷ TV(τ_j)`, both over the window's increments at samples
+/// `k` with `half ≤ k − 1` and `k + half < samples`, where `τ̄_j(t_k)` is the
+/// mean of `τ_j` over the `2 · half + 1` samples centred on `t_k` (the
+/// neighbours may lie in the next window; `0` for a joint whose torque does
+/// not vary there). Returns the largest over the joints and the windows
+/// after the first (the start-up's), with its joint and window; `None` when
+/// the sequence is too short for any such increment.
+pub(crate) fn fast_share(tau: &[f64], dof: usize, half: usize) -> Option<(usize, usize, f64)> {
+    let rows = tau.len().checked_div(dof).unwrap_or(0);
+    let increments = rows.saturating_sub(1);
+    let span = 2 * half + 1;
+    if increments == 0 || rows < span + 1 {
+        return None;
+    }
+    let mut worst: Option<(usize, usize, f64)> = None;
+    let mut sums = vec![vec![0.0; dof]; CHATTER_WINDOWS];
+    let mut fasts = vec![vec![0.0; dof]; CHATTER_WINDOWS];
+    for j in 0..dof {
+        let at = |k: usize| tau[k * dof + j];
+        // Running sum of the `span` samples centred on `k`.
+        let mut window_sum: f64 = (0..span).map(at).sum();
+        let mut residual_prev = at(half) - window_sum / span as f64;
+        for k in half + 1..rows - half {
+            window_sum += at(k + half) - at(k - half - 1);
+            let residual = at(k) - window_sum / span as f64;
+            let w = (k - 1) * CHATTER_WINDOWS / increments;
+            sums[w][j] += (at(k) - at(k - 1)).abs();
+            fasts[w][j] += (residual - residual_prev).abs();
+            residual_prev = residual;
+        }
+    }
+    for w in 1..CHATTER_WINDOWS {
+        for j in 0..dof {
+            let share = if sums[w][j] > 0.0 {
+                fasts[w][j] / sums[w][j]
+            } else {
+                0.0
+            };
+            if worst.is_none_or(|(_, _, s)| share > s) {
+                worst = Some((j, w, share));
+            }
+        }
+    }
+    worst
+}
+
 /// Per window ([`windowed_variation`]) and joint, the total variation
 /// `Σ_k |τ*_j(t_k) − τ*_j(t_(k−1))|` (N·m) of the exact inverse-dynamics
 /// torque along the reference,
@@ -1122,6 +1176,46 @@ mod tests {
         let mut s = record.arms[0].searches[0].clone();
         s.local_centre = Some(0);
         assert!(stage_error(&s, record.local_budget).is_some());
+    }
+
+    /// Two joints over 10 s at 1 kHz: a slow sine (one 2.5 s move per
+    /// period) of amplitude `scale`, plus on joint 2 a 50 Hz ripple of
+    /// amplitude `ripple` over `[from, to)` s.
+    fn two_joint_torque(scale: f64, ripple: f64, from: f64, to: f64) -> Vec<f64> {
+        let tau = std::f64::consts::TAU;
+        (0..=10_000)
+            .flat_map(|k| {
+                let t = k as f64 * 1e-3;
+                let slow = scale * (tau * t / 2.5).sin();
+                let fast = if (from..to).contains(&t) {
+                    ripple * (tau * 50.0 * t).sin()
+                } else {
+                    0.0
+                };
+                [slow, 0.5 * slow + fast]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_fast_share_sees_ripple_not_size_and_skips_the_first_window() {
+        let half = (FAST_AVERAGE / 2e-3).round() as usize;
+        assert_eq!(half, 50);
+        // Smooth: almost nothing is fast, whatever the amplitude.
+        let (_, _, smooth) = fast_share(&two_joint_torque(1.0, 0.0, 0.0, 0.0), 2, half).unwrap();
+        assert!(smooth < 0.01, "{smooth}");
+        let (_, _, big) = fast_share(&two_joint_torque(10.0, 0.0, 0.0, 0.0), 2, half).unwrap();
+        assert_relative_eq!(big, smooth, max_relative = 1e-6);
+        // A ripple in the third window (5–7.5 s) on joint 2 dominates there:
+        // its variation, 200 · 0.01 per second, against the sine's 0.8.
+        let (j, w, share) = fast_share(&two_joint_torque(1.0, 0.01, 5.0, 7.5), 2, half).unwrap();
+        assert_eq!((j, w), (1, 2));
+        assert!(share > 0.6, "{share}");
+        // The same ripple in the first window is the start-up's: not counted.
+        let (_, _, first) = fast_share(&two_joint_torque(1.0, 0.01, 0.0, 2.4), 2, half).unwrap();
+        assert!(first < 0.01, "{first}");
+        // Too short for one centred average.
+        assert!(fast_share(&[0.0; 2 * 101], 2, half).is_none());
     }
 
     #[test]

@@ -37,6 +37,11 @@
 //! controller's **delay margin** is the largest `d` of [`DELAYS`] such that
 //! it passes with every delay up to `d`.
 //!
+//! Each completed run also records its fast share (`arms::fast_share`: how
+//! much of the torque's variation is left after a centred
+//! `arms::FAST_AVERAGE` moving average), reported and not judged: it tells
+//! an oscillating torque from one that is only larger.
+//!
 //! # Regression
 //!
 //! The record keeps the tuned controllers it ran and, for [`PREFIX_RUNS`],
@@ -191,6 +196,11 @@ pub(crate) struct Outcome {
     pub(crate) window_ratio: Option<f64>,
     /// Why the run does not pass (stopped, or chatters), if it does not.
     pub(crate) failure: Option<String>,
+    /// The largest share of the torque's variation that is fast
+    /// (`arms::fast_share`, over the joints and the windows after the
+    /// first), when the run completed: reported, not judged.
+    #[serde(default)]
+    pub(crate) fast_share: Option<f64>,
 }
 
 /// One row of an arm's table: a perturbation, each controller's outcome.
@@ -273,6 +283,7 @@ pub(crate) fn outcome(
                 limit_hits: 0,
                 window_ratio: None,
                 failure: Some(e.to_string()),
+                fast_share: None,
             };
         }
     };
@@ -283,6 +294,7 @@ pub(crate) fn outcome(
             limit_hits,
             window_ratio: None,
             failure: Some(f.to_string()),
+            fast_share: None,
         };
     }
     let rmse_sum = run
@@ -298,11 +310,18 @@ pub(crate) fn outcome(
     } else {
         None
     };
+    let trace = &run.trace;
+    let dt = trace.t.get(1).zip(trace.t.first()).map(|(b, a)| b - a);
+    let fast_share = dt.filter(|dt| *dt > 0.0).and_then(|dt| {
+        let half = (arms::FAST_AVERAGE / (2.0 * dt)).round() as usize;
+        arms::fast_share(&trace.tau, trace.dof, half).map(|(_, _, s)| s)
+    });
     Outcome {
         rmse_sum,
         limit_hits,
         window_ratio: arms::later_window_ratio(&windows, ideal),
         failure,
+        fast_share,
     }
 }
 
@@ -500,6 +519,7 @@ mod tests {
                     limit_hits: 0,
                     window_ratio: Some(1.0),
                     failure: (!p).then(|| "chatters".to_owned()),
+                    fast_share: Some(0.01),
                 })
                 .collect(),
         }

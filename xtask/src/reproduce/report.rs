@@ -634,10 +634,16 @@ fn arms_robustness(b: &mut Vec<Block>, record: &crate::arms_robust::Record) {
          the model without it), measurement noise, and measurement delays. Each cell is \
          Σ_j RMSE(q_j) (rad), with the torque-limit hits in brackets when there are any, or \
          why the run does not pass; the delay margin closes each table (`docs/robots.md` \
-         discusses the findings). The criterion: {}",
+         discusses the findings). \"fast\" is reported, not judged: the largest share, over \
+         the joints and the windows after the first, of the torque's variation that is left \
+         after subtracting its centred {} s moving average (`arms::fast_share`): oscillation \
+         and chatter raise it, a torque that is only larger (a heavier load, larger errors) \
+         does not; it exceeds 100 % when an oscillation's period is near the average's \
+         length (the average then moves against the torque). The criterion: {}",
         crate::arms_robust::RECORD,
         crate::arms_robust::OFFSET,
         crate::arms_robust::PAYLOAD_AT,
+        crate::arms::FAST_AVERAGE,
         record.criterion
     )));
     let names: Vec<String> = crate::arms::CONTROLLERS
@@ -654,29 +660,35 @@ fn arms_robustness(b: &mut Vec<Block>, record: &crate::arms_robust::Record) {
             .iter()
             .map(|r| {
                 let mut row = vec![r.perturbation.clone()];
+                let fast = |o: &crate::arms_robust::Outcome| {
+                    o.fast_share
+                        .map_or(String::new(), |f| format!("; fast {:.0} %", 100.0 * f))
+                };
                 row.extend(r.outcomes.iter().map(|o| match (&o.failure, o.rmse_sum) {
                     (None, Some(s)) if !r.judged => format!(
-                        "{s:.2e}; TV_w {}× TV_w(τ*){}",
+                        "{s:.2e}; TV_w {}× TV_w(τ*){}{}",
                         o.window_ratio.map_or("—".to_owned(), |w| format!("{w:.0}")),
                         if o.limit_hits > 0 {
                             format!(" ({} hits)", o.limit_hits)
                         } else {
                             String::new()
-                        }
+                        },
+                        fast(o)
                     ),
                     (None, Some(s)) if o.limit_hits > 0 => {
-                        format!("{s:.2e} ({} hits)", o.limit_hits)
+                        format!("{s:.2e} ({} hits){}", o.limit_hits, fast(o))
                     }
-                    (None, Some(s)) => format!("{s:.2e}"),
+                    (None, Some(s)) => format!("{s:.2e}{}", fast(o)),
                     (Some(f), _) if f.contains("varies by") => format!(
-                        "fails the chatter bound: {}{}",
+                        "fails the chatter bound: {}{}{}",
                         o.window_ratio
                             .map_or(String::new(), |w| format!("TV_w {w:.0}× TV_w(τ*), ")),
                         if o.limit_hits > 0 {
                             format!("{} hits", o.limit_hits)
                         } else {
                             "no hits".to_owned()
-                        }
+                        },
+                        fast(o)
                     ),
                     (Some(f), _) => format!("stopped: {f}"),
                     (None, None) => "—".to_owned(),
