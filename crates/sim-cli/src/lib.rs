@@ -184,6 +184,33 @@ enum Command {
         #[arg(long, short)]
         out: Option<PathBuf>,
     },
+    /// Write a scenario for a URDF arm: a minimum-jerk reference inside the
+    /// URDF's limits and every controller, with the gains, learning rates
+    /// and input ranges derived by the rules of the shipped arm scenarios
+    /// (`sim::spec::arm`); `sim compare FILE` then runs it.
+    Init {
+        /// The URDF file.
+        urdf: PathBuf,
+        /// The link fixed to the ground (default: the single root link).
+        #[arg(long)]
+        base: Option<String>,
+        /// The last link of the chain (default: the end of the chain, when
+        /// the tree below the base has one).
+        #[arg(long)]
+        tip: Option<String>,
+        /// Hold a joint at a position, `JOINT=POSITION` (rad or m; repeat
+        /// for more); joints off the base-to-tip path are locked at 0 unless
+        /// given.
+        #[arg(long = "lock", value_name = "JOINT=POSITION")]
+        locked: Vec<String>,
+        /// The scenario file to write (the URDF's path in it is relative to
+        /// this file).
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Overwrite the file if it exists.
+        #[arg(long)]
+        force: bool,
+    },
     /// Validate a scenario file without running it.
     Check {
         /// Scenario file (TOML).
@@ -243,6 +270,84 @@ where
             e.exit_code()
         }
     }
+}
+
+/// `sim init`: derives the arm's scenario, writes it to `out` and reads it
+/// back.
+fn init(
+    urdf: &Path,
+    base: &Option<String>,
+    tip: &Option<String>,
+    locked: &[String],
+    out: &Path,
+    force: bool,
+    quiet: bool,
+) -> Result<(), CliError> {
+    let mut options = robot_dynamics::UrdfOptions {
+        base: base.clone(),
+        tip: tip.clone(),
+        ..Default::default()
+    };
+    for l in locked {
+        let (joint, value) = l.split_once('=').ok_or_else(|| CliError::Usage {
+            option: "--lock",
+            reason: format!("`{l}` is not JOINT=POSITION"),
+        })?;
+        let position: f64 = value
+            .trim()
+            .parse()
+            .ok()
+            .filter(|p: &f64| p.is_finite())
+            .ok_or_else(|| CliError::Usage {
+                option: "--lock",
+                reason: format!("`{value}` (joint `{joint}`) is not a finite number"),
+            })?;
+        options.locked.insert(joint.trim().to_owned(), position);
+    }
+    if out.exists() && !force {
+        return Err(CliError::Usage {
+            option: "--out",
+            reason: format!("`{}` exists (pass --force to overwrite it)", out.display()),
+        });
+    }
+    let arm = sim::spec::arm::ArmScenario::from_urdf_file(urdf, options)?;
+    let text = arm.to_toml_file_text(out)?;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        create_dir(dir)?;
+    }
+    std::fs::write(out, &text).map_err(|source| SimError::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let back = Scenario::load(out)?;
+    if back.controllers != arm.scenario().controllers || back.reference != arm.scenario().reference
+    {
+        return Err(CliError::Sim(SimError::InvalidOption {
+            option: "--out",
+            reason: format!(
+                "the written `{}` does not read back to the derived scenario",
+                out.display()
+            ),
+        }));
+    }
+    if !quiet {
+        println!(
+            "wrote {} ({} joints, `{}` -> `{}`, controllers: {}); run `sim compare {}`",
+            out.display(),
+            back.dof(),
+            back.plant
+                .model
+                .urdf()
+                .map_or("?", |u| u.chain().base.as_str()),
+            back.plant
+                .model
+                .urdf()
+                .map_or("?", |u| u.chain().tip.as_str()),
+            back.controller_names().join(", "),
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 fn samples(s: &Scenario) -> u64 {
@@ -421,6 +526,14 @@ fn execute(cli: &Cli) -> Result<(), CliError> {
         cli.progress.unwrap_or_default()
     };
     match &cli.command {
+        Command::Init {
+            urdf,
+            base,
+            tip,
+            locked,
+            out,
+            force,
+        } => init(urdf, base, tip, locked, out, *force, cli.quiet),
         Command::Check { scenario } => {
             let scn = Scenario::load(scenario)?;
             if !cli.quiet {

@@ -648,3 +648,72 @@ fn plot_of_several_traces_overlays_them_with_legends_from_the_stems() {
     // `plot` needs at least one trace.
     assert_eq!(sim(&["plot"]).status.code(), Some(2));
 }
+
+#[test]
+fn init_writes_an_arm_scenario_that_check_accepts_and_refuses_bad_input() {
+    let dir = scratch("init");
+    let urdf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../robot-dynamics/robots/panda.urdf");
+    let urdf = urdf.to_str().unwrap();
+    let file = dir.join("arms").join("panda.toml");
+    let file_s = file.to_str().unwrap();
+    let args = [
+        "init",
+        urdf,
+        "--base",
+        "panda_link0",
+        "--tip",
+        "panda_link7",
+        "-o",
+        file_s,
+    ];
+    let out = sim(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("7 joints"),
+        "{}",
+        text(&out.stdout)
+    );
+    let out = sim(&["check", file_s]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("ok (7 joints, 10001 samples"));
+    // An existing file is kept unless --force.
+    let before = std::fs::read_to_string(&file).unwrap();
+    let out = sim(&args);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("--force"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), before);
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    assert_eq!(sim(&forced).status.code(), Some(0));
+    // Bad input: exit 2, naming the option.
+    let other = dir.join("other.toml");
+    let other = other.to_str().unwrap();
+    let out = sim(&["init", urdf, "--tip", "nowhere", "-o", other]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("option `tip`") && err.contains("nowhere"),
+        "{err}"
+    );
+    let out = sim(&[
+        "init",
+        urdf,
+        "--tip",
+        "panda_link7",
+        "--lock",
+        "panda_finger_joint1",
+        "-o",
+        other,
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("JOINT=POSITION"),
+        "{}",
+        text(&out.stderr)
+    );
+    assert!(!Path::new(other).exists(), "nothing written on bad input");
+}

@@ -124,6 +124,16 @@ impl ApproximatorSpec {
         }
     }
 
+    /// Sets the number of outputs (one per joint for a shared network).
+    pub fn set_n_outputs(&mut self, n: usize) {
+        match self {
+            Self::Tfcmac(s) => s.n_outputs = n,
+            Self::Cmac(s) => s.n_outputs = n,
+            Self::Rcmac(s) => s.n_outputs = n,
+            Self::Rbf(s) => s.n_outputs = n,
+        }
+    }
+
     /// Number of outputs.
     pub fn n_outputs(&self) -> usize {
         match self {

@@ -88,6 +88,7 @@ use serde::{Deserialize, Serialize};
 use crate::SimError;
 use crate::engine::{DisturbanceModel, Integrator, MetricsSpec, Trace};
 
+pub mod arm;
 mod compose;
 mod controller;
 pub mod faults;

@@ -596,3 +596,147 @@ fn bad_urdf_tables_name_the_key_and_the_files() {
         "{message}"
     );
 }
+
+/// The shipped URDF of `name` with the shipped scenario's base and tip.
+fn derived(name: &str) -> sim::spec::arm::ArmScenario {
+    let shipped = load(name);
+    let u = urdf(&shipped);
+    sim::spec::arm::ArmScenario::from_urdf_file(u.file(), u.options().clone()).unwrap()
+}
+
+/// `sim init`'s derivation (`sim::spec::arm`) on the shipped URDFs obeys
+/// the rules the shipped scenarios are checked against (this file's own
+/// implementation of them), takes the same actuators and friction, and
+/// reads back from the text it writes.
+#[test]
+fn a_derived_arm_scenario_follows_the_rules_of_the_shipped_ones() {
+    for name in ARMS {
+        let arm = derived(name);
+        let s = arm.scenario();
+        assert_eq!(reference_problems(s), Vec::<String>::new(), "{name}");
+        assert_eq!(rule_problems(s), Vec::<String>::new(), "{name}");
+        let shipped = load(name);
+        assert_eq!(s.plant.friction, shipped.plant.friction, "{name}");
+        let (f, g) = (s.faults.as_ref().unwrap(), shipped.faults.as_ref().unwrap());
+        assert_eq!(f.torque_limit, g.torque_limit, "{name}");
+        assert_eq!(f.error_bound, g.error_bound, "{name}");
+        assert_eq!(s.controller_names(), shipped.controller_names(), "{name}");
+        // The file: its URDF path is relative to the file, and it reads back.
+        let dir = Scratch::new(&format!("init-{name}"));
+        let file = dir.0.join("scenario").join(format!("{name}.toml"));
+        let text = arm.to_toml_file_text(&file).unwrap();
+        assert!(text.starts_with("# "), "a header comment first");
+        std::fs::create_dir_all(file.parent().unwrap()).unwrap();
+        std::fs::write(&file, &text).unwrap();
+        let back = Scenario::load(&file).unwrap();
+        assert_eq!(back.controllers, s.controllers, "{name}");
+        assert_eq!(back.reference, s.reference, "{name}");
+        assert_eq!(back.initial_state, s.initial_state, "{name}");
+        assert_eq!(urdf(&back).chain(), urdf(s).chain(), "{name}");
+    }
+}
+
+/// A three-joint arm no scenario ships, with a continuous joint (no
+/// position limits), a prismatic joint and a slow joint whose velocity limit
+/// sets its amplitude: its derived scenario keeps every joint inside its
+/// limits and every controller runs.
+#[test]
+fn a_three_joint_urdf_gets_a_scenario_that_every_controller_runs() {
+    let link = |name: &str, mass: f64, z: f64| {
+        format!(
+            r#"<link name="{name}"><inertial><origin xyz="0 0 {z}"/><mass value="{mass}"/>
+               <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.01"/></inertial></link>"#
+        )
+    };
+    let urdf = format!(
+        r#"<robot name="three">
+  <link name="base"/>
+  {l1}{l2}{l3}
+  <joint name="pan" type="continuous"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit effort="40" velocity="4.0"/></joint>
+  <joint name="lift" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 0.2"/><axis xyz="0 1 0"/><limit lower="-1.5" upper="1.5" effort="60" velocity="0.3"/>
+    <dynamics damping="0.05"/></joint>
+  <joint name="slide" type="prismatic"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 0 0"/><axis xyz="1 0 0"/><limit lower="0" upper="0.3" effort="100" velocity="0.5"/></joint>
+</robot>"#,
+        l1 = link("l1", 2.0, 0.05),
+        l2 = link("l2", 1.5, 0.1),
+        l3 = link("l3", 0.5, 0.05),
+    );
+    let dir = Scratch::new("three");
+    let file = dir.0.join("three.urdf");
+    std::fs::write(&file, urdf).unwrap();
+    let arm = sim::spec::arm::ArmScenario::from_urdf_file(&file, UrdfOptions::default()).unwrap();
+    let s = arm.scenario();
+    assert_eq!(s.dof(), 3);
+    let [q, dq, _] = sampled_reference(s);
+    // pan: no limits, so one turn about 0 less 0.1 rad; a = 0.4 (π − 0.1).
+    let (lo, hi) = min_max(&q[0]);
+    assert!(lo >= -std::f64::consts::PI + 0.1 && hi <= std::f64::consts::PI - 0.1);
+    assert!(
+        (hi - 0.4 * (std::f64::consts::PI - 0.1)).abs() < 2e-3,
+        "{hi}"
+    );
+    // lift: the velocity limit sets a = 0.8 · 0.3 · 2.5 / 1.875 / 2 = 0.16.
+    let (lo, hi) = min_max(&q[1]);
+    assert!(
+        (hi - 0.16).abs() < 1e-3 && (lo + 0.16).abs() < 1e-3,
+        "[{lo}, {hi}]"
+    );
+    let (vlo, vhi) = min_max(&dq[1]);
+    assert!(vlo.abs().max(vhi.abs()) <= 0.8 * 0.3 + 1e-9);
+    // slide: the margin is a tenth of its 0.3 m range.
+    let (lo, hi) = min_max(&q[2]);
+    assert!(lo >= 0.03 - 1e-9 && hi <= 0.27 + 1e-9, "[{lo}, {hi}]");
+    assert_eq!(
+        s.faults.as_ref().unwrap().torque_limit.as_deref(),
+        Some([40.0, 60.0, 100.0].as_slice())
+    );
+    assert!(matches!(s.plant.friction, FrictionModel::Viscous(_)));
+    let short = s.edit(|s| s.duration = 1.0).unwrap();
+    for c in &short.controllers {
+        let out = run(&short, &c.name).unwrap_or_else(|e| panic!("{}: {e}", c.name));
+        assert!(
+            out.metrics.rmse_q.iter().all(|x| x.is_finite()),
+            "{}",
+            c.name
+        );
+    }
+}
+
+/// Bad input to the derivation: an unknown tip names the option and the
+/// link; a joint whose position limits leave no room names the joint.
+#[test]
+fn a_bad_arm_is_refused_naming_the_option_or_the_joint() {
+    let ur5 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../robot-dynamics/robots/ur5.urdf");
+    let options = UrdfOptions {
+        tip: Some("no_such_link".into()),
+        ..UrdfOptions::default()
+    };
+    match sim::spec::arm::ArmScenario::from_urdf_file(&ur5, options) {
+        Err(SimError::InvalidOption { option, reason }) => {
+            assert_eq!(option, "tip");
+            assert!(reason.contains("no_such_link"), "{reason}");
+        }
+        other => panic!("expected InvalidOption, got {other:?}"),
+    }
+    let text = std::fs::read_to_string(&ur5).unwrap();
+    let stuck = text.replacen(
+        r#"lower="-3.14159265359" upper="3.14159265359""#,
+        r#"lower="0.5" upper="0.5""#,
+        1,
+    );
+    assert_ne!(stuck, text, "the UR5 URDF names the elbow's limits");
+    let dir = Scratch::new("stuck");
+    let file = dir.0.join("ur5.urdf");
+    std::fs::write(&file, stuck).unwrap();
+    match sim::spec::arm::ArmScenario::from_urdf_file(&file, UrdfOptions::default()) {
+        Err(SimError::InvalidOption { option, reason }) => {
+            assert_eq!(option, "urdf");
+            assert!(reason.starts_with("joint `elbow_joint`"), "{reason}");
+            assert!(reason.contains("no room to move"), "{reason}");
+        }
+        other => panic!("expected InvalidOption, got {other:?}"),
+    }
+}
