@@ -137,6 +137,14 @@ def run(path: _Path, controller: str) -> RunResult: ...
 @overload
 def run(path: _Path, controller: None = None) -> dict[str, RunResult]: ...
 def controller_names(path: _Path) -> list[str]: ...
+def write_arm_scenario(
+    urdf: _Path,
+    out: _Path,
+    base: Optional[str] = None,
+    tip: Optional[str] = None,
+    locked: Optional[dict[str, float]] = None,
+    overwrite: bool = False,
+) -> str: ...
 
 class SweepSamples(TypedDict):
     rmse: _Vector

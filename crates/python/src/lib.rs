@@ -32,7 +32,8 @@ fn _panic_for_tests() -> PyResult<()> {
 /// - `Controller`: a scenario's controller for a loop of your own.
 /// - `Reference`: a scenario's reference trajectory.
 /// - `run`: a scenario's runs, their traces and metrics; `sweep`: a
-///   Monte Carlo sweep with a seed.
+///   Monte Carlo sweep with a seed; `write_arm_scenario`: a scenario for
+///   a URDF arm.
 /// - `RatfcError` (a `ValueError`): bad input; `RunFailed`: a run that
 ///   stopped early; `InternalError`: a bug caught at the boundary.
 ///
@@ -49,6 +50,7 @@ fn ratfc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<reference::Reference>()?;
     m.add_function(wrap_pyfunction!(simulate::run, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::controller_names, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::write_arm_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add("RatfcError", py.get_type::<errors::RatfcError>())?;

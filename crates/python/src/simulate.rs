@@ -1,5 +1,6 @@
 //! `ratfc.run` and `ratfc.controller_names`: a scenario's runs, their traces
-//! and metrics as numpy arrays and dicts.
+//! and metrics as numpy arrays and dicts; `ratfc.write_arm_scenario`: a
+//! scenario for a URDF arm.
 
 use std::path::PathBuf;
 
@@ -85,6 +86,58 @@ pub(crate) fn controller_names(py: Python<'_>, path: PathBuf) -> PyResult<Vec<St
         guard(|| {
             let scenario = Scenario::load(&path).map_err(|e| sim_error(&e))?;
             Ok(scenario.controller_names())
+        })
+    })
+}
+
+/// Writes a scenario for the URDF arm `urdf` to `out` and returns `out`:
+/// a minimum-jerk reference inside the URDF's limits and every controller
+/// (PD, computed torque and the four networks), with the gains, learning
+/// rates and input ranges derived by the rules of the shipped arm
+/// scenarios (what `sim init` writes; `docs/robots.md`, "Your own arm").
+/// `base` and `tip` name the chain's links (defaults: the single root, the
+/// end of the chain when there is one); `locked` maps joints to the
+/// positions they are held at (rad or m). The URDF's path in the file is
+/// relative to the file. The networks are untuned starting points.
+///
+/// Raises `FileNotFoundError` for a missing URDF, `RatfcError` for a URDF
+/// or an option that is refused (the message names the file and element, or
+/// the option or joint) and when `out` exists and `overwrite` is false.
+///
+/// Example:
+///     >>> import pathlib, tempfile
+///     >>> out = pathlib.Path(tempfile.mkdtemp()) / "ur5.toml"
+///     >>> path = ratfc.write_arm_scenario("crates/robot-dynamics/robots/ur5.urdf", out)
+///     >>> ratfc.controller_names(path)
+///     ['pd', 'computed-torque', 'rbf', 'cmac', 'rcmac', 'tfcmac']
+#[pyfunction]
+#[pyo3(signature = (urdf, out, base=None, tip=None, locked=None, overwrite=false))]
+pub(crate) fn write_arm_scenario(
+    py: Python<'_>,
+    urdf: PathBuf,
+    out: PathBuf,
+    base: Option<String>,
+    tip: Option<String>,
+    locked: Option<std::collections::BTreeMap<String, f64>>,
+    overwrite: bool,
+) -> PyResult<String> {
+    let locked = locked.unwrap_or_default();
+    for (joint, &p) in &locked {
+        crate::convert::finite_scalar(&format!("locked[{joint:?}]"), p)?;
+    }
+    py.detach(|| {
+        guard(|| {
+            let options = robot_dynamics::UrdfOptions {
+                base,
+                tip,
+                locked,
+                ..Default::default()
+            };
+            let model = sim::spec::UrdfModel::load(&urdf, options)
+                .map_err(|e| crate::errors::urdf_error(&e, &urdf))?;
+            let arm = sim::spec::arm::ArmScenario::from_urdf(model).map_err(|e| sim_error(&e))?;
+            sim::io::write_arm_scenario(&arm, &out, overwrite).map_err(|e| sim_error(&e))?;
+            Ok(out.to_string_lossy().into_owned())
         })
     })
 }

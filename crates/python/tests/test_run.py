@@ -76,3 +76,32 @@ def test_metrics_equal_the_sim_commands(short_paper, tmp_path, name):
             assert got[key] == value, key
         else:
             np.testing.assert_allclose(got[key], value, rtol=0, atol=1e-12, err_msg=key)
+
+
+def test_write_arm_scenario_writes_what_sim_init_writes(tmp_path, panda_urdf):
+    """The scenario of a URDF arm: the same text as `sim init`, every
+    controller runs on it, and bad input raises naming what is wrong."""
+    out = tmp_path / "arm" / "panda.toml"
+    path = ratfc.write_arm_scenario(panda_urdf, out, tip="panda_link7")
+    assert Path(path) == out and out.exists()
+    assert ratfc.controller_names(out) == ["pd", "computed-torque", "rbf", "cmac", "rcmac", "tfcmac"]
+    r = ratfc.run(out, "pd")
+    assert r["dof"] == 7 and np.all(np.isfinite(r["metrics"]["rmse_q"]))
+    other = tmp_path / "arm" / "cli.toml"
+    subprocess.run(
+        sim_command() + ["--quiet", "init", str(panda_urdf), "--tip", "panda_link7", "-o", str(other)],
+        cwd=ROOT,
+        check=True,
+        timeout=1200,
+    )
+    assert other.read_text() == out.read_text()
+    with pytest.raises(ratfc.RatfcError, match="exists"):
+        ratfc.write_arm_scenario(panda_urdf, out)
+    ratfc.write_arm_scenario(panda_urdf, out, tip="panda_link7", overwrite=True)
+    with pytest.raises(ratfc.RatfcError, match="nowhere"):
+        ratfc.write_arm_scenario(panda_urdf, tmp_path / "x.toml", tip="nowhere")
+    with pytest.raises(FileNotFoundError):
+        ratfc.write_arm_scenario(tmp_path / "missing.urdf", tmp_path / "y.toml")
+    with pytest.raises(ratfc.RatfcError, match="locked"):
+        ratfc.write_arm_scenario(panda_urdf, tmp_path / "z.toml", locked={"panda_joint1": float("nan")})
+    assert not (tmp_path / "x.toml").exists() and not (tmp_path / "z.toml").exists()

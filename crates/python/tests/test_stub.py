@@ -38,7 +38,7 @@ def test_stub_declares_every_name_of_the_module():
 
 def test_every_public_callable_has_a_docstring_with_an_example():
     assert "Example" in ratfc.__doc__
-    for name in ("run", "controller_names", "sweep"):
+    for name in ("run", "controller_names", "sweep", "write_arm_scenario"):
         assert "Example" in getattr(ratfc, name).__doc__, name
     for cls, names in (
         (ratfc.Chain, ["from_urdf", "paper_arm", "inertia", "coriolis", "gravity", "forward_dynamics", "inverse_dynamics"]),
@@ -53,7 +53,7 @@ def test_every_public_callable_has_a_docstring_with_an_example():
 
 def documented():
     yield "ratfc", ratfc
-    for name in ("run", "controller_names", "sweep"):
+    for name in ("run", "controller_names", "sweep", "write_arm_scenario"):
         yield name, getattr(ratfc, name)
     for cls in (ratfc.Chain, ratfc.Controller, ratfc.Reference):
         yield cls.__name__, cls

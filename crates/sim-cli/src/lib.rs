@@ -311,25 +311,7 @@ fn init(
         });
     }
     let arm = sim::spec::arm::ArmScenario::from_urdf_file(urdf, options)?;
-    let text = arm.to_toml_file_text(out)?;
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        create_dir(dir)?;
-    }
-    std::fs::write(out, &text).map_err(|source| SimError::Io {
-        path: out.to_path_buf(),
-        source,
-    })?;
-    let back = Scenario::load(out)?;
-    if back.controllers != arm.scenario().controllers || back.reference != arm.scenario().reference
-    {
-        return Err(CliError::Sim(SimError::InvalidOption {
-            option: "--out",
-            reason: format!(
-                "the written `{}` does not read back to the derived scenario",
-                out.display()
-            ),
-        }));
-    }
+    let back = sim::io::write_arm_scenario(&arm, out, force)?;
     if !quiet {
         println!(
             "wrote {} ({} joints, `{}` -> `{}`, controllers: {}); run `sim compare {}`",

@@ -38,6 +38,59 @@ impl From<&RunOutput> for Summary {
     }
 }
 
+/// Writes the scenario of a URDF arm to `file` (its text:
+/// [`ArmScenario::to_toml_file_text`](crate::spec::arm::ArmScenario::to_toml_file_text)),
+/// atomically, creating its directory, and returns it as read back from the
+/// file. An existing `file` is kept unless `overwrite`
+/// ([`SimError::InvalidOption`] `out`); a file that does not read back to
+/// the derived scenario (its controllers, reference and initial state) is
+/// an error too. What `sim init` does.
+///
+/// ```
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../robot-dynamics/robots/ur5.urdf");
+/// let arm = sim::spec::arm::ArmScenario::from_urdf_file(urdf.as_ref(), Default::default())?;
+/// let file = std::env::temp_dir().join(format!("ur5-doc-{}.toml", std::process::id()));
+/// let scenario = sim::io::write_arm_scenario(&arm, &file, true)?;
+/// assert_eq!(scenario.dof(), 6);
+/// assert!(sim::io::write_arm_scenario(&arm, &file, false).is_err());
+/// # std::fs::remove_file(&file)?;
+/// # Ok(())
+/// # }
+/// ```
+pub fn write_arm_scenario(
+    arm: &crate::spec::arm::ArmScenario,
+    file: &Path,
+    overwrite: bool,
+) -> Result<crate::Scenario, SimError> {
+    if file.exists() && !overwrite {
+        return Err(SimError::InvalidOption {
+            option: "out",
+            reason: format!("`{}` exists (overwrite it explicitly)", file.display()),
+        });
+    }
+    let text = arm.to_toml_file_text(file)?;
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        create_dir(dir)?;
+    }
+    write_atomic(file, |w| w.write_all(text.as_bytes()))?;
+    let back = crate::Scenario::load(file)?;
+    let derived = arm.scenario();
+    if back.controllers != derived.controllers
+        || back.reference != derived.reference
+        || back.initial_state != derived.initial_state
+    {
+        return Err(SimError::InvalidOption {
+            option: "out",
+            reason: format!(
+                "the written `{}` does not read back to the derived scenario",
+                file.display()
+            ),
+        });
+    }
+    Ok(back)
+}
+
 /// Writes `value` as pretty-printed JSON, atomically.
 pub fn write_json<T: Serialize + ?Sized>(path: &Path, value: &T) -> Result<(), SimError> {
     // Serialise first, so that a serialisation error leaves no file at all.
