@@ -62,7 +62,7 @@ pub fn write_arm_scenario(
     arm: &crate::spec::arm::ArmScenario,
     file: &Path,
     overwrite: bool,
-) -> Result<crate::Scenario, SimError> {
+) -> Result<crate::spec::Scenario, SimError> {
     if file.exists() && !overwrite {
         return Err(SimError::InvalidOption {
             option: "out",
@@ -74,7 +74,7 @@ pub fn write_arm_scenario(
         create_dir(dir)?;
     }
     write_atomic(file, |w| w.write_all(text.as_bytes()))?;
-    let back = crate::Scenario::load(file)?;
+    let back = crate::spec::Scenario::load(file)?;
     let derived = arm.scenario();
     if back.controllers != derived.controllers
         || back.reference != derived.reference
