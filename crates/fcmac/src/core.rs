@@ -283,7 +283,7 @@ pub(crate) struct CoreParts {
 
 /// `Σ a_k b_k` with four independent accumulators (the single-chain sum is
 /// latency-bound; this is what makes the consequent contraction fast).
-#[inline]
+#[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
@@ -619,6 +619,24 @@ impl Core {
         ws.w_ok = false;
         ws.x.copy_from_slice(x);
         ws.fwd = self.state();
+        struct Pass<'a> {
+            core: &'a Core,
+            ws: &'a mut ApproxWorkspace,
+            x: &'a [f64],
+        }
+        impl crate::Kernel for Pass<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn run(self) {
+                self.core.forward_pass(self.ws, self.x);
+            }
+        }
+        crate::widest(Pass { core: self, ws, x });
+    }
+
+    /// The memberships and `φ(X)` of [`Core::forward`], computed.
+    #[inline(always)]
+    fn forward_pass(&self, ws: &mut ApproxWorkspace, x: &[f64]) {
         let n_i = self.n_i;
         let means: &[f64] = match &self.means {
             Store::Theta(r) => &self.theta[r.clone()],
@@ -683,6 +701,27 @@ impl Core {
         self.check_x(x)?;
         check_len("y", self.n_o, y.len())?;
         self.forward(ws, x);
+        struct Pass<'a> {
+            core: &'a Core,
+            ws: &'a mut ApproxWorkspace,
+            y: &'a mut [f64],
+        }
+        impl crate::Kernel for Pass<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn run(self) {
+                self.core.contract(self.ws, self.y);
+            }
+        }
+        crate::widest(Pass { core: self, ws, y });
+        ws.w_ok = true;
+        check_finite("y", y)
+    }
+
+    /// `w_ol = Σ_t p_olt φ_t` into `ws.w` and `y_o = Σ_l w_ol r_l`, from the
+    /// forward pass in `ws`.
+    #[inline(always)]
+    fn contract(&self, ws: &mut ApproxWorkspace, y: &mut [f64]) {
         let p = &self.theta[self.cons.clone()];
         let (n_l, n_t) = (self.n_l, self.n_t);
         let (phi, r) = (&ws.phi[..n_t], &ws.r[..n_l]);
@@ -699,8 +738,6 @@ impl Core {
             }
             *yo = acc;
         }
-        ws.w_ok = true;
-        check_finite("y", y)
     }
 
     pub(crate) fn vjp_into(
@@ -963,22 +1000,22 @@ impl Core {
         // law): `proj(θ, s)` for every group but the widths, `proj_w` for
         // the widths.
         let ok = match (rule.bound, rule.floor) {
-            (None, None) => self.fused_pass(ws, c, rule, |_, s| s, |_, s| s),
-            (Some(b), None) => self.fused_pass(
+            (None, None) => self.fused(ws, c, rule, |_, s| s, |_, s| s),
+            (Some(b), None) => self.fused(
                 ws,
                 c,
                 rule,
                 move |t, s| (t + s).clamp(-b, b) - t,
                 move |t, s| (t + s).clamp(-b, b) - t,
             ),
-            (None, Some(f)) => self.fused_pass(
+            (None, Some(f)) => self.fused(
                 ws,
                 c,
                 rule,
                 |t, s| (t + s) - t,
                 move |t, s| Self::above(t + s, f) - t,
             ),
-            (Some(b), Some(f)) => self.fused_pass(
+            (Some(b), Some(f)) => self.fused(
                 ws,
                 c,
                 rule,
@@ -996,6 +1033,51 @@ impl Core {
         self.sq_norm = sq;
         self.invalidate();
         Ok(true)
+    }
+
+    /// [`Core::fused_pass`] for one projection case, built for the widest
+    /// vector instructions of this CPU ([`crate::widest`]).
+    #[inline(always)]
+    fn fused<P, W>(
+        &self,
+        ws: &mut ApproxWorkspace,
+        c: &[f64],
+        rule: &StepRule<'_>,
+        proj: P,
+        proj_w: W,
+    ) -> Option<f64>
+    where
+        P: Fn(f64, f64) -> f64,
+        W: Fn(f64, f64) -> f64,
+    {
+        struct Pass<'a, 'r, P, W> {
+            core: &'a Core,
+            ws: &'a mut ApproxWorkspace,
+            c: &'a [f64],
+            rule: &'a StepRule<'r>,
+            proj: P,
+            proj_w: W,
+        }
+        impl<P, W> crate::Kernel for Pass<'_, '_, P, W>
+        where
+            P: Fn(f64, f64) -> f64,
+            W: Fn(f64, f64) -> f64,
+        {
+            type Output = Option<f64>;
+            #[inline(always)]
+            fn run(self) -> Option<f64> {
+                self.core
+                    .fused_pass(self.ws, self.c, self.rule, self.proj, self.proj_w)
+            }
+        }
+        crate::widest(Pass {
+            core: self,
+            ws,
+            c,
+            rule,
+            proj,
+            proj_w,
+        })
     }
 
     /// `max(u, f)` of the unfused projection wherever the fused pass keeps
@@ -1242,6 +1324,109 @@ mod tests {
                 value: grad[index],
             }),
             None => Ok(()),
+        }
+    }
+
+    /// The three dispatched passes (memberships, contraction, fused step),
+    /// each on the widest instruction set of this CPU and on the x86-64
+    /// baseline, from the same state: the same bits. At the Panda's size
+    /// (35 inputs, 20 rules, 7 outputs, affine consequents, adaptive means
+    /// and widths), with and without the projection.
+    #[cfg(feature = "simd")]
+    #[test]
+    fn the_dispatched_passes_give_the_baselines_bits() {
+        struct Forward<'a>(&'a Core, &'a mut ApproxWorkspace, &'a [f64]);
+        impl crate::Kernel for Forward<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn run(self) {
+                self.0.forward_pass(self.1, self.2);
+            }
+        }
+        struct Contract<'a>(&'a Core, &'a mut ApproxWorkspace, &'a mut [f64]);
+        impl crate::Kernel for Contract<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn run(self) {
+                self.0.contract(self.1, self.2);
+            }
+        }
+        struct Step<'a>(&'a Core, &'a mut ApproxWorkspace, &'a [f64], StepRule<'a>);
+        impl crate::Kernel for Step<'_> {
+            type Output = Option<f64>;
+            #[inline(always)]
+            fn run(self) -> Option<f64> {
+                let b = self.3.bound.unwrap_or(f64::INFINITY);
+                let f = self.3.floor.unwrap_or(f64::NEG_INFINITY);
+                self.0.fused_pass(
+                    self.1,
+                    self.2,
+                    &self.3,
+                    move |t, s| (t + s).clamp(-b, b) - t,
+                    move |t, s| Core::above((t + s).clamp(-b, b), f) - t,
+                )
+            }
+        }
+        let arch = pulp::Arch::new();
+        if matches!(arch, pulp::Arch::Scalar) {
+            eprintln!("this CPU has no AVX2 + FMA: both paths are the baseline");
+        }
+        let (n_i, n_l, n_o) = (35, 20, 7);
+        // Deterministic, irregular values (a Weyl sequence).
+        let seq =
+            |k: usize, a: f64, b: f64| a + (b - a) * ((k as f64 * 0.618_033_988_749_895).fract());
+        let means: Vec<f64> = (0..n_i * n_l).map(|k| seq(k, -1.0, 1.0)).collect();
+        let widths: Vec<f64> = (0..n_i * n_l).map(|k| seq(k + 7, 2.0, 9.0)).collect();
+        let cons: Vec<f64> = (0..n_o * n_l * (n_i + 1))
+            .map(|k| seq(k + 3, -0.5, 0.5))
+            .collect();
+        let net = Core::new(CoreParts {
+            n_i,
+            n_o,
+            terms: Terms::Affine,
+            means,
+            widths,
+            consequents: cons,
+            adaptive_means: true,
+            adaptive_widths: true,
+            recurrent: None,
+        })
+        .unwrap();
+        let x: Vec<f64> = (0..n_i).map(|k| seq(k + 11, -1.2, 1.2)).collect();
+        let c: Vec<f64> = (0..n_o).map(|k| seq(k + 5, -3.0, 3.0)).collect();
+        let gamma = vec![1.5; n_l];
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (bound, floor) in [(None, None), (Some(0.4), Some(2.5))] {
+            let rule = StepRule {
+                scale: 1e-3,
+                consequents: 10.0,
+                means: 40.0,
+                widths: 40.0,
+                recurrent: 0.0,
+                gamma: &gamma,
+                leakage: 0.01,
+                bound,
+                floor,
+            };
+            let mut out = Vec::new();
+            for on in [arch, pulp::Arch::Scalar] {
+                let mut ws = net.workspace();
+                let mut y = vec![0.0; n_o];
+                crate::widest_on(on, Forward(&net, &mut ws, &x));
+                crate::widest_on(on, Contract(&net, &mut ws, &mut y));
+                ws.w_ok = true;
+                let sq = crate::widest_on(on, Step(&net, &mut ws, &c, rule));
+                out.push((
+                    bits(&ws.f),
+                    bits(&ws.r),
+                    bits(&y),
+                    bits(&ws.cand),
+                    bits(&ws.cand_inv),
+                    sq.map(f64::to_bits),
+                ));
+            }
+            assert!(out[0].5.is_some(), "the step was refused");
+            assert!(out[0] == out[1], "bound {bound:?}, floor {floor:?}");
         }
     }
 

@@ -331,3 +331,50 @@ macro_rules! common_impl {
     };
 }
 pub(crate) use common_impl;
+
+/// A computation [`widest`] builds once per instruction set: [`Kernel::run`]
+/// and what it inlines. Implementations mark `run` `#[inline(always)]` and
+/// call only `#[inline(always)]` code on their hot path; anything they call
+/// out of line runs at the x86-64 baseline.
+pub(crate) trait Kernel {
+    type Output;
+    fn run(self) -> Self::Output;
+}
+
+#[cfg(feature = "simd")]
+struct Dispatched<K>(K);
+
+#[cfg(feature = "simd")]
+impl<K: Kernel> pulp::WithSimd for Dispatched<K> {
+    type Output = K::Output;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> K::Output {
+        self.0.run()
+    }
+}
+
+/// Runs `k` built for the widest vector instructions this CPU offers (with
+/// the default `simd` feature, through `pulp`'s run-time dispatch: AVX2 +
+/// FMA where present, the x86-64 baseline otherwise).
+///
+/// The same bits on every path: Rust never contracts `a * b + c` into a
+/// fused multiply-add, and the vector forms do each lane's IEEE operation
+/// (the shipped scenarios' outputs are identical, `docs/performance.md`).
+#[inline(always)]
+pub(crate) fn widest<K: Kernel>(k: K) -> K::Output {
+    #[cfg(feature = "simd")]
+    {
+        pulp::Arch::new().dispatch(Dispatched(k))
+    }
+    #[cfg(not(feature = "simd"))]
+    {
+        k.run()
+    }
+}
+
+/// `k` on the instruction set `arch` (`pulp::Arch::Scalar` for the x86-64
+/// baseline), for the tests that compare the two.
+#[cfg(all(test, feature = "simd"))]
+pub(crate) fn widest_on<K: Kernel>(arch: pulp::Arch, k: K) -> K::Output {
+    arch.dispatch(Dispatched(k))
+}

@@ -39,6 +39,7 @@ fn combine_lanes(a: &[f64; SQ_LANES]) -> f64 {
 /// assert_eq!(fcmac::sum_of_squares(&[]), 0.0);
 /// ```
 #[must_use]
+#[inline]
 pub fn sum_of_squares(v: &[f64]) -> f64 {
     let mut acc = [0.0; SQ_LANES];
     accumulate_squares(&mut acc, v);
