@@ -518,12 +518,9 @@ pub(crate) struct RobustChecks<'a> {
 }
 
 impl<'a> RobustChecks<'a> {
-    /// The checks of [`ROBUST_CHECKS`] on the arm of `base`.
-    pub(crate) fn new(base: &Setup, arm: &str) -> Result<Self, Error> {
-        let set = crate::arms_robust::SETS
-            .iter()
-            .find(|s| s.arm == arm)
-            .ok_or_else(|| Error::Invalid(format!("no perturbation set for the arm {arm}")))?;
+    /// The checks of [`ROBUST_CHECKS`] on the arm of `base`, with the
+    /// payload data of `set`.
+    pub(crate) fn new(base: &Setup, set: &'a crate::arms_robust::ArmSet) -> Result<Self, Error> {
         let mut runs = Vec::new();
         for p in ROBUST_CHECKS {
             let ideal = ideal_torque_variation(&p.apply(base, set)?)?.to_vec();
@@ -793,6 +790,102 @@ pub(crate) fn figures_only(root: &Path) -> Result<bool, Error> {
     Ok(true)
 }
 
+/// What [`search`] found on one arm.
+pub(crate) struct Searched {
+    /// [`ideal_torque_variation`] of the arm scenario.
+    pub(crate) ideal_windows: [Vec<f64>; CHATTER_WINDOWS],
+    /// The arm scenario with every scheme's chosen candidate (a scheme
+    /// without a feasible candidate keeps its values).
+    pub(crate) tuned: Setup,
+    /// One search per scheme of [`paper::SCHEMES`].
+    pub(crate) searches: Vec<ArmSearch>,
+}
+
+/// The two-stage search of every scheme on the arm scenario `base` (module
+/// docs), with the perturbed checks' payload data from `set`; prints one
+/// line per scheme, labelled `label`.
+pub(crate) fn search(
+    base: &Setup,
+    set: &crate::arms_robust::ArmSet,
+    label: &str,
+    budget: usize,
+    local: usize,
+) -> Result<Searched, Error> {
+    let ideal_windows = ideal_torque_variation(base)?;
+    let checks = RobustChecks::new(base, set)?;
+    let bound = chatter_bound(&ideal_windows);
+    let ideal = whole_run(&ideal_windows);
+    println!(
+        "{label}: total variation of the ideal torque {} (per window: {})",
+        crate::format::joined(&ideal, "/", |v| format!("{v:.3}")),
+        ideal_windows
+            .iter()
+            .map(|w| crate::format::joined(w, "/", |v| format!("{v:.3}")))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+    let mut tuned = base.clone();
+    let mut searches = Vec::new();
+    for (name, scheme) in paper::SCHEMES {
+        let (axes, start, full_start, input) = arm_axes(base, name);
+        let run = |points: Vec<Vec<f64>>| -> Vec<ArmCandidate> {
+            points
+                .into_par_iter()
+                .map(|values| {
+                    let s = with_values(base, name, &values, &full_start, input);
+                    candidate(s, name, values, &bound, &checks)
+                })
+                .collect()
+        };
+        let mut candidates = run(tune::design(&axes, &start, budget));
+        let global = candidates.len();
+        let centre = Some(best(&candidates)).filter(|&k| candidates[k].failure.is_none());
+        if let Some(k) = centre {
+            let points = local_design(&axes, &candidates[k].values, local);
+            candidates.extend(run(points));
+        }
+        let best = best(&candidates);
+        let c = &candidates[best];
+        println!(
+            "{label} {scheme}: candidate {best} of {} ({}), Σ RMSE {:.5}{}",
+            candidates.len(),
+            centre.map_or("no local stage".to_owned(), |k| format!(
+                "the local stage around candidate {k}"
+            )),
+            c.objective(),
+            c.failure
+                .as_ref()
+                .map_or(String::new(), |f| format!(" (none feasible: {f})"))
+        );
+        if c.failure.is_none() {
+            let values = c.values.clone();
+            tuned = tuned.edited(|s| {
+                let from = with_values(base, name, &values, &full_start, input)
+                    .expect("a feasible candidate's scenario builds");
+                let spec = from.scenario().controller(name).ok().cloned();
+                if let (Some(spec), Some(slot)) =
+                    (spec, s.controllers.iter_mut().find(|c| c.name == *name))
+                {
+                    *slot = spec;
+                }
+            })?;
+        }
+        searches.push(ArmSearch {
+            controller: (*name).to_owned(),
+            axes,
+            candidates,
+            global,
+            local_centre: centre,
+            best,
+        });
+    }
+    Ok(Searched {
+        ideal_windows,
+        tuned,
+        searches,
+    })
+}
+
 /// Searches, runs and records every arm; writes nothing when `dry_run`.
 pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> Result<bool, Error> {
     let mut record = ArmsRecord {
@@ -820,74 +913,18 @@ pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> R
     let mut figures = Vec::new();
     for (arm, label) in ARMS {
         let base = Setup::load_file(&root.join(scenario(arm)))?;
-        let ideal_windows = ideal_torque_variation(&base)?;
-        let checks = RobustChecks::new(&base, arm)?;
-        let bound = chatter_bound(&ideal_windows);
+        let Searched {
+            ideal_windows,
+            tuned,
+            searches,
+        } = search(
+            &base,
+            crate::arms_robust::set_of(arm)?,
+            label,
+            budget,
+            local,
+        )?;
         let ideal = whole_run(&ideal_windows);
-        println!(
-            "{label}: total variation of the ideal torque {} (per window: {})",
-            crate::format::joined(&ideal, "/", |v| format!("{v:.3}")),
-            ideal_windows
-                .iter()
-                .map(|w| crate::format::joined(w, "/", |v| format!("{v:.3}")))
-                .collect::<Vec<_>>()
-                .join("; ")
-        );
-        let mut tuned = base.clone();
-        let mut searches = Vec::new();
-        for (name, scheme) in paper::SCHEMES {
-            let (axes, start, full_start, input) = arm_axes(&base, name);
-            let run = |points: Vec<Vec<f64>>| -> Vec<ArmCandidate> {
-                points
-                    .into_par_iter()
-                    .map(|values| {
-                        let s = with_values(&base, name, &values, &full_start, input);
-                        candidate(s, name, values, &bound, &checks)
-                    })
-                    .collect()
-            };
-            let mut candidates = run(tune::design(&axes, &start, budget));
-            let global = candidates.len();
-            let centre = Some(best(&candidates)).filter(|&k| candidates[k].failure.is_none());
-            if let Some(k) = centre {
-                let points = local_design(&axes, &candidates[k].values, local);
-                candidates.extend(run(points));
-            }
-            let best = best(&candidates);
-            let c = &candidates[best];
-            println!(
-                "{label} {scheme}: candidate {best} of {} ({}), Σ RMSE {:.5}{}",
-                candidates.len(),
-                centre.map_or("no local stage".to_owned(), |k| format!(
-                    "the local stage around candidate {k}"
-                )),
-                c.objective(),
-                c.failure
-                    .as_ref()
-                    .map_or(String::new(), |f| format!(" (none feasible: {f})"))
-            );
-            if c.failure.is_none() {
-                let values = c.values.clone();
-                tuned = tuned.edited(|s| {
-                    let from = with_values(&base, name, &values, &full_start, input)
-                        .expect("a feasible candidate's scenario builds");
-                    let spec = from.scenario().controller(name).ok().cloned();
-                    if let (Some(spec), Some(slot)) =
-                        (spec, s.controllers.iter_mut().find(|c| c.name == *name))
-                    {
-                        *slot = spec;
-                    }
-                })?;
-            }
-            searches.push(ArmSearch {
-                controller: (*name).to_owned(),
-                axes,
-                candidates,
-                global,
-                local_centre: centre,
-                best,
-            });
-        }
         let results = CONTROLLERS
             .par_iter()
             .map(|c| evaluate(&tuned, c))
@@ -1356,7 +1393,8 @@ mod tests {
     fn a_candidate_that_fails_a_perturbed_run_is_infeasible() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let base = Setup::load_file(&root.join(scenario("panda"))).unwrap();
-        let checks = RobustChecks::new(&base, "panda").unwrap();
+        let checks =
+            RobustChecks::new(&base, crate::arms_robust::set_of("panda").unwrap()).unwrap();
         assert_eq!(checks.failure(&base, "pd"), None);
         let uncapped = base
             .edited(|s| {

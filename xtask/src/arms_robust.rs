@@ -118,6 +118,13 @@ pub(crate) const SETS: [ArmSet; 2] = [
     },
 ];
 
+/// The payload data of the shipped arm `arm` (a stem of [`arms::ARMS`]).
+pub(crate) fn set_of(arm: &str) -> Result<&'static ArmSet, Error> {
+    SETS.iter()
+        .find(|s| s.arm == arm)
+        .ok_or_else(|| Error::Invalid(format!("no perturbation set for the arm {arm}")))
+}
+
 /// One perturbation of the set.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Perturbation {
