@@ -49,6 +49,13 @@
 //! window. The earliest candidate wins a tie; when no candidate is feasible the scheme
 //! keeps its shipped values, and the report says so.
 //!
+//! **A scenario of one's own.** [`arms_scenario`] (`cargo xtask arms
+//! --scenario FILE --payload KG [--tool-point X,Y,Z]`) runs the same
+//! [`search`] on any arm scenario with a chain or URDF plant and the four
+//! schemes by name (what `sim init` writes), with the payload checks at the
+//! given rated payload ([`Payload`]), and writes `STEM-tuned.toml` and
+//! `STEM-tuned.json` ([`tuned_paths`]) next to the file.
+//!
 //! **Outputs.** `crates/sim/scenarios/{arm}-tuned.toml` (extends
 //! `{arm}.toml` with only the values that differ), the record
 //! [`RECORD`] (every candidate, and per controller the RMSE per joint, peak
@@ -59,7 +66,7 @@
 //! so a stale record fails the gate.
 
 use std::cmp::Ordering;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -886,79 +893,112 @@ pub(crate) fn search(
     })
 }
 
+/// What the search minimises and what makes a candidate infeasible, for
+/// the record (the perturbed runs labelled with `set`'s payload).
+fn objective(set: &crate::arms_robust::ArmSet) -> String {
+    format!(
+        "Σ_j RMSE(q_j) over the 10 s run (rad); infeasible when the run fails, when the \
+         torque limit (the URDF's effort limits) clips any sample, or when, in any of \
+         {CHATTER_WINDOWS} equal windows of the run, the total variation of any joint's \
+         torque exceeds {CHATTER_FACTOR} times that of the exact inverse-dynamics torque \
+         along the reference in the same window; and infeasible when it fails any of \
+         the perturbed runs {} (judged as `cargo xtask arms-robustness` judges them)",
+        ROBUST_CHECKS
+            .iter()
+            .map(|p| format!("`{}`", p.label(set).replace(" (± per joint)", "")))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
+}
+
+/// Runs `controllers` on the tuned scenario, prints one line each
+/// (labelled `label`) and records them with the search.
+fn record_arm(
+    arm: &str,
+    label: &str,
+    searched: Searched,
+    controllers: &[&str],
+) -> Result<ArmRecord, Error> {
+    let Searched {
+        ideal_windows,
+        tuned,
+        searches,
+    } = searched;
+    let results = controllers
+        .par_iter()
+        .map(|c| evaluate(&tuned, c))
+        .collect::<Result<Vec<_>, _>>()?;
+    for r in &results {
+        println!(
+            "{label} {:<16} Σ RMSE {:.5}  TV τ {}  peak |τ| {}  limit hits {}{}",
+            r.controller,
+            r.rmse_q.iter().sum::<f64>(),
+            crate::format::joined(&r.tau_variation, "/", |v| format!("{v:.1}")),
+            crate::format::joined(&r.peak_tau, "/", |v| format!("{v:.1}")),
+            r.limit_hits.iter().sum::<usize>(),
+            r.failure
+                .as_ref()
+                .map_or(String::new(), |f| format!("  FAILED: {f}"))
+        );
+    }
+    let torque_limit = tuned
+        .scenario()
+        .faults
+        .as_ref()
+        .and_then(|f| f.torque_limit.clone())
+        .unwrap_or_default();
+    Ok(ArmRecord {
+        arm: arm.to_owned(),
+        label: label.to_owned(),
+        dof: tuned.scenario().dof(),
+        torque_limit,
+        ideal_tau_variation: whole_run(&ideal_windows),
+        ideal_tau_variation_windows: ideal_windows.to_vec(),
+        searches,
+        results,
+    })
+}
+
+/// Writes the tuned scenario to `path`: `header`, then only the schemes'
+/// values that differ from `base`; it must load back to `tuned`'s
+/// controllers.
+fn write_tuned(path: &Path, header: &str, base: &Setup, tuned: &Setup) -> Result<(), Error> {
+    let names: Vec<&str> = paper::SCHEMES.iter().map(|(n, _)| *n).collect();
+    let text = crate::tune_robust::scenario_text(header, base, tuned, &names)?;
+    files::write(path, &text)?;
+    let back = Setup::load_file(path)?;
+    if back.scenario().controllers != tuned.scenario().controllers {
+        return Err(Error::Invalid(format!(
+            "the written {} does not load back to the tuned controllers",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Searches, runs and records every arm; writes nothing when `dry_run`.
 pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> Result<bool, Error> {
     let mut record = ArmsRecord {
         budget,
         local_budget: local,
-        objective: format!(
-            "Σ_j RMSE(q_j) over the 10 s run (rad); infeasible when the run fails, when the \
-             torque limit (the URDF's effort limits) clips any sample, or when, in any of \
-             {CHATTER_WINDOWS} equal windows of the run, the total variation of any joint's \
-             torque exceeds {CHATTER_FACTOR} times that of the exact inverse-dynamics torque \
-             along the reference in the same window; and infeasible when it fails any of \
-             the perturbed runs {} (judged as `cargo xtask arms-robustness` judges them)",
-            ROBUST_CHECKS
-                .iter()
-                .map(|p| format!(
-                    "`{}`",
-                    p.label(&crate::arms_robust::SETS[0])
-                        .replace(" (± per joint)", "")
-                ))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
+        objective: objective(&crate::arms_robust::SETS[0]),
         arms: Vec::new(),
     };
     let mut figures = Vec::new();
     for (arm, label) in ARMS {
         let base = Setup::load_file(&root.join(scenario(arm)))?;
-        let Searched {
-            ideal_windows,
-            tuned,
-            searches,
-        } = search(
+        let searched = search(
             &base,
             crate::arms_robust::set_of(arm)?,
             label,
             budget,
             local,
         )?;
-        let ideal = whole_run(&ideal_windows);
-        let results = CONTROLLERS
-            .par_iter()
-            .map(|c| evaluate(&tuned, c))
-            .collect::<Result<Vec<_>, _>>()?;
-        for r in &results {
-            println!(
-                "{label} {:<16} Σ RMSE {:.5}  TV τ {}  peak |τ| {}  limit hits {}{}",
-                r.controller,
-                r.rmse_q.iter().sum::<f64>(),
-                crate::format::joined(&r.tau_variation, "/", |v| format!("{v:.1}")),
-                crate::format::joined(&r.peak_tau, "/", |v| format!("{v:.1}")),
-                r.limit_hits.iter().sum::<usize>(),
-                r.failure
-                    .as_ref()
-                    .map_or(String::new(), |f| format!("  FAILED: {f}"))
-            );
-        }
-        let torque_limit = tuned
-            .scenario()
-            .faults
-            .as_ref()
-            .and_then(|f| f.torque_limit.clone())
-            .unwrap_or_default();
+        let tuned = searched.tuned.clone();
         figures.push((arm, label, tuned.clone()));
-        record.arms.push(ArmRecord {
-            arm: arm.to_owned(),
-            label: label.to_owned(),
-            dof: tuned.scenario().dof(),
-            torque_limit,
-            ideal_tau_variation: ideal,
-            ideal_tau_variation_windows: ideal_windows.to_vec(),
-            searches,
-            results,
-        });
+        record
+            .arms
+            .push(record_arm(arm, label, searched, &CONTROLLERS)?);
         if !dry_run {
             let header = format!(
                 "# The {label} scenario with the controllers tuned on it: written by\n\
@@ -968,17 +1008,7 @@ pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> R
                  extends = \"{arm}.toml\"\n\
                  description = \"{label}: controllers tuned on this arm by `cargo xtask arms`\"\n"
             );
-            let names: Vec<&str> = paper::SCHEMES.iter().map(|(n, _)| *n).collect();
-            let text = crate::tune_robust::scenario_text(&header, &base, &tuned, &names)?;
-            let path = root.join(tuned_scenario(arm));
-            files::write(&path, &text)?;
-            let back = Setup::load_file(&path)?;
-            if back.scenario().controllers != tuned.scenario().controllers {
-                return Err(Error::Invalid(format!(
-                    "the written {} does not load back to the tuned controllers",
-                    path.display()
-                )));
-            }
+            write_tuned(&root.join(tuned_scenario(arm)), &header, &base, &tuned)?;
         }
     }
     if dry_run {
@@ -993,6 +1023,174 @@ pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> R
     println!(
         "wrote {RECORD}, {FIGURES}/ and the tuned scenarios; `cargo xtask reproduce-paper` \
          reports them"
+    );
+    Ok(true)
+}
+
+/// Where a payload sits on an arm of one's own, and how heavy it is: the
+/// options of `cargo xtask arms --scenario` (parsed: finite, the mass
+/// positive).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Payload {
+    /// The arm's rated payload (kg).
+    mass: f64,
+    /// Where it sits in the last link's frame (m).
+    at: [f64; 3],
+}
+
+impl Payload {
+    /// `mass` (kg, finite and positive) at `at` (three finite lengths in
+    /// m, in the last link's frame); the error names the option.
+    pub(crate) fn new(mass: f64, at: &[f64]) -> Result<Self, Error> {
+        let at: [f64; 3] = at.try_into().map_err(|_| {
+            Error::Invalid(format!(
+                "--tool-point: expected X,Y,Z (3 lengths in m), got {} value{}",
+                at.len(),
+                if at.len() == 1 { "" } else { "s" }
+            ))
+        })?;
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(Error::Invalid(format!(
+                "--payload {mass}: the arm's rated payload must be a finite mass above 0 kg"
+            )));
+        }
+        if let Some(i) = at.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "--tool-point: coordinate {i} is {}, not a finite length (m)",
+                at[i]
+            )));
+        }
+        Ok(Self { mass, at })
+    }
+}
+
+/// The files `cargo xtask arms --scenario FILE` writes next to `FILE`:
+/// `STEM-tuned.toml` and `STEM-tuned.json`.
+pub(crate) fn tuned_paths(file: &Path) -> Result<(PathBuf, PathBuf), Error> {
+    let stem = file
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .filter(|s| !s.is_empty())
+        .ok_or_else(|| {
+            Error::Invalid(format!(
+                "--scenario {}: the file name has no stem to name the tuned files after",
+                file.display()
+            ))
+        })?;
+    let dir = file.parent().unwrap_or(Path::new(""));
+    Ok((
+        dir.join(format!("{stem}-tuned.toml")),
+        dir.join(format!("{stem}-tuned.json")),
+    ))
+}
+
+/// The search of [`search`] on a scenario of one's own (an arm scenario as
+/// `sim init` writes it: a chain or URDF plant and the four schemes by
+/// name), with the payload checks at `payload`. Writes, unless `dry_run`,
+/// `STEM-tuned.toml` (extends `file` with the tuned values) and
+/// `STEM-tuned.json` (the record: every candidate, and every controller of
+/// the scenario on the tuned values) next to `file`, refusing to replace
+/// either unless `force`.
+pub(crate) fn arms_scenario(
+    file: &Path,
+    payload: Payload,
+    budget: usize,
+    local: usize,
+    dry_run: bool,
+    force: bool,
+) -> Result<bool, Error> {
+    let (toml_path, json_path) = tuned_paths(file)?;
+    if !dry_run && !force {
+        for p in [&toml_path, &json_path] {
+            if p.exists() {
+                return Err(Error::Invalid(format!(
+                    "{} exists; pass --force to replace it",
+                    p.display()
+                )));
+            }
+        }
+    }
+    let base = Setup::load_file(file)?;
+    let scenario = base.scenario();
+    if scenario.spec().plant.model.chain().is_none() {
+        return Err(Error::Invalid(format!(
+            "{}: plant.model is not a chain or a URDF arm; the search's payload checks need one",
+            file.display()
+        )));
+    }
+    for (name, _) in paper::SCHEMES {
+        let neural = scenario
+            .controller(name)
+            .ok()
+            .is_some_and(|c| c.approximator.is_some());
+        if !neural {
+            return Err(Error::Invalid(format!(
+                "{}: no neural controller named `{name}`; the search tunes `rbf`, `cmac`, \
+                 `rcmac` and `tfcmac` (as `sim init` writes them)",
+                file.display()
+            )));
+        }
+    }
+    let set = crate::arms_robust::ArmSet {
+        arm: "scenario",
+        rated_payload: payload.mass,
+        tool_point: payload.at,
+        source: "given with `--payload` and `--tool-point`",
+    };
+    let label = file.display().to_string();
+    let names: Vec<&str> = scenario
+        .controllers
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
+    let searched = search(&base, &set, &label, budget, local)?;
+    let tuned = searched.tuned.clone();
+    let stem = toml_path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or_default()
+        .trim_end_matches("-tuned")
+        .to_owned();
+    let arm = record_arm(&stem, &label, searched, &names)?;
+    if dry_run {
+        println!("--dry-run: nothing written");
+        return Ok(true);
+    }
+    let base_name = file
+        .file_name()
+        .and_then(|s| s.to_str())
+        .unwrap_or_default()
+        .to_owned();
+    let json_name = json_path
+        .file_name()
+        .and_then(|s| s.to_str())
+        .unwrap_or_default()
+        .to_owned();
+    let header = format!(
+        "# {base_name} with the controllers tuned on it: written by `cargo xtask arms\n\
+         # --scenario {base_name} --payload {} --tool-point {}` (budget {budget} + {local}).\n\
+         # The search, its objective and every candidate are in {json_name}, and\n\
+         # the `arms` module docs of xtask. Each controller block holds only the values\n\
+         # that differ from {base_name}; rerun the command (with --force) to retune.\n\n\
+         extends = \"{base_name}\"\n\
+         description = \"{stem}: controllers tuned on this arm by `cargo xtask arms --scenario`\"\n",
+        payload.mass,
+        crate::format::joined(&payload.at, ",", |v| format!("{v}")),
+    );
+    write_tuned(&toml_path, &header, &base, &tuned)?;
+    let record = ArmsRecord {
+        budget,
+        local_budget: local,
+        objective: objective(&set),
+        arms: vec![arm],
+    };
+    let json = serde_json::to_string_pretty(&record).expect("the record serialises");
+    files::write(&json_path, &(json + "\n"))?;
+    println!(
+        "wrote {} and {}; run `cargo run -p sim-cli -- compare {}`",
+        toml_path.display(),
+        json_path.display(),
+        toml_path.display()
     );
     Ok(true)
 }
@@ -1100,6 +1298,162 @@ pub(crate) fn regression(record: &ArmsRecord, runs: &[Rerun]) -> Vec<Failure> {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// A scratch directory of its own per test (removed first).
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("xtask-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    /// The options of `--scenario` are parsed: the mass finite and above 0,
+    /// three finite coordinates; each error names its option.
+    #[test]
+    fn a_payload_must_be_a_positive_mass_at_three_finite_coordinates() {
+        assert_eq!(
+            Payload::new(3.0, &[0.0, 0.0, 0.2]).unwrap(),
+            Payload {
+                mass: 3.0,
+                at: [0.0, 0.0, 0.2]
+            }
+        );
+        for mass in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = Payload::new(mass, &[0.0; 3]).unwrap_err().to_string();
+            assert!(e.starts_with("--payload "), "{e}");
+        }
+        let e = Payload::new(3.0, &[0.0, 1.0]).unwrap_err().to_string();
+        assert!(
+            e.contains("--tool-point") && e.contains("got 2 values"),
+            "{e}"
+        );
+        let e = Payload::new(3.0, &[0.0, f64::NAN, 0.0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--tool-point: coordinate 1 is NaN"), "{e}");
+    }
+
+    /// `--scenario` on an arm scenario of one's own (`sim init`'s UR5, its
+    /// networks with a boundary layer and RBF's consequent rate lowered to
+    /// 3, so that the search finds feasible candidates better than the
+    /// file's in a few runs): it writes the tuned scenario, which extends the
+    /// file and holds each scheme's chosen candidate, and the record of one
+    /// arm with the four searches; it refuses to replace them without
+    /// `force`, and refuses a scenario without the four schemes or without a
+    /// chain plant, naming what is missing.
+    #[test]
+    fn a_scenario_of_ones_own_is_searched_written_and_not_replaced_unasked() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let dir = scratch("arms-scenario");
+        let file = dir.join("my_arm.toml");
+        let arm = sim::spec::arm::ArmScenario::from_urdf_file(
+            &root.join("crates/robot-dynamics/robots/ur5.urdf"),
+            robot_dynamics::UrdfOptions::default(),
+        )
+        .unwrap();
+        let start = arm
+            .scenario()
+            .edit(|s| {
+                for c in s
+                    .controllers
+                    .iter_mut()
+                    .filter(|c| c.approximator.is_some())
+                {
+                    c.options.robust = adaptive_control::RobustTerm::BoundaryLayer { phi: 0.1 };
+                    if c.name == "rbf" {
+                        c.rates.as_mut().unwrap().consequents = 3.0;
+                    }
+                }
+            })
+            .unwrap();
+        std::fs::write(&file, start.spec().to_toml_string().unwrap()).unwrap();
+        let payload = Payload::new(5.0, &[0.0, 0.1323, 0.0]).unwrap();
+        assert!(arms_scenario(&file, payload, 1, 8, false, false).unwrap());
+
+        let (toml_path, json_path) = tuned_paths(&file).unwrap();
+        assert_eq!(toml_path, dir.join("my_arm-tuned.toml"));
+        let written = files::read(&toml_path).unwrap();
+        assert!(
+            written.contains("\nextends = \"my_arm.toml\"\n"),
+            "{written}"
+        );
+        let record: ArmsRecord = serde_json::from_str(&files::read(&json_path).unwrap()).unwrap();
+        assert_eq!((record.budget, record.local_budget), (1, 8));
+        assert!(
+            record.objective.contains("2.5 kg payload"),
+            "{}",
+            record.objective
+        );
+        let [arm_record] = record.arms.as_slice() else {
+            panic!("one arm: {:?}", record.arms.len())
+        };
+        assert_eq!(arm_record.arm, "my_arm");
+        let schemes: Vec<&str> = arm_record
+            .searches
+            .iter()
+            .map(|s| s.controller.as_str())
+            .collect();
+        assert_eq!(schemes, ["rbf", "cmac", "rcmac", "tfcmac"]);
+        assert_eq!(arm_record.results.len(), 6, "every controller of the file");
+        // The tuned file holds each scheme's chosen candidate (or the file's
+        // own values when none was feasible).
+        let base = Setup::load_file(&file).unwrap();
+        let tuned = Setup::load_file(&toml_path).unwrap();
+        assert_eq!(
+            tuned.scenario().spec().plant,
+            base.scenario().spec().plant,
+            "extends the file"
+        );
+        let rbf = &arm_record.searches[0];
+        assert!(
+            rbf.best > 0 && rbf.candidates[rbf.best].failure.is_none(),
+            "the search chose a feasible candidate other than the file's: {}",
+            rbf.best
+        );
+        for s in &arm_record.searches {
+            let (_, _, full_start, input) = arm_axes(&base, &s.controller);
+            let chosen = &s.candidates[s.best];
+            let expect = if chosen.failure.is_none() {
+                with_values(&base, &s.controller, &chosen.values, &full_start, input).unwrap()
+            } else {
+                base.clone()
+            };
+            assert_eq!(
+                tuned.scenario().controller(&s.controller).unwrap(),
+                expect.scenario().controller(&s.controller).unwrap(),
+                "{}",
+                s.controller
+            );
+        }
+
+        let before = files::read(&toml_path).unwrap();
+        let e = arms_scenario(&file, payload, 1, 8, false, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("my_arm-tuned.toml exists; pass --force"), "{e}");
+        assert_eq!(files::read(&toml_path).unwrap(), before, "kept");
+
+        let without = dir.join("no_rcmac.toml");
+        std::fs::write(
+            &without,
+            files::read(&file)
+                .unwrap()
+                .replace("name = \"rcmac\"", "name = \"rcmac2\""),
+        )
+        .unwrap();
+        let e = arms_scenario(&without, payload, 1, 0, true, false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no neural controller named `rcmac`"), "{e}");
+        let e = arms_scenario(&files::scenario_path(&root), payload, 1, 0, true, false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("plant.model is not a chain or a URDF arm"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     fn cand(rmse: Option<Vec<f64>>, failure: Option<&str>) -> ArmCandidate {
         ArmCandidate {

@@ -91,7 +91,10 @@ enum Command {
     },
     /// Tune the four schemes on the shipped 6- and 7-joint arms (the same
     /// budget each), run every controller there, and write the record, the
-    /// tuned scenarios and the figures that `reproduce-paper` reports.
+    /// tuned scenarios and the figures that `reproduce-paper` reports; with
+    /// `--scenario FILE`, the same search on an arm scenario of one's own
+    /// (as `sim init` writes it), writing `STEM-tuned.toml` and
+    /// `STEM-tuned.json` next to it.
     Arms {
         /// Candidates of the global stage per scheme and arm.
         #[arg(long, default_value_t = arms::DEFAULT_BUDGET)]
@@ -104,8 +107,29 @@ enum Command {
         #[arg(long)]
         dry_run: bool,
         /// Only redraw the figures from the committed tuned scenarios.
-        #[arg(long, conflicts_with_all = ["dry_run", "budget", "local"])]
+        #[arg(long, conflicts_with_all = ["dry_run", "budget", "local", "scenario"])]
         figures_only: bool,
+        /// Tune this arm scenario (a chain or URDF plant with the four
+        /// schemes, e.g. from `sim init`) instead of the shipped arms.
+        #[arg(long, requires = "payload")]
+        scenario: Option<PathBuf>,
+        /// With `--scenario`: the arm's rated payload (kg), for the search's
+        /// half-payload check.
+        #[arg(long, requires = "scenario")]
+        payload: Option<f64>,
+        /// With `--scenario`: where the payload sits in the last link's
+        /// frame (m), `X,Y,Z`.
+        #[arg(
+            long,
+            requires = "scenario",
+            value_delimiter = ',',
+            allow_negative_numbers = true,
+            default_value = "0,0,0"
+        )]
+        tool_point: Vec<f64>,
+        /// With `--scenario`: replace existing tuned files.
+        #[arg(long, requires = "scenario")]
+        force: bool,
     },
     /// Run every controller of the tuned arm scenarios under a start off
     /// the reference, a payload, measurement noise and measurement delays,
@@ -234,9 +258,16 @@ fn main() -> ExitCode {
             local,
             dry_run,
             figures_only,
+            scenario,
+            payload,
+            tool_point,
+            force,
         } => {
             if figures_only {
                 arms::figures_only(&root)
+            } else if let Some(file) = scenario {
+                arms::Payload::new(payload.unwrap_or(f64::NAN), &tool_point)
+                    .and_then(|p| arms::arms_scenario(&file, p, budget, local, dry_run, force))
             } else {
                 arms::arms(&root, budget, local, dry_run)
             }
