@@ -414,7 +414,8 @@ impl ArmScenario {
              #   K_v        = [{kv}]\n\
              # Neural controllers: paper.toml's structures and inputs, its rates times\n\
              # min_j M_jj(q(0)) / {pi} = {scale}; input ranges from the reference by the paper\n\
-             # arm's rule. Untuned starting points: tune before judging a scheme.\n",
+             # arm's rule. Untuned starting points: tune before judging a scheme (in this\n\
+             # project's repository: `cargo xtask arms --scenario FILE --payload KG`).\n",
             robot = u.chain().robot,
             n = s.dof(),
             base = u.chain().base,
