@@ -53,8 +53,8 @@
 //! --scenario FILE --payload KG [--tool-point X,Y,Z]`) runs the same
 //! [`search`] on any arm scenario with a chain or URDF plant and the four
 //! schemes by name (what `sim init` writes), with the payload checks at the
-//! given rated payload ([`Payload`]), and writes `STEM-tuned.toml` and
-//! `STEM-tuned.json` ([`tuned_paths`]) next to the file.
+//! given rated payload (`arms_robust::ArmSet::given`), and writes
+//! `STEM-tuned.toml` and `STEM-tuned.json` ([`TunedFiles`]) next to the file.
 //!
 //! **Outputs.** `crates/sim/scenarios/{arm}-tuned.toml` (extends
 //! `{arm}.toml` with only the values that differ), the record
@@ -916,17 +916,14 @@ fn objective(set: &crate::arms_robust::ArmSet) -> String {
 fn record_arm(
     arm: &str,
     label: &str,
-    searched: Searched,
+    tuned: &Setup,
+    ideal_windows: &[Vec<f64>],
+    searches: Vec<ArmSearch>,
     controllers: &[&str],
 ) -> Result<ArmRecord, Error> {
-    let Searched {
-        ideal_windows,
-        tuned,
-        searches,
-    } = searched;
     let results = controllers
         .par_iter()
-        .map(|c| evaluate(&tuned, c))
+        .map(|c| evaluate(tuned, c))
         .collect::<Result<Vec<_>, _>>()?;
     for r in &results {
         println!(
@@ -952,7 +949,7 @@ fn record_arm(
         label: label.to_owned(),
         dof: tuned.scenario().dof(),
         torque_limit,
-        ideal_tau_variation: whole_run(&ideal_windows),
+        ideal_tau_variation: whole_run(ideal_windows),
         ideal_tau_variation_windows: ideal_windows.to_vec(),
         searches,
         results,
@@ -987,18 +984,25 @@ pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> R
     let mut figures = Vec::new();
     for (arm, label) in ARMS {
         let base = Setup::load_file(&root.join(scenario(arm)))?;
-        let searched = search(
+        let Searched {
+            ideal_windows,
+            tuned,
+            searches,
+        } = search(
             &base,
             crate::arms_robust::set_of(arm)?,
             label,
             budget,
             local,
         )?;
-        let tuned = searched.tuned.clone();
-        figures.push((arm, label, tuned.clone()));
-        record
-            .arms
-            .push(record_arm(arm, label, searched, &CONTROLLERS)?);
+        record.arms.push(record_arm(
+            arm,
+            label,
+            &tuned,
+            &ideal_windows,
+            searches,
+            &CONTROLLERS,
+        )?);
         if !dry_run {
             let header = format!(
                 "# The {label} scenario with the controllers tuned on it: written by\n\
@@ -1010,6 +1014,7 @@ pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> R
             );
             write_tuned(&root.join(tuned_scenario(arm)), &header, &base, &tuned)?;
         }
+        figures.push((arm, label, tuned));
     }
     if dry_run {
         println!("--dry-run: nothing written");
@@ -1018,8 +1023,7 @@ pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> R
     for (arm, label, setup) in &figures {
         draw(root, arm, label, setup)?;
     }
-    let json = serde_json::to_string_pretty(&record).expect("the record serialises");
-    files::write(&root.join(RECORD), &(json + "\n"))?;
+    files::write_json(&root.join(RECORD), &record)?;
     println!(
         "wrote {RECORD}, {FIGURES}/ and the tuned scenarios; `cargo xtask reproduce-paper` \
          reports them"
@@ -1027,81 +1031,68 @@ pub(crate) fn arms(root: &Path, budget: usize, local: usize, dry_run: bool) -> R
     Ok(true)
 }
 
-/// Where a payload sits on an arm of one's own, and how heavy it is: the
-/// options of `cargo xtask arms --scenario` (parsed: finite, the mass
-/// positive).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Payload {
-    /// The arm's rated payload (kg).
-    mass: f64,
-    /// Where it sits in the last link's frame (m).
-    at: [f64; 3],
+/// The files `cargo xtask arms --scenario FILE` reads and writes, named
+/// once: `FILE` and, next to it, `STEM-tuned.toml` and `STEM-tuned.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct TunedFiles {
+    /// `FILE`'s stem (the record's arm).
+    stem: String,
+    /// `FILE`'s name (what the tuned scenario extends).
+    name: String,
+    /// The tuned scenario.
+    toml: PathBuf,
+    /// The record's file name.
+    json_name: String,
+    /// The record.
+    json: PathBuf,
 }
 
-impl Payload {
-    /// `mass` (kg, finite and positive) at `at` (three finite lengths in
-    /// m, in the last link's frame); the error names the option.
-    pub(crate) fn new(mass: f64, at: &[f64]) -> Result<Self, Error> {
-        let at: [f64; 3] = at.try_into().map_err(|_| {
-            Error::Invalid(format!(
-                "--tool-point: expected X,Y,Z (3 lengths in m), got {} value{}",
-                at.len(),
-                if at.len() == 1 { "" } else { "s" }
-            ))
-        })?;
-        if !(mass.is_finite() && mass > 0.0) {
+impl TunedFiles {
+    /// The names for `file`; an error when its name is not UTF-8 or has no
+    /// stem.
+    pub(crate) fn of(file: &Path) -> Result<Self, Error> {
+        let text = |s: Option<&std::ffi::OsStr>| {
+            s.and_then(|s| s.to_str())
+                .filter(|s| !s.is_empty())
+                .map(str::to_owned)
+        };
+        let (Some(stem), Some(name)) = (text(file.file_stem()), text(file.file_name())) else {
             return Err(Error::Invalid(format!(
-                "--payload {mass}: the arm's rated payload must be a finite mass above 0 kg"
-            )));
-        }
-        if let Some(i) = at.iter().position(|v| !v.is_finite()) {
-            return Err(Error::Invalid(format!(
-                "--tool-point: coordinate {i} is {}, not a finite length (m)",
-                at[i]
-            )));
-        }
-        Ok(Self { mass, at })
-    }
-}
-
-/// The files `cargo xtask arms --scenario FILE` writes next to `FILE`:
-/// `STEM-tuned.toml` and `STEM-tuned.json`.
-pub(crate) fn tuned_paths(file: &Path) -> Result<(PathBuf, PathBuf), Error> {
-    let stem = file
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .filter(|s| !s.is_empty())
-        .ok_or_else(|| {
-            Error::Invalid(format!(
-                "--scenario {}: the file name has no stem to name the tuned files after",
+                "--scenario {}: the file name has no UTF-8 stem to name the tuned files after",
                 file.display()
-            ))
-        })?;
-    let dir = file.parent().unwrap_or(Path::new(""));
-    Ok((
-        dir.join(format!("{stem}-tuned.toml")),
-        dir.join(format!("{stem}-tuned.json")),
-    ))
+            )));
+        };
+        let dir = file.parent().unwrap_or(Path::new(""));
+        let json_name = format!("{stem}-tuned.json");
+        Ok(Self {
+            toml: dir.join(format!("{stem}-tuned.toml")),
+            json: dir.join(&json_name),
+            json_name,
+            stem,
+            name,
+        })
+    }
 }
 
 /// The search of [`search`] on a scenario of one's own (an arm scenario as
 /// `sim init` writes it: a chain or URDF plant and the four schemes by
-/// name), with the payload checks at `payload`. Writes, unless `dry_run`,
-/// `STEM-tuned.toml` (extends `file` with the tuned values) and
-/// `STEM-tuned.json` (the record: every candidate, and every controller of
-/// the scenario on the tuned values) next to `file`, refusing to replace
+/// name), with the payload checks at `set`'s payload
+/// ([`crate::arms_robust::ArmSet::given`]). Writes, unless `dry_run`, the
+/// [`TunedFiles`]: `STEM-tuned.toml` (extends `file` with the tuned values)
+/// and `STEM-tuned.json` (the record: every candidate, and every controller
+/// of the scenario on the tuned values) next to `file`, refusing to replace
 /// either unless `force`.
 pub(crate) fn arms_scenario(
     file: &Path,
-    payload: Payload,
+    set: crate::arms_robust::ArmSet,
     budget: usize,
     local: usize,
     dry_run: bool,
     force: bool,
 ) -> Result<bool, Error> {
-    let (toml_path, json_path) = tuned_paths(file)?;
+    let out = TunedFiles::of(file)?;
     if !dry_run && !force {
-        for p in [&toml_path, &json_path] {
+        for p in [&out.toml, &out.json] {
             if p.exists() {
                 return Err(Error::Invalid(format!(
                     "{} exists; pass --force to replace it",
@@ -1131,66 +1122,53 @@ pub(crate) fn arms_scenario(
             )));
         }
     }
-    let set = crate::arms_robust::ArmSet {
-        arm: "scenario",
-        rated_payload: payload.mass,
-        tool_point: payload.at,
-        source: "given with `--payload` and `--tool-point`",
-    };
     let label = file.display().to_string();
     let names: Vec<&str> = scenario
         .controllers
         .iter()
         .map(|c| c.name.as_str())
         .collect();
-    let searched = search(&base, &set, &label, budget, local)?;
-    let tuned = searched.tuned.clone();
-    let stem = toml_path
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or_default()
-        .trim_end_matches("-tuned")
-        .to_owned();
-    let arm = record_arm(&stem, &label, searched, &names)?;
+    let Searched {
+        ideal_windows,
+        tuned,
+        searches,
+    } = search(&base, &set, &label, budget, local)?;
+    let arm = record_arm(&out.stem, &label, &tuned, &ideal_windows, searches, &names)?;
     if dry_run {
         println!("--dry-run: nothing written");
         return Ok(true);
     }
-    let base_name = file
-        .file_name()
-        .and_then(|s| s.to_str())
-        .unwrap_or_default()
-        .to_owned();
-    let json_name = json_path
-        .file_name()
-        .and_then(|s| s.to_str())
-        .unwrap_or_default()
-        .to_owned();
+    let TunedFiles {
+        stem,
+        name,
+        toml,
+        json_name,
+        json,
+    } = &out;
     let header = format!(
-        "# {base_name} with the controllers tuned on it: written by `cargo xtask arms\n\
-         # --scenario {base_name} --payload {} --tool-point {}` (budget {budget} + {local}).\n\
+        "# {name} with the controllers tuned on it: written by `cargo xtask arms\n\
+         # --scenario {name} --payload {} --tool-point {}` (budget {budget} + {local}).\n\
          # The search, its objective and every candidate are in {json_name}, and\n\
          # the `arms` module docs of xtask. Each controller block holds only the values\n\
-         # that differ from {base_name}; rerun the command (with --force) to retune.\n\n\
-         extends = \"{base_name}\"\n\
+         # that differ from {name}; rerun the command (with --force) to retune.\n\n\
+         extends = \"{name}\"\n\
          description = \"{stem}: controllers tuned on this arm by `cargo xtask arms --scenario`\"\n",
-        payload.mass,
-        crate::format::joined(&payload.at, ",", |v| format!("{v}")),
+        set.rated_payload,
+        crate::format::joined(&set.tool_point, ",", |v| format!("{v}")),
     );
-    write_tuned(&toml_path, &header, &base, &tuned)?;
+    write_tuned(toml, &header, &base, &tuned)?;
     let record = ArmsRecord {
         budget,
         local_budget: local,
         objective: objective(&set),
         arms: vec![arm],
     };
-    let json = serde_json::to_string_pretty(&record).expect("the record serialises");
-    files::write(&json_path, &(json + "\n"))?;
+    files::write_json(json, &record)?;
     println!(
         "wrote {} and {}; run `cargo run -p sim-cli -- compare {}`",
-        toml_path.display(),
-        json_path.display(),
-        toml_path.display()
+        toml.display(),
+        json.display(),
+        toml.display()
     );
     Ok(true)
 }
@@ -1297,6 +1275,7 @@ pub(crate) fn regression(record: &ArmsRecord, runs: &[Rerun]) -> Vec<Failure> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arms_robust::ArmSet;
     use approx::assert_relative_eq;
 
     /// A scratch directory of its own per test (removed first).
@@ -1311,23 +1290,21 @@ mod tests {
     /// three finite coordinates; each error names its option.
     #[test]
     fn a_payload_must_be_a_positive_mass_at_three_finite_coordinates() {
+        let given = ArmSet::given(3.0, &[0.0, 0.0, 0.2]).unwrap();
         assert_eq!(
-            Payload::new(3.0, &[0.0, 0.0, 0.2]).unwrap(),
-            Payload {
-                mass: 3.0,
-                at: [0.0, 0.0, 0.2]
-            }
+            (given.rated_payload, given.tool_point),
+            (3.0, [0.0, 0.0, 0.2])
         );
         for mass in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            let e = Payload::new(mass, &[0.0; 3]).unwrap_err().to_string();
+            let e = ArmSet::given(mass, &[0.0; 3]).unwrap_err().to_string();
             assert!(e.starts_with("--payload "), "{e}");
         }
-        let e = Payload::new(3.0, &[0.0, 1.0]).unwrap_err().to_string();
+        let e = ArmSet::given(3.0, &[0.0, 1.0]).unwrap_err().to_string();
         assert!(
             e.contains("--tool-point") && e.contains("got 2 values"),
             "{e}"
         );
-        let e = Payload::new(3.0, &[0.0, f64::NAN, 0.0])
+        let e = ArmSet::given(3.0, &[0.0, f64::NAN, 0.0])
             .unwrap_err()
             .to_string();
         assert!(e.contains("--tool-point: coordinate 1 is NaN"), "{e}");
@@ -1367,10 +1344,11 @@ mod tests {
             })
             .unwrap();
         std::fs::write(&file, start.spec().to_toml_string().unwrap()).unwrap();
-        let payload = Payload::new(5.0, &[0.0, 0.1323, 0.0]).unwrap();
+        let payload = ArmSet::given(5.0, &[0.0, 0.1323, 0.0]).unwrap();
         assert!(arms_scenario(&file, payload, 1, 8, false, false).unwrap());
 
-        let (toml_path, json_path) = tuned_paths(&file).unwrap();
+        let out = TunedFiles::of(&file).unwrap();
+        let (toml_path, json_path) = (out.toml, out.json);
         assert_eq!(toml_path, dir.join("my_arm-tuned.toml"));
         let written = files::read(&toml_path).unwrap();
         assert!(

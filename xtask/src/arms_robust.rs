@@ -87,6 +87,7 @@ pub(crate) const PREFIX_RUNS: [Perturbation; 4] = [
 ];
 
 /// What is specific to one arm.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct ArmSet {
     /// Scenario stem.
     pub(crate) arm: &'static str,
@@ -117,6 +118,39 @@ pub(crate) const SETS: [ArmSet; 2] = [
                  `panda_joint8` and `panda_hand_tcp_joint`)",
     },
 ];
+
+impl ArmSet {
+    /// The payload data of an arm of one's own, from the options of `cargo
+    /// xtask arms --scenario`: the rated payload `mass` (kg, finite and
+    /// above 0) at `at` (three finite lengths in m, in the last link's
+    /// frame); the error names the option.
+    pub(crate) fn given(mass: f64, at: &[f64]) -> Result<Self, Error> {
+        let at: [f64; 3] = at.try_into().map_err(|_| {
+            Error::Invalid(format!(
+                "--tool-point: expected X,Y,Z (3 lengths in m), got {} value{}",
+                at.len(),
+                if at.len() == 1 { "" } else { "s" }
+            ))
+        })?;
+        if !(mass.is_finite() && mass > 0.0) {
+            return Err(Error::Invalid(format!(
+                "--payload {mass}: the arm's rated payload must be a finite mass above 0 kg"
+            )));
+        }
+        if let Some(i) = at.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "--tool-point: coordinate {i} is {}, not a finite length (m)",
+                at[i]
+            )));
+        }
+        Ok(Self {
+            arm: "scenario",
+            rated_payload: mass,
+            tool_point: at,
+            source: "given with `--payload` and `--tool-point`",
+        })
+    }
+}
 
 /// The payload data of the shipped arm `arm` (a stem of [`arms::ARMS`]).
 pub(crate) fn set_of(arm: &str) -> Result<&'static ArmSet, Error> {
@@ -448,8 +482,7 @@ pub(crate) fn arms_robustness(root: &Path, dry_run: bool) -> Result<bool, Error>
         println!("--dry-run: nothing written");
         return Ok(true);
     }
-    let json = serde_json::to_string_pretty(&record).expect("the record serialises");
-    files::write(&root.join(RECORD), &(json + "\n"))?;
+    files::write_json(&root.join(RECORD), &record)?;
     println!("wrote {RECORD}; `cargo xtask reproduce-paper` reports it");
     Ok(true)
 }

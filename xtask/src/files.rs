@@ -44,6 +44,16 @@ pub(crate) fn write(path: &Path, contents: &str) -> Result<(), Error> {
     })
 }
 
+/// Writes `value` as pretty-printed JSON with a final newline (the form of
+/// every committed record), naming the file in the error.
+pub(crate) fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Error> {
+    let json = serde_json::to_string_pretty(value).map_err(|source| Error::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    write(path, &(json + "\n"))
+}
+
 /// The JSON file at `path` parsed, or `None` when it cannot be read. A file
 /// that can be read but does not parse is an error.
 pub(crate) fn read_json_if_present<T: DeserializeOwned>(path: &Path) -> Result<Option<T>, Error> {

@@ -266,7 +266,7 @@ fn main() -> ExitCode {
             if figures_only {
                 arms::figures_only(&root)
             } else if let Some(file) = scenario {
-                arms::Payload::new(payload.unwrap_or(f64::NAN), &tool_point)
+                arms_robust::ArmSet::given(payload.unwrap_or(f64::NAN), &tool_point)
                     .and_then(|p| arms::arms_scenario(&file, p, budget, local, dry_run, force))
             } else {
                 arms::arms(&root, budget, local, dry_run)

@@ -105,8 +105,7 @@ pub(crate) fn tune(root: &Path, budget: usize, dry_run: bool) -> Result<bool, Er
         }
     };
     files::write(&path, &text)?;
-    let json = serde_json::to_string_pretty(&record).expect("the record serialises");
-    files::write(&tuning_record_path(root), &(json + "\n"))?;
+    files::write_json(&tuning_record_path(root), &record)?;
     println!(
         "wrote {} and {}; refresh the regression baseline with \
          `cargo xtask reproduce-paper --bless`",
@@ -172,8 +171,7 @@ pub(crate) fn record_torques(root: &Path) -> Result<bool, Error> {
             s.candidates.iter().filter(|c| c.peak_tau.is_some()).count()
         );
     }
-    let json = serde_json::to_string_pretty(&record).expect("the record serialises");
-    files::write(&path, &(json + "\n"))?;
+    files::write_json(&path, &record)?;
     println!("wrote {}", path.display());
     Ok(true)
 }

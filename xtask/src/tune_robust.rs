@@ -338,8 +338,7 @@ pub(crate) fn tune(root: &Path, budget: usize, mode: Mode, dry_run: bool) -> Res
             if dry_run {
                 println!("--dry-run: nothing written");
             } else {
-                let json = serde_json::to_string_pretty(&file).expect("a shard serialises");
-                files::write(&out, &(json + "\n"))?;
+                files::write_json(&out, &file)?;
                 println!(
                     "wrote shard {index}/{count} to {}; finish with `cargo xtask tune --objective robust --merge FILE…`",
                     out.display()
@@ -526,8 +525,7 @@ fn finish(
         path: path.clone(),
         source,
     })?;
-    let json = serde_json::to_string_pretty(&record).expect("the record serialises");
-    files::write(&root.join(ROBUST_RECORD), &(json + "\n"))?;
+    files::write_json(&root.join(ROBUST_RECORD), &record)?;
     println!(
         "wrote {ROBUST_SCENARIO} and {ROBUST_RECORD}; refresh the regression baseline with \
          `cargo xtask reproduce-paper --bless`"
